@@ -1,8 +1,10 @@
-"""Measure the passive vehicle's reward terms on a scenario (the env's normalisers).
+"""Measure the passive vehicle's reward signals on a task's default scenario (the env's
+normalisers).
 
-``python -m agents.calibrate_reward [--episodes 20]`` prints the mean Wb-weighted car-body
-acceleration squared and the mean ((P - P0)/P0)^2 per control step of the passive vehicle
-over seeded episodes; vtgym/envs/core.py holds the default scenario's values.
+``python -m agents.calibrate_reward [--model spatial] [--episodes 20]`` prints, per
+normalised reward term of the model's task (vtgym/envs/tasks.py), the mean per control
+step of the passive vehicle over seeded episodes, with the spread over the episodes;
+``vtgym/envs/tasks.py`` holds the values (its ``defaults``).
 """
 
 from __future__ import annotations
@@ -11,35 +13,47 @@ import argparse
 
 import numpy as np
 
-from vtgym.envs import EnvConfig, VerticalSuspensionCore
+from vtgym.envs import ENV_IDS, EnvConfig, SuspensionCore
+from vtgym.envs.tasks import task_for_model
 
 
-def passive_terms(episodes: int = 20, seed: int = 0, **env_kwargs) -> dict:
-    cfg = EnvConfig.from_kwargs(**{**env_kwargs, "ride_reference": 1.0,
-                                   "wheel_load_reference": 1.0, "w_ride": 1.0,
-                                   "w_wheel_load": 1.0, "w_effort": 0.0, "w_stroke": 0.0})
-    core = VerticalSuspensionCore(cfg, n_envs=episodes)
+def passive_terms(episodes: int = 20, seed: int = 0, model: str = "vertical",
+                  **env_kwargs) -> dict:
+    """{reference field: mean signal} and {reference field + "_per_episode": array}."""
+    task = task_for_model(model)
+    defaults = next(kw for kw in ENV_IDS.values() if kw["model"] == model)
+    unit = {t.weight: (1.0 if t.reference else 0.0) for t in task.terms}
+    unit.update({r: 1.0 for r in task.reference_fields})
+    cfg = EnvConfig.from_kwargs(**{**defaults, **env_kwargs, **unit})
+    core = SuspensionCore(cfg, n_envs=episodes)
     core.reset_envs(range(episodes), [np.random.default_rng(seed + i) for i in range(episodes)])
-    ride, load = [], []
-    zero = np.zeros((episodes, 2))
+    values = {t.reference: [] for t in task.terms if t.reference}
+    zero = np.zeros((episodes, core.n_actuators))
     for _ in range(core.episode_steps):
         _, _, _, _, info = core.step(zero)
-        ride.append(-info["reward_ride"])
-        load.append(-info["reward_wheel_load"])
-    return {"ride": float(np.mean(ride)), "wheel_load": float(np.mean(load)),
-            "ride_per_episode": np.mean(ride, axis=0), "load_per_episode": np.mean(load, axis=0)}
+        for t in task.terms:
+            if t.reference:
+                values[t.reference].append(-info[t.key])
+    out = {}
+    for ref, v in values.items():
+        out[ref] = float(np.mean(v))
+        out[ref + "_per_episode"] = np.mean(v, axis=0)
+    return out
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--model", default="vertical", help="the task's model (vertical, spatial)")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    t = passive_terms(args.episodes, args.seed)
-    print(f"ride reference (m^2/s^4): {t['ride']:.4g}  (episodes: "
-          f"{np.min(t['ride_per_episode']):.3g} .. {np.max(t['ride_per_episode']):.3g})")
-    print(f"wheel-load reference (-): {t['wheel_load']:.4g}  (episodes: "
-          f"{np.min(t['load_per_episode']):.3g} .. {np.max(t['load_per_episode']):.3g})")
+    if args.episodes < 1:
+        ap.error(f"--episodes {args.episodes} must be >= 1")
+    t = passive_terms(args.episodes, args.seed, args.model)
+    for k, v in t.items():
+        if not k.endswith("_per_episode"):
+            e = t[k + "_per_episode"]
+            print(f"{k}: {v:.4g}  (episodes: {e.min():.3g} .. {e.max():.3g})")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,8 @@ import numpy as np
 
 from vtgym.config import load_yaml
 from vtgym.control import LeakyIntegrator, ObservationLayout, finalise_observation
-from vtgym.envs.core import EnvConfig
+from vtgym.envs.core import EnvConfig, curve_preview, select_actuators
+from vtgym.envs.tasks import task_for_model
 from vtgym.physics import model_class
 
 __all__ = ["PolicyController", "load_policy_meta"]
@@ -42,11 +43,16 @@ class PolicyController:
     A residual policy (env option ``base_skyhook_Ns_per_m``) gets the same skyhook command
     added, from the same velocity estimates. The controller must be called at the env's
     control rate (``1 / control_dt_s``); the
-    first calls check it. Returns the commanded forces (action times the force limit):
-    wrap it in :class:`agents.controllers.LaggedActuator` for the env's actuator dynamics.
+    first calls check it. Returns the commanded forces of all the model's actuators (action
+    times the force limit; zero for actuators the env did not enable): wrap it in
+    :class:`agents.controllers.LaggedActuator` for the env's actuator dynamics.
+
+    ``scenario``: the scenario it runs on (its curve gives the curve-preview observations of
+    the spatial task; default: the training env's).
     """
 
-    def __init__(self, path, deterministic: bool = True, name: str | None = None):
+    def __init__(self, path, deterministic: bool = True, name: str | None = None,
+                 scenario=None):
         try:
             import stable_baselines3 as sb3
         except ImportError as e:
@@ -73,17 +79,27 @@ class PolicyController:
         model_cls = model_class(self.scenario.model)
         self.models = (model_cls.name,)
         self.control_rate_hz = 1.0 / self.control_dt
+        self.active = select_actuators(model_cls, cfg.actuators)
+        self.n_model_actuators = len(model_cls.actuators)
         # the env's own observation assembly and velocity estimator (vtgym.control)
-        self.obs_layout = ObservationLayout(model_cls, cfg.velocity_estimates)
+        self.obs_layout = ObservationLayout(model_cls, cfg.velocity_estimates,
+                                            actuators=[model_cls.actuators[i].name
+                                                       for i in self.active])
         self._velocity = LeakyIntegrator(cfg.velocity_highpass_hz, self.control_dt,
                                          n=len(self.obs_layout.velocity_idx))
         names = self.obs_layout.all_velocity_names
-        self._skyhook_velocity = [names.index(a.velocity_estimate) for a in model_cls.actuators]
+        self._skyhook_velocity = [names.index(model_cls.actuators[i].velocity_estimate)
+                                  for i in self.active]
+        task = task_for_model(model_cls.name)
+        self._curve_ahead = (np.asarray(cfg.curve_preview_m, float) if task.curve_preview
+                             else np.zeros(0))
+        self.curve = (scenario if scenario is not None else self.scenario).curve
         n_obs = self.model.observation_space.shape[0]
         self.base_skyhook = float(cfg.base_skyhook_Ns_per_m)
-        if n_obs != self.obs_layout.dim:
+        dim = self.obs_layout.dim + 2 * len(self._curve_ahead)
+        if n_obs != dim:
             raise ValueError(f"{zip_path}: the policy takes {n_obs} observations, its env "
-                             f"config gives {self.obs_layout.dim}")
+                             f"config gives {dim}")
         self.reset()
 
     @property
@@ -109,6 +125,9 @@ class PolicyController:
         self._t_last = t
         obs = self.obs_layout.assemble(rows, np.array([float(m["speed"])]),
                                        self.last_action[None, :], self.v_est[None, :])
+        if len(self._curve_ahead):
+            obs = np.concatenate([obs, curve_preview(self.curve, float(m["x_lead"]),
+                                                     self._curve_ahead)[None, :]], axis=1)
         return finalise_observation(obs)[0]
 
     def __call__(self, m) -> np.ndarray:
@@ -118,4 +137,6 @@ class PolicyController:
             a = a - self.base_skyhook * self.v_est[self._skyhook_velocity] / self.force_limit
         a = np.clip(a, -1.0, 1.0)
         self.last_action = a
-        return a * self.force_limit
+        forces = np.zeros(self.n_model_actuators)
+        forces[self.active] = a * self.force_limit
+        return forces

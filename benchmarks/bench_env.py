@@ -2,26 +2,28 @@
 control step (2 ms = 20 physics steps), the share of the physics kernel in it (the rest is
 the env's overhead: actuator, reward, observation, autoreset), and reset costs.
 
-Run: ``python benchmarks/bench_env.py``.
+Run: ``python benchmarks/bench_env.py [--model spatial] [--sizes 1,8]``.
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
 
-from vtgym.envs import VerticalActiveSuspensionEnv, VerticalActiveSuspensionVectorEnv
+from vtgym.envs import ENV_IDS, ActiveSuspensionEnv, ActiveSuspensionVectorEnv
 
 
-def measure(n_envs: int, steps: int) -> dict:
-    kw = {"episode_s": 60.0}  # no episode ends inside the timing
-    env = (VerticalActiveSuspensionEnv(**kw) if n_envs == 1
-           else VerticalActiveSuspensionVectorEnv(num_envs=n_envs, **kw))
+def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
+    defaults = next(kw for kw in ENV_IDS.values() if kw["model"] == model)
+    kw = {**defaults, "episode_s": 60.0 if model == "vertical" else 8.0}  # no episode ends
+    env = (ActiveSuspensionEnv(**kw) if n_envs == 1
+           else ActiveSuspensionVectorEnv(num_envs=n_envs, **kw))
     env.reset(seed=0)
     core = env.core
     rng = np.random.default_rng(0)
-    acts = rng.uniform(-1, 1, (steps, n_envs, 2)).astype(np.float32)
+    acts = rng.uniform(-1, 1, (steps, n_envs, core.n_actuators)).astype(np.float32)
     if n_envs == 1:
         acts = acts[:, 0]
     for k in range(20):
@@ -46,8 +48,19 @@ def measure(n_envs: int, steps: int) -> dict:
 
 
 def main() -> None:
-    for n, steps in ((1, 2000), (8, 400), (64, 60)):
-        r = measure(n, steps)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--model", default="vertical", choices=("vertical", "spatial"))
+    ap.add_argument("--sizes", default=None, help="batch sizes, e.g. 1,8 (default 1,8,64; "
+                                                  "spatial 1,8)")
+    args = ap.parse_args()
+    sizes = ([int(n) for n in args.sizes.split(",")] if args.sizes else
+             ([1, 8, 64] if args.model == "vertical" else [1, 8]))
+    steps_for = {"vertical": {1: 2000, 8: 400, 64: 60}, "spatial": {1: 300, 8: 60, 64: 8}}
+    env_id = next(i for i, kw in ENV_IDS.items() if kw["model"] == args.model)
+    print(f"{env_id} (model {args.model})")
+    for n in sizes:
+        steps = steps_for[args.model].get(n, max(8, 2000 // n))
+        r = measure(n, steps, args.model)
         print(f"n_envs = {n:3d}: {r['env_steps_per_s']:8.0f} env-steps/s "
               f"({r['rtf']:5.1f}x real time summed), env overhead {100 * r['overhead']:4.1f} % "
               f"of the step, reset {r['reset_per_env_ms']:.1f} ms per env (new profile, "

@@ -141,9 +141,10 @@ def assemble_observations(rows, sensor_idx, sensor_scale, speed, last_action, v_
 
 class ObservationLayout:
     """Which channels a model's sensors read, with their scales, and the order of the
-    sensor observations: sensors, speed, last action, velocity estimates (optional)."""
+    sensor observations: sensors, speed, last action (of the enabled ``actuators``, default
+    all), velocity estimates (optional)."""
 
-    def __init__(self, model_cls, velocity_estimates: bool):
+    def __init__(self, model_cls, velocity_estimates: bool, actuators=None):
         layout = model_cls.channels
         self.sensor_names = [s.name for s in model_cls.sensors]
         self.sensor_idx = np.array([layout.index(s.channel, *s.element)
@@ -155,7 +156,9 @@ class ObservationLayout:
                                       for s in model_cls.estimated_velocities], dtype=np.int64)
         self.velocity_scale = np.array([s.scale for s in vel], float)
         self.all_velocity_names = [s.name for s in model_cls.estimated_velocities]
-        self.actuator_names = [a.name for a in model_cls.actuators]
+        # the enabled actuators (default: all), whose last actions are observed
+        self.actuator_names = (list(actuators) if actuators is not None
+                               else [a.name for a in model_cls.actuators])
         self.names = (self.sensor_names + ["speed"]
                       + [f"last_action_{a}" for a in self.actuator_names] + self.velocity_names)
         # the sensors proper (noise applies to them, not to speed or last action)

@@ -11,19 +11,25 @@ from .suspension import (
 )
 
 ENV_ID = "vtgym/VerticalActiveSuspension-v0"
-# id -> the model it runs (each id: the one env class, the one vector env, that model)
-ENV_IDS = {ENV_ID: "vertical"}
+SPATIAL_ENV_ID = "vtgym/SpatialActiveSuspension-v0"
+# id -> its default kwargs: the model it runs and its default scenario (each id: the one
+# env class, the one vector env, that model's task)
+ENV_IDS = {
+    ENV_ID: {"model": "vertical"},
+    SPATIAL_ENV_ID: {"model": "spatial", "scenario": "spatial"},
+}
 
-for _id, _model in ENV_IDS.items():
+for _id, _kwargs in ENV_IDS.items():
     if _id not in registry:
         register(
             id=_id,
             entry_point="vtgym.envs.suspension:ActiveSuspensionEnv",
             vector_entry_point="vtgym.envs.suspension:ActiveSuspensionVectorEnv",
-            kwargs={"model": _model},
+            kwargs=dict(_kwargs),
             disable_env_checker=False,
         )
 
-__all__ = ["ENV_ID", "ENV_IDS", "EnvConfig", "SuspensionCore", "VerticalSuspensionCore",
+__all__ = ["ENV_ID", "SPATIAL_ENV_ID", "ENV_IDS", "EnvConfig", "SuspensionCore",
+           "VerticalSuspensionCore",
            "ActiveSuspensionEnv", "ActiveSuspensionVectorEnv", "VerticalActiveSuspensionEnv",
            "VerticalActiveSuspensionVectorEnv"]

@@ -27,20 +27,37 @@ from ..control import (
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
 from ..runtime import compile_notice
+from .tasks import (
+    F_AIR,
+    F_AXLE,
+    F_BUMP,
+    F_CLIMB,
+    F_QP,
+    F_UNLOAD,
+    N_OUT,
+    SIGNALS,
+    TaskSpec,
+    nadal_limit,
+    prudhomme_limit_N,
+    task_for_model,
+    task_step,
+)
 
 __all__ = ["EnvConfig", "SuspensionCore", "VerticalSuspensionCore", "OBS_BOUND",
-           "RIDE_REFERENCE_M2_S4", "WHEEL_LOAD_REFERENCE"]
+           "RIDE_REFERENCE_M2_S4", "WHEEL_LOAD_REFERENCE", "select_actuators"]
 
-# Passive vehicle on the default scenario (hs_passenger, ballasted, 300 km/h, China HSR
-# profile), mean over 20 episodes of 10 s (seeds 0-19; agents/calibrate_reward.py): the
-# Wb-weighted car-body acceleration squared (mean of centre and above both bogies) and the
-# dynamic wheel load ((P - P0) / P0)^2 (mean over the four wheels). Dividing by them makes
-# the passive vehicle score about -1 per step.
+# The vertical task's normalisers (the passive vehicle's values on the default scenario;
+# every task's are in vtgym/envs/tasks.py).
 RIDE_REFERENCE_M2_S4 = 1.0e-3
 WHEEL_LOAD_REFERENCE = 2.8e-3
 PRIVILEGED_POSITION_SCALE = 200.0  # 1/m (1/rad): 5 mm -> 1
 PRIVILEGED_RATE_SCALE = 20.0  # s/m (s/rad)
-RIDE_CHANNELS = ("carbody_acc", "carbody_acc_front", "carbody_acc_rear")
+CURVATURE_SCALE_1_PER_M = 2.0e-4  # R = 5000 m -> 1
+CANT_SCALE_RAD = 0.1  # 150 mm over 1500 mm -> 1
+WEIGHT_FIELDS = ("w_ride", "w_ride_vertical", "w_ride_lateral", "w_wheel_load",
+                 "w_derailment", "w_axle_force", "w_effort", "w_stroke")
+REFERENCE_FIELDS = ("ride_reference", "ride_lateral_reference", "wheel_load_reference",
+                    "derailment_reference", "axle_force_reference")
 
 
 @dataclass(frozen=True)
@@ -56,8 +73,16 @@ class EnvConfig:
     Domain randomisation, drawn at every reset from the env's seeded generator:
     ``speed_range_kmh`` (lo, hi), ``spectrum_class_choices`` (FRA classes), and
     ``vehicle_ranges`` {parameter: (lo, hi)} over the masses, inertias, stiffnesses and
-    dampings of the vehicle config (uniform). ``reset(options=...)`` sets exact values:
-    ``speed_kmh``, ``profile_seed``, ``spectrum_class``, ``vehicle`` ({parameter: value}).
+    dampings of the vehicle config (uniform), ``curve_radius_range_m`` (lo, hi) of the
+    scenario's curve (spatial model), ``contact_choices`` (wheel/rail variants, i.e.
+    equivalent conicity; spatial model). ``reset(options=...)`` sets exact values:
+    ``speed_kmh``, ``profile_seed``, ``spectrum_class``, ``vehicle`` ({parameter: value}),
+    ``curve_radius_m``, ``contact`` (an index into ``contact_choices``).
+
+    ``actuators``: the enabled actuators, by name or group prefix (``("lateral",)``: the
+    lateral ones of the spatial model); the others stay passive (zero force).
+    Reward weights and normalisers (``w_*``, ``*_reference``): ``None`` takes the model's
+    task default (vtgym/envs/tasks.py); a field the model's task has no term for is refused.
     """
 
     scenario: object = "default"
@@ -89,15 +114,33 @@ class EnvConfig:
     base_skyhook_Ns_per_m: float = 0.0
     preview_m: float = 0.0  # append the rail profile ahead of the leading wheel
     preview_points: int = 10
-    w_ride: float = 0.7
-    w_wheel_load: float = 0.3
-    w_effort: float = 0.02
-    w_stroke: float = 1.0
+    curve_preview_m: tuple = (0.0, 100.0, 200.0)  # curvature and cant ahead (spatial)
+    actuators: tuple | None = None  # enabled actuators: names or group prefixes
+    curve_radius_range_m: tuple | None = None
+    contact_choices: tuple | None = None  # e.g. ({"wheel_profile": "S1002"}, {})
+    # reward weights (None: the task's default; see vtgym/envs/tasks.py)
+    w_ride: float | None = None  # vertical task: Wb vertical ride
+    w_ride_vertical: float | None = None  # spatial task: Wb vertical ride
+    w_ride_lateral: float | None = None  # spatial task: Wd lateral ride
+    w_wheel_load: float | None = None
+    w_derailment: float | None = None  # spatial: Q/P
+    w_axle_force: float | None = None  # spatial: H / H_lim
+    w_effort: float | None = None
+    w_stroke: float | None = None
     ride_weighting: str = "Wb"
-    ride_reference: float = RIDE_REFERENCE_M2_S4
-    wheel_load_reference: float = WHEEL_LOAD_REFERENCE
+    lateral_ride_weighting: str = "Wd"
+    ride_reference: float | None = None
+    ride_lateral_reference: float | None = None
+    wheel_load_reference: float | None = None
+    derailment_reference: float | None = None
+    axle_force_reference: float | None = None
     stroke_limit_m: float = 0.035  # secondary bump stops (about +-30-40 mm)
+    lateral_stroke_limit_m: float | None = None  # None: the vehicle's lateral bump-stop gap
     unloading_limit: float = 0.8  # cost when (P0 - P) / P0 exceeds this
+    derailment_limit: float = 0.8  # cost when Q/P exceeds this
+    axle_force_limit: float = 1.0  # cost when H exceeds this fraction of Prud'homme's
+    flange_angle_deg: float = 70.0  # Nadal's flange-climb limit (with the scenario's mu)
+    max_flange_climb_s: float = 0.05  # terminate when Q/P stays above Nadal's longer
     max_airborne_s: float = 0.02  # terminate when a wheel stays off the rail longer
     terminate_on_bump_stop: bool = False
 
@@ -121,10 +164,33 @@ class EnvConfig:
         need(self.preview_m >= 0 and self.preview_points >= 1, "preview_m >= 0 and "
                                                                 "preview_points >= 1 required")
         need(self.stroke_limit_m > 0, "stroke_limit_m must be > 0")
-        need(self.ride_reference > 0 and self.wheel_load_reference > 0,
-             "reward references must be > 0")
-        for n in ("w_ride", "w_wheel_load", "w_effort", "w_stroke"):
-            need(getattr(self, n) >= 0, f"{n} = {getattr(self, n)} must be >= 0")
+        need(self.lateral_stroke_limit_m is None or self.lateral_stroke_limit_m > 0,
+             f"lateral_stroke_limit_m = {self.lateral_stroke_limit_m} must be > 0")
+        for n in REFERENCE_FIELDS:
+            v = getattr(self, n)
+            need(v is None or (v > 0 and math.isfinite(v)), f"{n} = {v} must be > 0")
+        for n in WEIGHT_FIELDS:
+            v = getattr(self, n)
+            need(v is None or (v >= 0 and math.isfinite(v)), f"{n} = {v} must be >= 0")
+        for n in ("unloading_limit", "derailment_limit", "axle_force_limit",
+                  "max_flange_climb_s", "max_airborne_s"):
+            need(getattr(self, n) > 0, f"{n} = {getattr(self, n)} must be > 0")
+        need(0 < self.flange_angle_deg < 90, f"flange_angle_deg = {self.flange_angle_deg} "
+                                             "must be in (0, 90)")
+        need(all(d >= 0 and math.isfinite(d) for d in self.curve_preview_m),
+             f"curve_preview_m = {self.curve_preview_m}: distances ahead must be >= 0")
+        if self.curve_radius_range_m is not None:
+            rr = self.curve_radius_range_m
+            need(len(rr) == 2 and 10.0 <= rr[0] <= rr[1] <= 1e6,
+                 f"curve_radius_range_m = {rr} must be (lo, hi) with 10 <= lo <= hi <= 1e6")
+        if self.contact_choices is not None:
+            need(len(self.contact_choices) >= 1 and all(isinstance(c, dict)
+                                                        for c in self.contact_choices),
+                 "contact_choices must be a non-empty list of mappings (wheel_profile, "
+                 "rail_profile, rail_inclination, track_gauge_m, back_to_back_m)")
+        if self.actuators is not None:
+            need(len(self.actuators) >= 1 and all(isinstance(a, str) for a in self.actuators),
+                 f"actuators = {self.actuators} must name at least one actuator or group")
         if self.speed_range_kmh is not None:
             lo, hi = self.speed_range_kmh
             need(0 <= lo <= hi <= 600, f"speed_range_kmh = {self.speed_range_kmh} must satisfy "
@@ -143,9 +209,10 @@ class EnvConfig:
         if unknown:
             raise ConfigError(f"unknown env option(s) {', '.join(unknown)}; allowed: "
                               f"{', '.join(sorted(names))}")
-        for k in ("defects", "support_defects", "speed_range_kmh", "spectrum_class_choices"):
+        for k in ("defects", "support_defects", "speed_range_kmh", "spectrum_class_choices",
+                  "curve_preview_m", "actuators", "curve_radius_range_m", "contact_choices"):
             if kw.get(k) is not None:
-                kw[k] = tuple(kw[k])
+                kw[k] = (tuple(kw[k]) if not isinstance(kw[k], str) else (kw[k],))
         cfg = cls(**kw)
         cfg.validate()
         return cfg
@@ -182,111 +249,58 @@ def check_vehicle_ranges(ranges: dict | None, model_cls) -> None:
     """``vehicle_ranges`` names must be the model's randomisable parameters."""
     for name in ranges or {}:
         if name not in model_cls.RANDOMISABLE:
+            allowed = ", ".join(model_cls.RANDOMISABLE) or "none on this model"
             raise ConfigError(f"vehicle_ranges: {name!r} cannot be randomised; allowed: "
-                              f"{', '.join(model_cls.RANDOMISABLE)}")
+                              f"{allowed}")
 
 
-@njit(cache=True)
-def _step_terms(rec, ride_idx, force_idx, stroke_idx, sos, wstate, P0, stroke_limit):
-    """Per-run task signals over one control step's physics samples.
-
-    rec: (n_envs, n_sub, n_channels) recorded channels; ``ride_idx``, ``force_idx``,
-    ``stroke_idx``: the channels of the ride accelerations, the wheel-rail forces and the
-    secondary strokes; wstate: (n_envs, n_sec, n_ride, 2) streaming weighting state.
-    Returns (ride, wheel_load, stroke_excess, unloading_max, airborne_any, bump) per run:
-    the mean weighted acceleration squared over the ride points, the mean ((P - P0)/P0)^2,
-    the mean squared stroke excess beyond 80 % of the bump-stop travel (in units of the
-    remaining 20 %), the worst (P0 - P)/P0, whether a wheel was off the rail at the step's
-    end, whether a stroke reached the bump stops.
-    """
-    n_env, n_sub, _ = rec.shape
-    n_sec = sos.shape[0]
-    n_ride = ride_idx.shape[0]
-    n_wheel = force_idx.shape[0]
-    n_stroke = stroke_idx.shape[0]
-    out = np.zeros((n_env, 6))
-    for b in range(n_env):
-        ride = 0.0
-        load = 0.0
-        excess = 0.0
-        unload = 0.0
-        bump = 0.0
-        for n in range(n_sub):
-            for c in range(n_ride):
-                y = rec[b, n, ride_idx[c]]
-                for k in range(n_sec):
-                    b0, b1, b2, a1, a2 = sos[k, 0], sos[k, 1], sos[k, 2], sos[k, 4], sos[k, 5]
-                    yo = b0 * y + wstate[b, k, c, 0]
-                    wstate[b, k, c, 0] = b1 * y - a1 * yo + wstate[b, k, c, 1]
-                    wstate[b, k, c, 1] = b2 * y - a2 * yo
-                    y = yo
-                ride += y * y
-            for i in range(n_wheel):
-                r = (rec[b, n, force_idx[i]] - P0[b, i]) / P0[b, i]
-                load += r * r
-                if -r > unload:
-                    unload = -r
-            for j in range(n_stroke):
-                s = abs(rec[b, n, stroke_idx[j]]) / stroke_limit
-                if s > 0.8:
-                    excess += ((s - 0.8) / 0.2) ** 2
-                if s >= 1.0:
-                    bump = 1.0
-        air = 0.0
-        for i in range(n_wheel):
-            if rec[b, n_sub - 1, force_idx[i]] <= 0.0:
-                air = 1.0
-        out[b, 0] = ride / (n_ride * n_sub)
-        out[b, 1] = load / (n_wheel * n_sub)
-        out[b, 2] = excess / (n_stroke * n_sub)
-        out[b, 3] = unload
-        out[b, 4] = air
-        out[b, 5] = bump
-    return out
+def select_actuators(model_cls, wanted) -> list[int]:
+    """Indices of the enabled actuators: every one for ``None``, else those whose name is
+    in ``wanted`` or starts with one of its entries followed by ``_`` (a group: "lateral"
+    takes lateral_front and lateral_rear). Unknown entries are refused."""
+    names = [a.name for a in model_cls.actuators]
+    if wanted is None:
+        return list(range(len(names)))
+    picked = []
+    for w in wanted:
+        hit = [i for i, n in enumerate(names) if n == w or n.startswith(f"{w}_")]
+        if not hit:
+            groups = sorted({n.split("_")[0] for n in names})
+            raise ConfigError(f"actuators: {w!r} names no actuator of model "
+                              f"{model_cls.name!r}; allowed: {', '.join(names)} or the groups "
+                              f"{', '.join(groups)}")
+        picked += [i for i in hit if i not in picked]
+    return sorted(picked)
 
 
-@njit(cache=True)
-def _task_step(rec, ride_idx, force_idx, stroke_idx, sos, wstate, P0, u, force_limit, X,
-               weights, airborne_s, steps, limits, out):
-    """Reward terms, cost and flags of every run after a control step (see _step_terms).
+def task_settings(cfg: EnvConfig, task: TaskSpec) -> dict:
+    """The weights and normalisers of ``task`` with the config's overrides; a weight or
+    normaliser field the task has no term for is refused when set."""
+    used = set(task.weight_fields) | set(task.reference_fields)
+    for n in WEIGHT_FIELDS + REFERENCE_FIELDS:
+        if getattr(cfg, n) is not None and n not in used:
+            raise ConfigError(f"{n} has no reward term on the {task.name} task; its fields: "
+                              f"{', '.join(sorted(used))}")
+    return {n: (getattr(cfg, n) if getattr(cfg, n) is not None else task.defaults[n])
+            for n in sorted(used)}
 
-    out[b] = (reward_ride, reward_wheel_load, reward_effort, reward_stroke, reward, cost,
-    unloading, airborne, bump, finite).
-    """
-    terms = _step_terms(rec, ride_idx, force_idx, stroke_idx, sos, wstate, P0, limits[0])
-    n_act = u.shape[1]
-    for b in range(rec.shape[0]):
-        finite = 1.0
-        for i in range(X.shape[1]):
-            if not math.isfinite(X[b, i]):
-                finite = 0.0
-                break
-        effort = 0.0
-        for j in range(n_act):
-            effort += (u[b, j] / force_limit) ** 2
-        effort /= n_act
-        out[b, 0] = -weights[0] * terms[b, 0]
-        out[b, 1] = -weights[1] * terms[b, 1]
-        out[b, 2] = -weights[2] * effort
-        out[b, 3] = -weights[3] * terms[b, 2]
-        out[b, 4] = out[b, 0] + out[b, 1] + out[b, 2] + out[b, 3] if finite else -10.0
-        air = terms[b, 4]
-        bump = terms[b, 5]
-        unloaded = 1.0 if terms[b, 3] > limits[1] else 0.0
-        out[b, 5] = 1.0 if (air + bump + unloaded) > 0 else 0.0
-        out[b, 6] = terms[b, 3]
-        out[b, 7] = air
-        out[b, 8] = bump
-        out[b, 9] = finite
-        airborne_s[b] = airborne_s[b] + limits[2] if air > 0 else 0.0
-        steps[b] += 1
+
+def curve_preview(curve_cfg, x_lead: float, distances_m: np.ndarray) -> np.ndarray:
+    """Scaled curvature and cant angle of the design alignment at ``distances_m`` ahead of
+    the leading wheelset (the line's data a train knows): [kappa..., phi...]."""
+    from ..curves import cant_angle_at, curvature_at
+
+    x = x_lead + distances_m
+    return np.concatenate([curvature_at(curve_cfg, x) / CURVATURE_SCALE_1_PER_M,
+                           cant_angle_at(curve_cfg, x) / CANT_SCALE_RAD])
 
 
 class SuspensionCore:
     """The batched task on ``n_envs`` runs of a coupled model: actuators, sensors, rewards
-    and terminations. Actions are (n_envs, n_actuators) in [-1, 1], in the model's actuator
-    order. ``model``: an already built model for the resolved scenario (the Physics of
-    dm_control's Physics/Task split); default: the one ``scenario.model`` names."""
+    and terminations. Actions are (n_envs, n_enabled_actuators) in [-1, 1], in the model's
+    actuator order. ``model``: an already built model for the resolved scenario (the Physics
+    of dm_control's Physics/Task split); default: the one ``scenario.model`` names. The task
+    (reward terms, channels) is the model's (:mod:`vtgym.envs.tasks`)."""
 
     def __init__(self, cfg: EnvConfig, n_envs: int = 1, model: CoupledModel | None = None):
         self.cfg = cfg
@@ -294,16 +308,22 @@ class SuspensionCore:
         self.scenario = cfg.resolve_scenario()
         sc = self.scenario
         model_cls = model_class(sc.model) if model is None else type(model)
+        self.task = task = task_for_model(model_cls.name)
+        settings = task_settings(cfg, task)
         check_vehicle_ranges(cfg.vehicle_ranges, model_cls)
+        self.active = select_actuators(model_cls, cfg.actuators)
+        self._check_randomisation(model_cls)
         v_max = sc.speed_m_per_s
         if model is None:
-            compile_notice("environment", *model_cls.KERNELS, _task_step, assemble_observations)
+            compile_notice("environment", *model_cls.KERNELS, task_step, assemble_observations)
             model = make_model(sc, n_envs=self.n_envs,
                                distance_m=v_max * cfg.episode_s + 2 * v_max * cfg.control_dt_s
                                + cfg.preview_m + 5.0)
         elif model.n_envs != self.n_envs:
             raise ConfigError(f"the model has {model.n_envs} runs, the task {self.n_envs}")
         self.model = model
+        if cfg.contact_choices is not None:
+            model.set_contact_variants([dict(c) for c in cfg.contact_choices])
         dt = self.model.dt
         self.n_sub = int(round(cfg.control_dt_s / dt))
         if self.n_sub < 1 or abs(self.n_sub * dt - cfg.control_dt_s) > 1e-9:
@@ -315,47 +335,97 @@ class SuspensionCore:
                                  else sc.control.actuator_force_limit_N)
         if not self.force_limit > 0:
             raise ConfigError(f"force_limit_N = {self.force_limit} must be > 0")
-        self.n_actuators = model.n_actuators
+        self.n_actuators = len(self.active)
+        self.actuator_names = [model.actuator_names[i] for i in self.active]
         self.actuator = ActuatorLaw(
             self.force_limit, self.control_dt,
             None if cfg.actuator == "ideal" else cfg.actuator_bandwidth_hz,
             cfg.actuator_rate_limit_N_per_s)
         layout = model.channels
-        self._ride_idx = layout.indices(*RIDE_CHANNELS)
-        self._force_idx = layout.indices("wheel_rail_force")
-        self._stroke_idx = layout.indices("secondary_stroke")
+        self._ch = task.channels(layout)
         self._force_shape = layout["wheel_rail_force"].shape
-        self.sos = weighting_sos(cfg.ride_weighting, 1.0 / dt)
-        self.wstate = np.zeros((self.n_envs, self.sos.shape[0], len(self._ride_idx), 2))
+        self._carbody_idx = layout.indices(*task.ride_vertical)
+        self._lateral_idx = layout.indices(*task.ride_lateral) if task.ride_lateral else None
+        lat_limit = cfg.lateral_stroke_limit_m
+        if lat_limit is None and task.lateral_strokes:
+            lat_limit = float(sc.vehicle.spatial.lateral_bump_stop_clearance_m)
+        self._stroke_limit = np.array(
+            [cfg.stroke_limit_m] * sum(layout[n].size for n in task.strokes)
+            + [lat_limit] * sum(layout[n].size for n in task.lateral_strokes))
+        self.sos_v = weighting_sos(cfg.ride_weighting, 1.0 / dt)
+        self.sos_l = weighting_sos(cfg.lateral_ride_weighting, 1.0 / dt)
+        self.wstate = np.zeros((self.n_envs, self.sos_v.shape[0], len(self._ch.ride_vertical),
+                                2))
+        self.wstate_l = np.zeros((self.n_envs, self.sos_l.shape[0],
+                                  len(self._ch.ride_lateral), 2))
         self.rec = np.zeros((self.n_envs, self.n_sub, layout.size))
         self.u = np.zeros((self.n_envs, self.n_actuators))  # actual actuator forces, N
         self.last_action = np.zeros((self.n_envs, self.n_actuators))
-        self.P0 = np.zeros((self.n_envs, len(self._force_idx)))
+        self.P0 = np.zeros((self.n_envs, len(self._ch.wheel_force)))
+        n_axle = len(self._ch.axle_force)
+        self.H_lim = np.ones((self.n_envs, max(n_axle, 1)))
         for b in range(self.n_envs):
-            self.P0[b] = model.nominal_wheel_loads(b).ravel()
+            self._set_static_loads(b)
         self.steps = np.zeros(self.n_envs, dtype=np.int64)
         self.airborne_s = np.zeros(self.n_envs)
-        self.obs_layout = ObservationLayout(model_cls, cfg.velocity_estimates)
+        self.climb_s = np.zeros(self.n_envs)
+        self.obs_layout = ObservationLayout(model_cls, cfg.velocity_estimates,
+                                            actuators=self.actuator_names)
         self.sensor_dim = self.obs_layout.dim
         n_vehicle = len(model.vehicle_dof_names)
-        self.obs_dim = (self.sensor_dim + (2 * n_vehicle if cfg.privileged_obs else 0)
+        self._curve_ahead = (np.asarray(cfg.curve_preview_m, float) if task.curve_preview
+                             else np.zeros(0))
+        self.obs_dim = (self.sensor_dim + 2 * len(self._curve_ahead)
+                        + (2 * n_vehicle if cfg.privileged_obs else 0)
                         + (cfg.preview_points if cfg.preview_m > 0 else 0))
         # velocity estimates: v' = a - v / tau, sampled at the control rate
         self.velocity = LeakyIntegrator(cfg.velocity_highpass_hz, self.control_dt,
                                         n=len(self.obs_layout.velocity_idx), n_envs=self.n_envs)
         names = self.obs_layout.all_velocity_names
-        self._skyhook_velocity = np.array([names.index(a.velocity_estimate)
-                                           for a in model.actuators], dtype=np.int64)
+        self._skyhook_velocity = np.array([names.index(model.actuators[i].velocity_estimate)
+                                           for i in self.active], dtype=np.int64)
         self.history = np.zeros((self.n_envs, int(cfg.obs_delay_steps) + 1, self.obs_dim))
         self.rngs = [np.random.default_rng(i) for i in range(self.n_envs)]
         self._all = np.arange(self.n_envs)
-        self._out = np.zeros((self.n_envs, 10))
-        self._weights = np.array([cfg.w_ride / cfg.ride_reference,
-                                  cfg.w_wheel_load / cfg.wheel_load_reference, cfg.w_effort,
-                                  cfg.w_stroke])
-        self._limits = np.array([cfg.stroke_limit_m, cfg.unloading_limit, self.control_dt])
+        self._signals = np.zeros((self.n_envs, N_OUT))
+        self._terms = np.zeros((self.n_envs, len(task.terms)))
+        self._out = np.zeros((self.n_envs, 3))
+        self.term_keys = [t.key for t in task.terms]
+        self._term_signal = np.array([SIGNALS.index(t.signal) for t in task.terms], np.int64)
+        self._term_scale = np.array([
+            settings[t.weight] / (settings[t.reference] if t.reference else 1.0)
+            for t in task.terms])
+        self.reward_settings = settings
+        self.flange_climb_limit = nadal_limit(cfg.flange_angle_deg,
+                                              sc.contact.friction_coefficient)
+        self._limits = np.array([cfg.unloading_limit, cfg.derailment_limit,
+                                 cfg.axle_force_limit, self.flange_climb_limit,
+                                 self.control_dt])
         self._speed_nominal = sc.speed_m_per_s
         self._static_X = np.zeros((self.n_envs, n_vehicle))
+        self._curves = [sc.curve] * self.n_envs  # each run's curve (radius randomised)
+        self._contact = np.zeros(self.n_envs, dtype=np.int64)
+        self._u_full = np.zeros((self.n_envs, model.n_actuators))
+
+    def _check_randomisation(self, model_cls) -> None:
+        cfg = self.cfg
+        if cfg.curve_radius_range_m is not None and self.scenario.curve is None:
+            raise ConfigError("curve_radius_range_m needs a scenario with a curve section "
+                              "(e.g. scenario='curve' on the spatial model)")
+        if cfg.curve_radius_range_m is not None and not self.task.curve_preview:
+            raise ConfigError(f"curve_radius_range_m: the {model_cls.name} model runs no "
+                              f"curves")
+        if cfg.contact_choices is not None and not hasattr(model_cls, "set_contact_variants"):
+            raise ConfigError(f"contact_choices: the {model_cls.name} model has no wheel-rail "
+                              f"contact profiles to vary")
+
+    def _set_static_loads(self, b: int) -> None:
+        """Static wheel loads of run b and, where the task has H, Prud'homme's limits."""
+        self.P0[b] = self.model.nominal_wheel_loads(b).ravel()
+        n_axle = len(self._ch.axle_force)
+        if n_axle:
+            axle = self.P0[b].reshape(n_axle, -1).sum(axis=1)
+            self.H_lim[b] = prudhomme_limit_N(axle)
 
     @property
     def v_est(self) -> np.ndarray:
@@ -369,6 +439,9 @@ class SuspensionCore:
         sensors = self.obs_layout.assemble(m.last[envs], m.speed[envs], self.last_action[envs],
                                            self.v_est[envs])
         parts = [sensors]
+        if len(self._curve_ahead):
+            parts.append(np.stack([curve_preview(self._curves[b], float(m.x_lead[b]),
+                                                 self._curve_ahead) for b in envs]))
         if self.cfg.privileged_obs:
             pos, rate = m.privileged_state(envs)
             parts += [(pos - self._static_X[envs]) * PRIVILEGED_POSITION_SCALE,
@@ -397,22 +470,26 @@ class SuspensionCore:
         return finalise_observation(out)
 
     # ------------------------------------------------------------------ reset
+    RESET_OPTIONS = ("speed_kmh", "profile_seed", "spectrum_class", "vehicle", "curve_radius_m",
+                     "contact")
+
     def reset_envs(self, envs, rngs=None, options=None) -> np.ndarray:
         envs = list(envs)
         options = dict(options or {})
-        unknown = set(options) - {"speed_kmh", "profile_seed", "spectrum_class", "vehicle"}
+        unknown = set(options) - set(self.RESET_OPTIONS)
         if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: speed_kmh, "
-                             f"profile_seed, spectrum_class, vehicle")
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: "
+                             f"{', '.join(self.RESET_OPTIONS)}")
         m = self.model
+        cfg = self.cfg
         for j, b in enumerate(envs):
             if rngs is not None:
                 self.rngs[b] = rngs[j]
             rng = self.rngs[b]
             if "speed_kmh" in options:
                 v = float(options["speed_kmh"]) / 3.6
-            elif self.cfg.speed_range_kmh is not None:
-                lo, hi = self.cfg.speed_range_kmh
+            elif cfg.speed_range_kmh is not None:
+                lo, hi = cfg.speed_range_kmh
                 v = rng.uniform(lo, hi) / 3.6
             else:
                 v = self._speed_nominal
@@ -421,48 +498,81 @@ class SuspensionCore:
                                  f"{self._speed_nominal * 3.6:g} km/h")
             m.speed[b] = v
             values = {name: rng.uniform(lo, hi)
-                      for name, (lo, hi) in sorted((self.cfg.vehicle_ranges or {}).items())}
+                      for name, (lo, hi) in sorted((cfg.vehicle_ranges or {}).items())}
             values.update(options.get("vehicle", {}))
             m.set_vehicle(b, **values)
-            self.P0[b] = m.nominal_wheel_loads(b).ravel()
+            if cfg.contact_choices is not None or "contact" in options:
+                k = options.get("contact")
+                if k is None:
+                    k = int(rng.integers(len(cfg.contact_choices)))
+                n_var = len(cfg.contact_choices or ())
+                if not (int(k) == k and 0 <= k < max(n_var, 1)):
+                    raise ValueError(f"reset option contact = {k} must index contact_choices "
+                                     f"(0..{max(n_var, 1) - 1})")
+                if n_var:
+                    m.set_contact(b, int(k))
+                self._contact[b] = int(k)
+            self._set_static_loads(b)
             cls = options.get("spectrum_class")
-            if cls is None and self.cfg.spectrum_class_choices:
-                cls = int(rng.choice(np.asarray(self.cfg.spectrum_class_choices)))
+            if cls is None and cfg.spectrum_class_choices:
+                cls = int(rng.choice(np.asarray(cfg.spectrum_class_choices)))
+            radius = options.get("curve_radius_m")
+            if radius is None and cfg.curve_radius_range_m is not None:
+                radius = rng.uniform(*cfg.curve_radius_range_m)
             # drawn profile seeds are >= 2**32, so the validation and benchmark seeds
             # (below 2**32) are never met in training
             seed = int(options.get("profile_seed", rng.integers(2**32, 2**63 - 1)))
-            m.set_excitation(self._scenario_for_class(cls), seed, env=b)
+            sc = self._scenario_for(cls, radius)
+            self._curves[b] = sc.curve
+            m.set_excitation(sc, seed, env=b)
         m.reset(envs)
         self._static_X[envs] = m.privileged_state(envs)[0]  # (pre-rolled) static state
         self.wstate[envs] = 0.0
+        self.wstate_l[envs] = 0.0
         self.velocity.reset(envs)
         self.u[envs] = 0.0
         self.last_action[envs] = 0.0
         self.steps[envs] = 0
         self.airborne_s[envs] = 0.0
+        self.climb_s[envs] = 0.0
         self.history[envs] = 0.0
         obs = None
         for _ in range(self.history.shape[1]):
             obs = self._observe(envs)  # fill the delay line with the start state
         return obs
-    def _scenario_for_class(self, cls):
-        if cls is None or cls == self.scenario.excitation.spectrum_class:
-            return self.scenario
-        if self.scenario.excitation.spectrum != "fra":
-            raise ValueError("spectrum_class applies to the 'fra' spectrum only")
-        cache = self.__dict__.setdefault("_class_scenarios", {})
-        if cls not in cache:
-            cache[cls] = self.scenario.replace(**{"excitation.spectrum_class": int(cls)})
-        return cache[cls]
+
+    def _scenario_for(self, cls, radius_m=None):
+        """The scenario of a run with spectrum class ``cls`` and curve radius ``radius_m``
+        (None: the env's)."""
+        sc = self.scenario
+        over = {}
+        if cls is not None and cls != sc.excitation.spectrum_class:
+            if sc.excitation.spectrum != "fra":
+                raise ValueError("spectrum_class applies to the 'fra' spectrum only")
+            over["excitation.spectrum_class"] = int(cls)
+        if radius_m is not None:
+            if sc.curve is None:
+                raise ValueError("reset option curve_radius_m needs a scenario with a curve")
+            over["curve.radius_m"] = float(radius_m)
+        if not over:
+            return sc
+        cache = self.__dict__.setdefault("_run_scenarios", {})
+        key = tuple(sorted(over.items()))
+        if key not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = sc.replace(**over)
+        return cache[key]
 
     # ------------------------------------------------------------------ state
-    _STATE_CORE = ("u", "last_action", "P0", "steps", "airborne_s", "history", "wstate",
-                   "_static_X", "v_est")
+    _STATE_CORE = ("u", "last_action", "P0", "H_lim", "steps", "airborne_s", "climb_s",
+                   "history", "wstate", "wstate_l", "_static_X", "v_est", "_contact")
 
     def get_state(self, b: int) -> dict:
         """Everything that determines run b's future (for planners): a dict of copies."""
         st = {f"model.{k}": v for k, v in self.model.get_state(b).items()}
         st.update({f"core.{k}": np.copy(getattr(self, k)[b]) for k in self._STATE_CORE})
+        st["core.curve"] = self._curves[b]
         st["rng"] = self.rngs[b].bit_generator.state
         return st
 
@@ -471,6 +581,7 @@ class SuspensionCore:
                                  if k.startswith("model.")})
         for k in self._STATE_CORE:
             getattr(self, k)[b] = state[f"core.{k}"]
+        self._curves[b] = state["core.curve"]
         self.rngs[b].bit_generator.state = state["rng"]
 
     # ------------------------------------------------------------------ step
@@ -480,7 +591,7 @@ class SuspensionCore:
             b, j = (int(i) for i in np.argwhere(bad)[0])
             raise ValueError(
                 f"non-finite action {a[b, j]} for env {b}, action index {j} "
-                f"({self.model.actuator_names[j]} actuator): a diverged policy? Actions must "
+                f"({self.actuator_names[j]} actuator): a diverged policy? Actions must "
                 f"be finite, in [-1, 1]")
 
     def step(self, action: np.ndarray):
@@ -492,39 +603,49 @@ class SuspensionCore:
                 self.force_limit
         np.clip(a, -1.0, 1.0, out=self.last_action)
         self.actuator.step(self.last_action * self.force_limit, self.u)
-        self.model.actuator_force[:] = self.u
+        self._u_full[:, self.active] = self.u
+        self.model.actuator_force[:] = self._u_full
         self.model.step(self.n_sub, 1, self.rec)
-        out = self._out
-        _task_step(self.rec, self._ride_idx, self._force_idx, self._stroke_idx, self.sos,
-                   self.wstate, self.P0, self.u, self.force_limit, self.model.X, self._weights,
-                   self.airborne_s, self.steps, self._limits, out)
+        sig, out = self._signals, self._out
+        task_step(self.rec, self._ch, self.sos_v, self.sos_l, self.wstate, self.wstate_l,
+                  self.P0, self.H_lim, self._stroke_limit, self.u, self.force_limit,
+                  self.model.X, self._term_signal, self._term_scale, self._limits,
+                  self.airborne_s, self.climb_s, self.steps, sig, self._terms, out)
         if self.cfg.velocity_estimates or self.cfg.base_skyhook_Ns_per_m > 0:
             # sampled once per control step, as a digital controller would
             self.velocity.update(self.rec[:, -1, self.obs_layout.velocity_idx])
-        reward = out[:, 4]
-        finite = out[:, 9] > 0
-        cost = out[:, 5]
-        terminated = (~finite) | (self.airborne_s > cfg.max_airborne_s)
+        reward = out[:, 0]
+        finite = out[:, 2] > 0
+        terminated = ((~finite) | (self.airborne_s > cfg.max_airborne_s)
+                      | (self.climb_s > cfg.max_flange_climb_s))
         if cfg.terminate_on_bump_stop:
-            terminated |= out[:, 8] > 0
+            terminated |= sig[:, F_BUMP] > 0
         truncated = (self.steps >= self.episode_steps) & ~terminated
         obs = self._observe(self._all)
         last = self.model.last
-        info = {
-            "reward_ride": out[:, 0].copy(), "reward_wheel_load": out[:, 1].copy(),
-            "reward_effort": out[:, 2].copy(), "reward_stroke": out[:, 3].copy(),
-            "cost": cost.copy(),
-            "carbody_acc": last[:, self._ride_idx],
-            "wheel_rail_force": last[:, self._force_idx].reshape(
+        info = {k: self._terms[:, j].copy() for j, k in enumerate(self.term_keys)}
+        info.update({
+            "cost": out[:, 1].copy(),
+            "carbody_acc": last[:, self._carbody_idx],
+            "wheel_rail_force": last[:, self._ch.wheel_force].reshape(
                 (self.n_envs,) + self._force_shape),
-            "actuator_force": self.u.copy(), "wheel_unloading": out[:, 6].copy(),
-            "airborne": out[:, 7] > 0, "bump_stop": out[:, 8] > 0,
+            "actuator_force": self.u.copy(), "wheel_unloading": sig[:, F_UNLOAD].copy(),
+            "airborne": sig[:, F_AIR] > 0, "bump_stop": sig[:, F_BUMP] > 0,
             "x_lead": self.model.x_lead.copy(), "t": self.model.t.copy(),
-        }
+        })
+        if self._lateral_idx is not None:
+            info.update({
+                "carbody_lateral_acc": last[:, self._lateral_idx],
+                "derailment_coefficient": sig[:, F_QP].copy(),
+                "axle_force_ratio": sig[:, F_AXLE].copy(),
+                "flange_climb": sig[:, F_CLIMB] > 0,
+            })
         return obs, reward.copy(), terminated, truncated, info
 
     def observation_names(self) -> list[str]:
         names = list(self.obs_layout.names)
+        for kind in ("curvature", "cant"):
+            names += [f"{kind}_ahead_{d:g}m" for d in self._curve_ahead]
         if self.cfg.privileged_obs:
             names += [f"{n}_disp" for n in self.model.vehicle_dof_names]
             names += [f"{n}_vel" for n in self.model.vehicle_dof_names]
@@ -535,4 +656,3 @@ class SuspensionCore:
 
 # the vertical model's task (the name the vertical env has always used)
 VerticalSuspensionCore = SuspensionCore
-
