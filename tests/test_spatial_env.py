@@ -190,3 +190,19 @@ def test_curve_observations_and_radius_randomisation():
     assert len(radii) == 4
     obs, _ = env.reset(seed=0, options={"curve_radius_m": 7000.0})
     assert obs[k200] == pytest.approx(5000.0 / 7000.0, rel=1e-5)
+
+
+def test_observation_options_and_rendering_on_the_spatial_model():
+    env = gym.make(SPATIAL_ENV_ID, scenario="spatial_rigid", episode_s=0.1,
+                   render_mode="rgb_array", privileged_obs=True, preview_m=20.0,
+                   preview_points=5, obs_noise=0.1, obs_delay_steps=2, velocity_estimates=True)
+    n = 18 + 1 + 6 + 4 + 6  # sensors, speed, last actions, velocity estimates, curve preview
+    assert env.observation_space.shape == (n + 2 * 35 + 5,)
+    assert len(env.unwrapped.observation_names) == n + 2 * 35 + 5
+    obs, _ = env.reset(seed=0)
+    for _ in range(10):
+        obs, *_ = env.step(env.action_space.sample())
+    assert np.all(np.isfinite(obs))
+    img = env.render()
+    assert img.ndim == 3 and img.shape[2] == 3 and img.std() > 0
+    env.close()
