@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from vtgym.config import load_yaml
-from vtgym.control import LeakyIntegrator, ObservationLayout, finalise_observation
-from vtgym.envs.core import EnvConfig, curve_preview, select_actuators
+from vtgym.control import CurvePreview, LeakyIntegrator, ObservationLayout, finalise_observation
+from vtgym.envs.core import EnvConfig, select_actuators
 from vtgym.envs.tasks import task_for_model
 from vtgym.physics import model_class
 
@@ -93,7 +93,10 @@ class PolicyController:
         task = task_for_model(model_cls.name)
         self._curve_ahead = (np.asarray(cfg.curve_preview_m, float) if task.curve_preview
                              else np.zeros(0))
-        self.curve = (scenario if scenario is not None else self.scenario).curve
+        run_sc = scenario if scenario is not None else self.scenario
+        self.curve_preview = CurvePreview(self._curve_ahead,
+                                          run_sc.speed_m_per_s * run_sc.duration_s + 50.0)
+        self.curve_preview.set_curve(0, run_sc.curve)
         n_obs = self.model.observation_space.shape[0]
         self.base_skyhook = float(cfg.base_skyhook_Ns_per_m)
         dim = self.obs_layout.dim + 2 * len(self._curve_ahead)
@@ -126,8 +129,8 @@ class PolicyController:
         obs = self.obs_layout.assemble(rows, np.array([float(m["speed"])]),
                                        self.last_action[None, :], self.v_est[None, :])
         if len(self._curve_ahead):
-            obs = np.concatenate([obs, curve_preview(self.curve, float(m["x_lead"]),
-                                                     self._curve_ahead)[None, :]], axis=1)
+            obs = np.concatenate([obs, self.curve_preview.rows([0], [float(m["x_lead"])])],
+                                 axis=1)
         return finalise_observation(obs)[0]
 
     def __call__(self, m) -> np.ndarray:

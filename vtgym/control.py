@@ -13,10 +13,14 @@ import numpy as np
 from numba import njit
 
 __all__ = ["ActuatorLaw", "actuator_step", "LeakyIntegrator", "leaky_integrate",
-           "ObservationLayout", "assemble_observations", "OBS_BOUND", "SPEED_SCALE"]
+           "ObservationLayout", "assemble_observations", "OBS_BOUND", "SPEED_SCALE",
+           "CurvePreview", "curve_preview_rows"]
 
 OBS_BOUND = 100.0  # observations are clipped to +-OBS_BOUND (scaled units)
 SPEED_SCALE = 100.0  # m/s: the speed observation's scale
+CURVATURE_SCALE_1_PER_M = 2.0e-4  # curvature observation: R = 5000 m -> 1
+CANT_SCALE_RAD = 0.1  # cant-angle observation: 150 mm over 1500 mm -> 1
+CURVE_GRID_M = 0.5  # the curve-preview table's step (the alignment is piecewise linear)
 
 
 # --------------------------------------------------------------------------- actuator
@@ -182,3 +186,56 @@ def finalise_observation(obs: np.ndarray) -> np.ndarray:
     out = np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
     out[~np.isfinite(out)] = 0.0
     return out
+
+
+# --------------------------------------------------------------------------- curve ahead
+@njit(cache=True)
+def curve_preview_rows(tables, x0, dx, x_lead, distances, out):
+    """Scaled curvature and cant at ``distances`` ahead of each run's leading wheelset,
+    linear in the tables (n, 2, n_grid) on x0 + i dx: out[r] = [kappa..., phi...]."""
+    n_grid = tables.shape[2]
+    n_d = distances.shape[0]
+    for r in range(out.shape[0]):
+        for j in range(n_d):
+            s = (x_lead[r] + distances[j] - x0) / dx
+            i = int(math.floor(s))
+            if i < 0:
+                i, f = 0, 0.0
+            elif i >= n_grid - 1:
+                i, f = n_grid - 2, 1.0
+            else:
+                f = s - i
+            for q in range(2):
+                out[r, q * n_d + j] = (1.0 - f) * tables[r, q, i] + f * tables[r, q, i + 1]
+
+
+class CurvePreview:
+    """The design curvature and cant of the line ahead of the leading wheelset, as the
+    observation of a task with curves (the env's core and ``PolicyController`` alike):
+    tabulated per run on a 0.5 m grid from ``vtgym.curves`` (exact where the alignment is
+    linear in distance: tangents, circles, clothoid transitions)."""
+
+    def __init__(self, distances_m, x_end_m: float, n_runs: int = 1, x_start_m: float = -50.0):
+        self.distances = np.ascontiguousarray(np.asarray(distances_m, float))
+        self.x0 = float(x_start_m)
+        n = int(math.ceil((x_end_m + self.distances.max(initial=0.0) + 10.0 - self.x0)
+                          / CURVE_GRID_M)) + 2
+        self.x = self.x0 + CURVE_GRID_M * np.arange(n)
+        self.tables = np.zeros((n_runs, 2, n))
+        self.dim = 2 * len(self.distances)
+
+    def set_curve(self, run: int, curve_cfg) -> None:
+        """Tabulate run ``run``'s curve (a ``CurveConfig`` or None: tangent track)."""
+        from .curves import cant_angle_at, curvature_at
+
+        self.tables[run, 0] = curvature_at(curve_cfg, self.x) / CURVATURE_SCALE_1_PER_M
+        self.tables[run, 1] = cant_angle_at(curve_cfg, self.x) / CANT_SCALE_RAD
+
+    def rows(self, runs, x_lead) -> np.ndarray:
+        """(len(runs), dim): [curvature at each distance, cant at each distance], scaled."""
+        runs = np.asarray(runs, dtype=np.int64)
+        out = np.empty((len(runs), self.dim))
+        curve_preview_rows(np.ascontiguousarray(self.tables[runs]), self.x0, CURVE_GRID_M,
+                           np.ascontiguousarray(np.asarray(x_lead, float)), self.distances,
+                           out)
+        return out

@@ -19,6 +19,7 @@ from ..config import ConfigError, ScenarioConfig, load_scenario
 from ..control import (
     OBS_BOUND,
     ActuatorLaw,
+    CurvePreview,
     LeakyIntegrator,
     ObservationLayout,
     assemble_observations,
@@ -52,8 +53,6 @@ RIDE_REFERENCE_M2_S4 = 1.0e-3
 WHEEL_LOAD_REFERENCE = 2.8e-3
 PRIVILEGED_POSITION_SCALE = 200.0  # 1/m (1/rad): 5 mm -> 1
 PRIVILEGED_RATE_SCALE = 20.0  # s/m (s/rad)
-CURVATURE_SCALE_1_PER_M = 2.0e-4  # R = 5000 m -> 1
-CANT_SCALE_RAD = 0.1  # 150 mm over 1500 mm -> 1
 WEIGHT_FIELDS = ("w_ride", "w_ride_vertical", "w_ride_lateral", "w_wheel_load",
                  "w_derailment", "w_axle_force", "w_effort", "w_stroke")
 REFERENCE_FIELDS = ("ride_reference", "ride_lateral_reference", "wheel_load_reference",
@@ -285,16 +284,6 @@ def task_settings(cfg: EnvConfig, task: TaskSpec) -> dict:
             for n in sorted(used)}
 
 
-def curve_preview(curve_cfg, x_lead: float, distances_m: np.ndarray) -> np.ndarray:
-    """Scaled curvature and cant angle of the design alignment at ``distances_m`` ahead of
-    the leading wheelset (the line's data a train knows): [kappa..., phi...]."""
-    from ..curves import cant_angle_at, curvature_at
-
-    x = x_lead + distances_m
-    return np.concatenate([curvature_at(curve_cfg, x) / CURVATURE_SCALE_1_PER_M,
-                           cant_angle_at(curve_cfg, x) / CANT_SCALE_RAD])
-
-
 class SuspensionCore:
     """The batched task on ``n_envs`` runs of a coupled model: actuators, sensors, rewards
     and terminations. Actions are (n_envs, n_enabled_actuators) in [-1, 1], in the model's
@@ -375,6 +364,7 @@ class SuspensionCore:
         n_vehicle = len(model.vehicle_dof_names)
         self._curve_ahead = (np.asarray(cfg.curve_preview_m, float) if task.curve_preview
                              else np.zeros(0))
+        self.curve_preview = CurvePreview(self._curve_ahead, model.distance_m, self.n_envs)
         self.obs_dim = (self.sensor_dim + 2 * len(self._curve_ahead)
                         + (2 * n_vehicle if cfg.privileged_obs else 0)
                         + (cfg.preview_points if cfg.preview_m > 0 else 0))
@@ -404,6 +394,7 @@ class SuspensionCore:
         self._speed_nominal = sc.speed_m_per_s
         self._static_X = np.zeros((self.n_envs, n_vehicle))
         self._curves = [sc.curve] * self.n_envs  # each run's curve (radius randomised)
+        self._curve_set = np.zeros(self.n_envs, dtype=bool)
         self._contact = np.zeros(self.n_envs, dtype=np.int64)
         self._u_full = np.zeros((self.n_envs, model.n_actuators))
 
@@ -440,8 +431,7 @@ class SuspensionCore:
                                            self.v_est[envs])
         parts = [sensors]
         if len(self._curve_ahead):
-            parts.append(np.stack([curve_preview(self._curves[b], float(m.x_lead[b]),
-                                                 self._curve_ahead) for b in envs]))
+            parts.append(self.curve_preview.rows(envs, m.x_lead[envs]))
         if self.cfg.privileged_obs:
             pos, rate = m.privileged_state(envs)
             parts += [(pos - self._static_X[envs]) * PRIVILEGED_POSITION_SCALE,
@@ -523,7 +513,11 @@ class SuspensionCore:
             # (below 2**32) are never met in training
             seed = int(options.get("profile_seed", rng.integers(2**32, 2**63 - 1)))
             sc = self._scenario_for(cls, radius)
-            self._curves[b] = sc.curve
+            if len(self._curve_ahead) and (sc.curve is not self._curves[b]
+                                           or not self._curve_set[b]):
+                self._curves[b] = sc.curve
+                self.curve_preview.set_curve(b, sc.curve)
+                self._curve_set[b] = True
             m.set_excitation(sc, seed, env=b)
         m.reset(envs)
         self._static_X[envs] = m.privileged_state(envs)[0]  # (pre-rolled) static state
@@ -582,6 +576,9 @@ class SuspensionCore:
         for k in self._STATE_CORE:
             getattr(self, k)[b] = state[f"core.{k}"]
         self._curves[b] = state["core.curve"]
+        if len(self._curve_ahead):
+            self.curve_preview.set_curve(b, self._curves[b])
+            self._curve_set[b] = True
         self.rngs[b].bit_generator.state = state["rng"]
 
     # ------------------------------------------------------------------ step
