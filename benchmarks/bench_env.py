@@ -17,7 +17,7 @@ from vtgym.envs import ENV_IDS, ActiveSuspensionEnv, ActiveSuspensionVectorEnv
 
 def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
     defaults = next(kw for kw in ENV_IDS.values() if kw["model"] == model)
-    kw = {**defaults, "episode_s": 60.0 if model == "vertical" else 8.0}  # no episode ends
+    kw = {**defaults, "episode_s": 60.0 if model == "vertical" else 12.0}  # no episode ends
     env = (ActiveSuspensionEnv(**kw) if n_envs == 1
            else ActiveSuspensionVectorEnv(num_envs=n_envs, **kw))
     env.reset(seed=0)
@@ -29,6 +29,7 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
     for k in range(20):
         env.step(acts[k])
     best_env, best_kernel = np.inf, np.inf
+    t_env, t_kernel = [], []
     for _ in range(3):
         t0 = time.perf_counter()
         for k in range(steps):
@@ -39,11 +40,24 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
         for _ in range(steps):
             core.model.step(core.n_sub, 1, core.rec)
         best_kernel = min(best_kernel, time.perf_counter() - t0)
+    # the overhead from paired samples (an env step, then a kernel step, alternately: both
+    # see the same load on a shared machine); the median of the pairs
+    for k in range(steps):
+        t0 = time.perf_counter()
+        env.step(acts[k])
+        t1 = time.perf_counter()
+        core.model.step(core.n_sub, 1, core.rec)
+        t2 = time.perf_counter()
+        t_env.append(t1 - t0)
+        t_kernel.append(t2 - t1)
+    ratio = np.array(t_kernel) / np.array(t_env)
     t0 = time.perf_counter()
     core.reset_envs(range(n_envs), [np.random.default_rng(i) for i in range(n_envs)])
     t_reset = time.perf_counter() - t0
     return {"env_steps_per_s": n_envs * steps / best_env,
-            "overhead": 1 - best_kernel / best_env, "rtf": n_envs * steps * core.control_dt /
+            "overhead": 1 - float(np.median(ratio)),
+            "overhead_range": (1 - float(np.percentile(ratio, 75)),
+                               1 - float(np.percentile(ratio, 25))), "rtf": n_envs * steps * core.control_dt /
             best_env, "reset_per_env_ms": 1e3 * t_reset / n_envs}
 
 
@@ -63,7 +77,8 @@ def main() -> None:
         r = measure(n, steps, args.model)
         print(f"n_envs = {n:3d}: {r['env_steps_per_s']:8.0f} env-steps/s "
               f"({r['rtf']:5.1f}x real time summed), env overhead {100 * r['overhead']:4.1f} % "
-              f"of the step, reset {r['reset_per_env_ms']:.1f} ms per env (new profile, "
+              f"of the step (quartiles of paired steps {100 * r['overhead_range'][0]:.1f}-"
+              f"{100 * r['overhead_range'][1]:.1f} %), reset {r['reset_per_env_ms']:.1f} ms per env (new profile, "
               f"static solve, pre-roll)")
 
 

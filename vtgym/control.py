@@ -190,12 +190,14 @@ def finalise_observation(obs: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- curve ahead
 @njit(cache=True)
-def curve_preview_rows(tables, x0, dx, x_lead, distances, out):
-    """Scaled curvature and cant at ``distances`` ahead of each run's leading wheelset,
-    linear in the tables (n, 2, n_grid) on x0 + i dx: out[r] = [kappa..., phi...]."""
+def curve_preview_rows(tables, runs, x0, dx, x_lead, distances, out):
+    """Scaled curvature and cant at ``distances`` ahead of the leading wheelset of each of
+    ``runs``, linear in the tables (n, 2, n_grid) on x0 + i dx: out[r] = [kappa..., phi...]
+    for run runs[r] at x_lead[r]."""
     n_grid = tables.shape[2]
     n_d = distances.shape[0]
     for r in range(out.shape[0]):
+        b = runs[r]
         for j in range(n_d):
             s = (x_lead[r] + distances[j] - x0) / dx
             i = int(math.floor(s))
@@ -206,7 +208,7 @@ def curve_preview_rows(tables, x0, dx, x_lead, distances, out):
             else:
                 f = s - i
             for q in range(2):
-                out[r, q * n_d + j] = (1.0 - f) * tables[r, q, i] + f * tables[r, q, i + 1]
+                out[r, q * n_d + j] = (1.0 - f) * tables[b, q, i] + f * tables[b, q, i + 1]
 
 
 class CurvePreview:
@@ -235,7 +237,7 @@ class CurvePreview:
         """(len(runs), dim): [curvature at each distance, cant at each distance], scaled."""
         runs = np.asarray(runs, dtype=np.int64)
         out = np.empty((len(runs), self.dim))
-        curve_preview_rows(np.ascontiguousarray(self.tables[runs]), self.x0, CURVE_GRID_M,
+        curve_preview_rows(self.tables, runs, self.x0, CURVE_GRID_M,
                            np.ascontiguousarray(np.asarray(x_lead, float)), self.distances,
                            out)
         return out
