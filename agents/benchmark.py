@@ -1,8 +1,11 @@
 """The controller benchmark: every controller on a versioned suite of scenarios and held-out
 irregularity seeds, through ``vtgym.simulate``; Markdown and CSV tables and plots.
 
-``vtgym benchmark [SUITE.yaml] [--controllers a,b] [--out DIR]``, or
-``python -m agents.benchmark``. The shipped suite is ``configs/benchmarks/vertical_v1.yaml``.
+``vtgym benchmark [SUITE.yaml] [--controllers a,b] [--cases c,d] [--out DIR]``, or
+``python -m agents.benchmark``. The shipped suites are ``configs/benchmarks/vertical_v1.yaml``
+(vertical model: spectra x speeds on one base scenario) and ``spatial_v1.yaml`` (spatial
+model: explicit ``cases``, each a base scenario, a speed and dotted-key overrides, e.g. a
+curve or a worn wheel-rail pair; lateral and vertical figures, :data:`SPATIAL_METRICS`).
 
 Every active controller drives the same actuator model (:class:`LaggedActuator`: the env's
 first-order lag and rate limit, saturated at the suite's force limit), so the classical and
@@ -26,12 +29,13 @@ import vtgym
 from vtgym.config import ConfigError, load_scenario, load_yaml, preset_dir
 from vtgym.metrics import weighted_rms
 from vtgym.physics import model_names
-from vtgym.simulation import check_controller_model
+from vtgym.simulation import check_controller_model, is_spatial_arrays
 
 from .controllers import LaggedActuator, PassiveController
 from .registry import load_controller_specs, make_controller
 
-__all__ = ["Suite", "load_suite", "run_benchmark", "run_case", "case_metrics", "METRICS"]
+__all__ = ["Suite", "SuiteCase", "load_suite", "run_benchmark", "run_case", "case_metrics",
+           "METRICS", "SPATIAL_METRICS", "metrics_table"]
 
 # name: (header, unit, format, lower is better?)
 METRICS = {
@@ -53,10 +57,83 @@ RELATIVE = ("weighted_rms_Wb_3pt", "weighted_rms_Wb", "sperling_vertical",
             "sperling_vertical_ends", "carbody_acc_9985", "wheel_rail_force_max_kN",
             "wheel_load_reduction", "stroke_use")
 
+# the spatial model's figures (case_metrics of a spatial run): lateral and vertical ride,
+# lateral and vertical safety, the actuators split lateral (0, 1) / vertical (2..5)
+SPATIAL_METRICS = {
+    "weighted_rms_Wd_lateral_3pt": ("a_w lat. (Wd, 3 pts)", "m/s^2", "{:.4f}", True),
+    "weighted_rms_Wb_3pt": ("a_w vert. (Wb, 3 pts)", "m/s^2", "{:.4f}", True),
+    "sperling_lateral": ("W_y centre", "-", "{:.2f}", True),
+    "sperling_lateral_ends": ("W_y ends", "-", "{:.2f}", True),
+    "sperling_vertical": ("W_z centre", "-", "{:.2f}", True),
+    "sperling_vertical_ends": ("W_z ends", "-", "{:.2f}", True),
+    "derailment_coefficient": ("max Q/P", "-", "{:.3f}", True),
+    "wheel_load_reduction": ("max dP/P", "-", "{:.3f}", True),
+    "wheel_rail_force_max_kN": ("max P", "kN", "{:.1f}", True),
+    "wheelset_lateral_force_max_kN": ("max H", "kN", "{:.2f}", True),
+    "wheelset_lateral_force_use": ("H / Prud'homme", "-", "{:.3f}", True),
+    "bogie_lateral_acc_peak": ("bogie lat. acc. peak", "m/s^2", "{:.2f}", True),
+    "lateral_stroke_use": ("lat. stroke use", "-", "{:.2f}", True),
+    "vertical_stroke_use": ("vert. stroke use", "-", "{:.2f}", True),
+    "actuator_lateral_force_rms_kN": ("u lat. RMS", "kN", "{:.2f}", True),
+    "actuator_lateral_force_peak_kN": ("u lat. peak", "kN", "{:.2f}", True),
+    "actuator_lateral_power_rms_kW": ("power lat. RMS", "kW", "{:.2f}", True),
+    "actuator_lateral_power_peak_kW": ("power lat. peak", "kW", "{:.2f}", True),
+    "actuator_vertical_force_rms_kN": ("u vert. RMS", "kN", "{:.2f}", True),
+    "actuator_vertical_force_peak_kN": ("u vert. peak", "kN", "{:.2f}", True),
+    "actuator_vertical_power_rms_kW": ("power vert. RMS", "kW", "{:.2f}", True),
+    "actuator_vertical_power_peak_kW": ("power vert. peak", "kW", "{:.2f}", True),
+}
+SPATIAL_RELATIVE = ("weighted_rms_Wd_lateral_3pt", "weighted_rms_Wb_3pt", "sperling_lateral",
+                    "sperling_lateral_ends", "sperling_vertical", "sperling_vertical_ends",
+                    "derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_kN",
+                    "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak",
+                    "lateral_stroke_use", "vertical_stroke_use")
+# safety figures reported for the worst scenario in the summary
+WORST = ("wheel_rail_force_max_kN", "wheel_load_reduction", "stroke_use")
+SPATIAL_WORST = ("derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_kN",
+                 "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak",
+                 "lateral_stroke_use", "vertical_stroke_use")
+LATERAL_ACTUATORS = slice(0, 2)  # the spatial model's actuators 0, 1 (lateral front, rear)
+VERTICAL_ACTUATORS = slice(2, 6)  # 2..5: vertical left/right front, left/right rear
+
+
+def metrics_table(model: str) -> tuple[dict, tuple, tuple]:
+    """(metrics, relative, worst) of the figures reported for a suite's model."""
+    if model == "spatial":
+        return SPATIAL_METRICS, SPATIAL_RELATIVE, SPATIAL_WORST
+    return METRICS, RELATIVE, WORST
+
+
+# fields of one case of a suite's ``cases:`` list (see SuiteCase)
+CASE_FIELDS = ("name", "scenario", "speed_kmh", "overrides", "duration_s", "description")
+# scenario keys the suite sets for every case (a case may not override them)
+SUITE_SET_KEYS = ("speed_kmh", "duration_s", "model", "control.control_rate_hz",
+                  "control.actuator_force_limit_N")
+
+
+@dataclass(frozen=True)
+class SuiteCase:
+    """One scenario of a suite: ``name`` (a row's ``case`` and the table heading), the
+    scenario it runs (``scenario``), its ``speed_kmh``, ``row`` (the row's identifying
+    columns) and ``description``."""
+
+    name: str
+    speed_kmh: float
+    scenario: object  # ScenarioConfig
+    row: dict
+    title: str
+    description: str = ""
+
 
 @dataclass(frozen=True)
 class Suite:
-    """A benchmark suite (see ``configs/benchmarks/vertical_v1.yaml`` for the fields)."""
+    """A benchmark suite (see ``configs/benchmarks/vertical_v1.yaml`` and ``spatial_v1.yaml``
+    for the fields). Its scenarios (:meth:`runs`) are either ``spectra`` x ``speeds_kmh`` on
+    ``base_scenario``, or, when ``cases`` is given, one per case: a mapping with ``name``,
+    ``speed_kmh``, optional ``scenario`` (default ``base_scenario``), ``overrides`` (dotted
+    scenario keys, e.g. ``curve.radius_m``, ``track``, ``vehicle.spatial.wheel_profile``),
+    ``duration_s`` (default the suite's) and ``description``. ``lateral_stroke_limit_m``:
+    the lateral stroke use's reference (spatial model)."""
 
     name: str
     version: int
@@ -68,12 +145,15 @@ class Suite:
     actuator_bandwidth_hz: float | None = 15.0
     actuator_rate_limit_N_per_s: float = 1.0e6
     stroke_limit_m: float = 0.035
+    lateral_stroke_limit_m: float = 0.04  # hs_passenger's lateral bump-stop clearance
     speeds_kmh: tuple = (200.0, 300.0, 350.0)
     spectra: tuple = ({"name": "china_hsr", "spectrum": "china_hsr"},)
     seeds: tuple = (1,)
     controllers: tuple = ("passive",)
     plot_case: dict = field(default_factory=dict)
     description: str = ""
+    # explicit cases instead of spectra x speeds: a list of mappings with CASE_FIELDS
+    cases: tuple | None = None
 
     def validate(self, where: str = "suite") -> None:
         def need(cond, msg):
@@ -93,13 +173,84 @@ class Suite:
              f"model = {self.model!r}; allowed: {', '.join(model_names())}")
         need(int(self.version) == self.version and self.version >= 1,
              f"version = {self.version} must be a whole number >= 1")
-        need(len(self.speeds_kmh) > 0 and all(0 < v <= 600 for v in self.speeds_kmh),
-             f"speeds_kmh = {list(self.speeds_kmh)} must be in (0, 600]")
+        need(_is_number(self.lateral_stroke_limit_m) and self.lateral_stroke_limit_m > 0,
+             f"lateral_stroke_limit_m = {self.lateral_stroke_limit_m!r} must be > 0")
+        if self.cases is None:
+            need(len(self.speeds_kmh) > 0 and all(0 < v <= 600 for v in self.speeds_kmh),
+                 f"speeds_kmh = {list(self.speeds_kmh)} must be in (0, 600]")
+            need(len(self.spectra) > 0
+                 and all("name" in s and "spectrum" in s for s in self.spectra),
+                 "spectra: each needs 'name' and 'spectrum'")
         need(len(self.seeds) > 0 and all(int(s) == s and 0 <= s < 2**32 for s in self.seeds),
              "seeds must be whole numbers in [0, 2**32) (training draws its seeds above)")
-        need(len(self.spectra) > 0 and all("name" in s and "spectrum" in s for s in self.spectra),
-             "spectra: each needs 'name' and 'spectrum'")
         need("passive" in self.controllers, "controllers must include 'passive' (the reference)")
+        if self.cases is not None:
+            self._validate_cases(where)
+        self._validate_plot_case(where)
+
+    def _validate_cases(self, where: str) -> None:
+        if not isinstance(self.cases, (list, tuple)) or not self.cases:
+            raise ConfigError(f"{where}: cases must be a non-empty list of mappings with "
+                              f"{', '.join(CASE_FIELDS)}")
+        seen = set()
+        for i, c in enumerate(self.cases):
+            at = f"{where}: cases[{i}]"
+            if not isinstance(c, dict):
+                raise ConfigError(f"{at} must be a mapping with {', '.join(CASE_FIELDS)}, got "
+                                  f"{c!r}")
+            unknown = sorted(set(c) - set(CASE_FIELDS))
+            if unknown:
+                raise ConfigError(f"{at}: unknown field(s) {', '.join(map(str, unknown))}; "
+                                  f"allowed: {', '.join(CASE_FIELDS)}")
+            name = c.get("name")
+            if not isinstance(name, str) or not name.strip() or "," in name:
+                raise ConfigError(f"{at}.name = {name!r} must be a non-empty string without "
+                                  "commas")
+            if name in seen:
+                raise ConfigError(f"{at}.name = {name!r} is used by another case")
+            seen.add(name)
+            at = f"{where}: cases[{i}] ({name})"
+            v = c.get("speed_kmh")
+            if not (_is_number(v) and 0 < v <= 600):
+                raise ConfigError(f"{at}.speed_kmh = {v!r} must be a number in (0, 600]")
+            d = c.get("duration_s")
+            if d is not None and not (_is_number(d) and d > 5.0):
+                raise ConfigError(f"{at}.duration_s = {d!r} must be > 5 (Sperling needs 5 s)"
+                                  " or left out (the suite's duration_s)")
+            sc = c.get("scenario")
+            if sc is not None and not (isinstance(sc, str) and sc):
+                raise ConfigError(f"{at}.scenario = {sc!r} must be a scenario preset name or "
+                                  "a YAML path")
+            if not isinstance(c.get("description", ""), str):
+                raise ConfigError(f"{at}.description must be a string")
+            over = c.get("overrides") or {}
+            if not isinstance(over, dict) or not all(isinstance(k, str) for k in over):
+                raise ConfigError(f"{at}.overrides = {over!r} must be a mapping of dotted "
+                                  "scenario keys to values, e.g. {curve.radius_m: 7000}")
+            clash = sorted(k for k in over if k in SUITE_SET_KEYS)
+            if clash:
+                raise ConfigError(f"{at}.overrides: {', '.join(clash)} set by the suite (or "
+                                  "the case's speed_kmh / duration_s); not a case override")
+            try:
+                self.case_scenario(c)
+            except ConfigError as e:
+                raise ConfigError(f"{at}: scenario {sc or self.base_scenario!r} with "
+                                  f"overrides: {e}") from None
+
+    def _validate_plot_case(self, where: str) -> None:
+        pc = self.plot_case or {}
+        if not isinstance(pc, dict):
+            raise ConfigError(f"{where}: plot_case must be a mapping")
+        allowed = ("case", "seed") if self.cases is not None else ("spectrum", "speed_kmh",
+                                                                    "seed")
+        unknown = sorted(set(pc) - set(allowed))
+        if unknown:
+            raise ConfigError(f"{where}: plot_case: unknown field(s) {', '.join(unknown)}; "
+                              f"allowed: {', '.join(allowed)}")
+        if self.cases is not None and "case" in pc and pc["case"] not in [
+                c["name"] for c in self.cases]:
+            raise ConfigError(f"{where}: plot_case.case = {pc['case']!r} is not one of the "
+                              f"cases {', '.join(c['name'] for c in self.cases)}")
 
     def scenario(self, spectrum: dict, speed_kmh: float):
         over = {"speed_kmh": float(speed_kmh), "duration_s": self.duration_s,
@@ -110,6 +261,34 @@ class Suite:
             over["excitation.spectrum_class"] = int(spectrum["spectrum_class"])
         sc = load_scenario(self.base_scenario, overrides=over)
         return sc.replace(name=f"{spectrum['name']}_{speed_kmh:g}kmh")
+
+    def case_scenario(self, case: dict):
+        """The scenario of one of ``cases``: its base scenario with its overrides, then the
+        suite's speed (the case's), duration, control rate, model and force limit."""
+        over = dict(case.get("overrides") or {})
+        over.update({"speed_kmh": float(case["speed_kmh"]),
+                     "duration_s": float(case.get("duration_s") or self.duration_s),
+                     "control.control_rate_hz": self.control_rate_hz, "model": self.model,
+                     "control.actuator_force_limit_N": self.force_limit_N})
+        sc = load_scenario(case.get("scenario") or self.base_scenario, overrides=over)
+        return sc.replace(name=case["name"])
+
+    def runs(self) -> list[SuiteCase]:
+        """The suite's scenarios in order: its ``cases``, else spectra x speeds."""
+        if self.cases is not None:
+            return [SuiteCase(c["name"], float(c["speed_kmh"]), self.case_scenario(c),
+                              {"case": c["name"], "speed_kmh": float(c["speed_kmh"])},
+                              f"{c['name']}, {float(c['speed_kmh']):g} km/h",
+                              " ".join(str(c.get("description", "")).split()))
+                    for c in self.cases]
+        return [SuiteCase(f"{sp['name']}_{float(v):g}kmh", float(v), self.scenario(sp, v),
+                          {"spectrum": sp["name"], "speed_kmh": float(v)},
+                          f"{sp['name']}, {v:g} km/h")
+                for sp in self.spectra for v in self.speeds_kmh]
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def load_suite(path=None) -> Suite:
@@ -130,17 +309,27 @@ def load_suite(path=None) -> Suite:
     if unknown:
         raise ConfigError(f"{p}: unknown suite field(s) {', '.join(unknown)}; allowed: "
                           f"{', '.join(sorted(known))}")
+    if d.get("cases") is not None:
+        both = sorted({"spectra", "speeds_kmh"} & set(d))
+        if both:
+            raise ConfigError(f"{p}: give either cases or spectra/speeds_kmh, not both "
+                              f"({', '.join(both)} given with cases)")
     for k in ("speeds_kmh", "spectra", "seeds", "controllers"):
         if k in d:
             d[k] = tuple(d[k])
+    if isinstance(d.get("cases"), list):
+        d["cases"] = tuple(d["cases"])
     suite = Suite(**d)
     suite.validate(str(p))
     return suite
 
 
-def case_metrics(result, stroke_limit_m: float) -> dict:
-    """The benchmark's figures of one run (plain floats, SI but kN / kW where named)."""
+def case_metrics(result, stroke_limit_m: float, lateral_stroke_limit_m: float = 0.04) -> dict:
+    """The benchmark's figures of one run (plain floats, SI but kN / kW where named):
+    :data:`METRICS` for a vertical run, :data:`SPATIAL_METRICS` for a spatial one."""
     a = result.arrays
+    if is_spatial_arrays(a):
+        return spatial_case_metrics(result, stroke_limit_m, lateral_stroke_limit_m)
     fs = 1.0 / float(np.median(np.diff(a["t"])))
     m = result.metrics()
     aw3 = math.sqrt(np.mean([weighted_rms(a[k], fs, "Wb") ** 2
@@ -163,6 +352,61 @@ def case_metrics(result, stroke_limit_m: float) -> dict:
     }
 
 
+def spatial_actuator_power(result) -> tuple[np.ndarray, np.ndarray]:
+    """(lateral (n, 2), vertical (n, 4)) mechanical power of a spatial run's actuators, W
+    (``SimulationResult.actuator_power``: the lateral exact, the vertical with the bogie's
+    mean vertical stroke rate)."""
+    power = result.actuator_power
+    return power[:, LATERAL_ACTUATORS], power[:, VERTICAL_ACTUATORS]
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def _peak(x) -> float:
+    return float(np.max(np.abs(x)))
+
+
+def spatial_case_metrics(result, stroke_limit_m: float,
+                         lateral_stroke_limit_m: float = 0.04) -> dict:
+    """:data:`SPATIAL_METRICS` of a spatial run (``result.metrics()`` and the arrays)."""
+    a = result.arrays
+    fs = 1.0 / float(np.median(np.diff(a["t"])))
+    m = result.metrics()
+    lat = a["carbody_lateral_acc"]  # centre, above front, above rear bogie
+    aw_lat = math.sqrt(np.mean([weighted_rms(lat[:, k], fs, "Wd") ** 2 for k in range(3)]))
+    aw_vert = math.sqrt(np.mean([weighted_rms(a[k], fs, "Wb") ** 2 for k in
+                                 ("carbody_acc", "carbody_acc_front", "carbody_acc_rear")]))
+    u = a["actuator_force"]
+    p_lat, p_vert = spatial_actuator_power(result)
+    h = m["wheelset_lateral_force"]
+    return {
+        "weighted_rms_Wd_lateral_3pt": aw_lat,
+        "weighted_rms_Wb_3pt": aw_vert,
+        "sperling_lateral": m["sperling_lateral"].value,
+        "sperling_lateral_ends": m["sperling_lateral_ends"].value,
+        "sperling_vertical": m["sperling_vertical"].value,
+        "sperling_vertical_ends": m["sperling_vertical_ends"].value,
+        "derailment_coefficient": m["derailment_coefficient"].value,
+        "wheel_load_reduction": m["wheel_load_reduction"].value,
+        "wheel_rail_force_max_kN": m["wheel_rail_force_max"].value / 1e3,
+        "wheelset_lateral_force_max_kN": h.value / 1e3,
+        "wheelset_lateral_force_use": h.value / h.limit,
+        "bogie_lateral_acc_peak": m["bogie_lateral_acc_peak"].value,
+        "lateral_stroke_use": _peak(a["secondary_lateral_stroke"]) / lateral_stroke_limit_m,
+        "vertical_stroke_use": _peak(a["secondary_stroke"]) / stroke_limit_m,
+        "actuator_lateral_force_rms_kN": _rms(u[:, LATERAL_ACTUATORS]) / 1e3,
+        "actuator_lateral_force_peak_kN": _peak(u[:, LATERAL_ACTUATORS]) / 1e3,
+        "actuator_lateral_power_rms_kW": _rms(p_lat) / 1e3,
+        "actuator_lateral_power_peak_kW": _peak(p_lat) / 1e3,
+        "actuator_vertical_force_rms_kN": _rms(u[:, VERTICAL_ACTUATORS]) / 1e3,
+        "actuator_vertical_force_peak_kN": _peak(u[:, VERTICAL_ACTUATORS]) / 1e3,
+        "actuator_vertical_power_rms_kW": _rms(p_vert) / 1e3,
+        "actuator_vertical_power_peak_kW": _peak(p_vert) / 1e3,
+    }
+
+
 def run_case(suite: Suite, scenario, controller, seed: int):
     """One run: the controller (behind the suite's actuator) on a scenario and seed."""
     if isinstance(controller, PassiveController):
@@ -174,9 +418,12 @@ def run_case(suite: Suite, scenario, controller, seed: int):
 
 
 def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plots=True,
-                  log=print) -> list[dict]:
-    """Run the suite; returns one row per (spectrum, speed, controller, seed) and, with
-    ``out_dir``, writes ``benchmark.csv``, ``benchmark.md`` and the plots there."""
+                  log=print, cases=None) -> list[dict]:
+    """Run the suite; returns one row per (scenario, controller, seed) and, with
+    ``out_dir``, writes ``benchmark.csv``, ``benchmark.md`` and the plots there. A row's
+    scenario columns are ``spectrum, speed_kmh`` (spectra x speeds) or ``case, speed_kmh``
+    (a suite with ``cases``). ``cases``: only the scenarios of these names (see
+    :meth:`Suite.runs`)."""
     specs = specs if specs is not None else load_controller_specs()
     names = list(controllers or suite.controllers)
     if "passive" not in names:
@@ -185,41 +432,73 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     if missing:
         raise ValueError(f"unknown controller(s) {', '.join(missing)}; the specs file has "
                          f"{', '.join(specs)}")
+    runs = suite.runs()
+    if cases is not None:
+        known = [r.name for r in runs]
+        unknown = [c for c in cases if c not in known]
+        if unknown or not cases:
+            raise ValueError(f"unknown case(s) {', '.join(unknown) or '(none given)'}; the "
+                             f"suite {suite.name} has {', '.join(known)}")
+        runs = [r for r in runs if r.name in set(cases)]
     # refuse a controller that cannot drive the suite's model before any run starts
-    sc0 = suite.scenario(suite.spectra[0], suite.speeds_kmh[0])
+    sc0 = runs[0].scenario
     for name in names:
         check_controller_model(make_controller(name, specs[name], sc0), suite.model)
     rows, traces = [], {}
     pc = suite.plot_case or {}
     t0 = time.time()
-    for spec_entry in suite.spectra:
-        for v in suite.speeds_kmh:
-            sc = suite.scenario(spec_entry, v)
-            for name in names:
-                ctl = make_controller(name, specs[name], sc)
-                for seed in suite.seeds:
-                    r = run_case(suite, sc, ctl, seed)
-                    row = {"suite": suite.name, "version": suite.version,
-                           "spectrum": spec_entry["name"], "speed_kmh": float(v),
-                           "controller": name, "seed": int(seed)}
-                    row.update(case_metrics(r, suite.stroke_limit_m))
-                    rows.append(row)
-                    if (pc.get("spectrum") == spec_entry["name"] and pc.get("speed_kmh") == v
-                            and pc.get("seed") == seed):
-                        traces[name] = r
-                aw = np.mean([q["weighted_rms_Wb_3pt"] for q in rows[-len(suite.seeds):]])
-                log(f"[benchmark] {spec_entry['name']:>12s} {v:5.0f} km/h  {name:<18s} "
-                    f"a_w {aw:.4f}  ({time.time() - t0:5.0f} s)")
+    for run in runs:
+        sc = run.scenario
+        for name in names:
+            ctl = make_controller(name, specs[name], sc)
+            t1 = time.time()
+            for seed in suite.seeds:
+                r = run_case(suite, sc, ctl, seed)
+                row = {"suite": suite.name, "version": suite.version, **run.row,
+                       "controller": name, "seed": int(seed)}
+                row.update(case_metrics(r, suite.stroke_limit_m, suite.lateral_stroke_limit_m))
+                rows.append(row)
+                if _is_plot_case(suite, run, seed):
+                    traces[name] = r
+            done = rows[-len(suite.seeds):]
+            aw = np.mean([q["weighted_rms_Wb_3pt"] for q in done])
+            if suite.cases is None:
+                log(f"[benchmark] {run.row['spectrum']:>12s} {run.speed_kmh:5.0f} km/h  "
+                    f"{name:<18s} a_w {aw:.4f}  ({time.time() - t0:5.0f} s)")
+            else:
+                lat = ("" if "weighted_rms_Wd_lateral_3pt" not in done[0] else
+                       f"a_w lat {np.mean([q['weighted_rms_Wd_lateral_3pt'] for q in done]):.4f}"
+                       " ")
+                log(f"[benchmark] {run.name:>18s} {run.speed_kmh:5.0f} km/h  {name:<22s} "
+                    f"{lat}a_w vert {aw:.4f}  ({time.time() - t1:5.1f} s; total "
+                    f"{time.time() - t0:5.0f} s)")
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_csv(rows, out / "benchmark.csv")
-        (out / "benchmark.md").write_text(markdown_report(suite, rows, names))
+        (out / "benchmark.md").write_text(markdown_report(suite, rows, names, runs))
         if plots and traces:
-            plot_traces(traces, out, f"{pc.get('spectrum')}, {pc.get('speed_kmh'):g} km/h, "
-                                     f"seed {pc.get('seed')}")
+            if suite.cases is None:
+                plot_traces(traces, out, f"{pc.get('spectrum')}, {pc.get('speed_kmh'):g} km/h, "
+                                         f"seed {pc.get('seed')}")
+            else:
+                run = next(r for r in runs if r.name == pc.get("case"))
+                title = f"{run.title}, seed {pc.get('seed')}"
+                if is_spatial_arrays(next(iter(traces.values())).arrays):
+                    plot_spatial_traces(traces, out, title)
+                else:
+                    plot_traces(traces, out, title)
         log(f"[benchmark] wrote {out / 'benchmark.md'}, {out / 'benchmark.csv'}")
     return rows
+
+
+def _is_plot_case(suite: Suite, run: SuiteCase, seed) -> bool:
+    pc = suite.plot_case or {}
+    if pc.get("seed") != seed:
+        return False
+    if suite.cases is not None:
+        return pc.get("case") == run.name
+    return pc.get("spectrum") == run.row["spectrum"] and pc.get("speed_kmh") == run.speed_kmh
 
 
 # ------------------------------------------------------------------------------ tables
@@ -230,41 +509,68 @@ def write_csv(rows, path):
         w.writerows(rows)
 
 
+def _scenario_columns(rows) -> tuple:
+    """The columns that identify a row's scenario: (case, speed) or (spectrum, speed)."""
+    return ("case", "speed_kmh") if "case" in rows[0] else ("spectrum", "speed_kmh")
+
+
+def _table_for(rows) -> tuple[dict, tuple, tuple]:
+    """(metrics, relative, worst) of the rows' figures (vertical or spatial)."""
+    return metrics_table("spatial" if "weighted_rms_Wd_lateral_3pt" in rows[0] else "vertical")
+
+
 def aggregate(rows, names) -> dict:
-    """{(spectrum, speed, controller): {metric: mean over seeds}}."""
+    """{(spectrum or case, speed, controller): {metric: mean over seeds}}."""
+    cols = _scenario_columns(rows)
+    metrics = _table_for(rows)[0]
     groups = {}
     for r in rows:
-        groups.setdefault((r["spectrum"], r["speed_kmh"], r["controller"]), []).append(r)
-    return {k: {m: float(np.mean([r[m] for r in g])) for m in METRICS}
+        groups.setdefault((*(r[c] for c in cols), r["controller"]), []).append(r)
+    return {k: {m: float(np.mean([r[m] for r in g])) for m in metrics}
             for k, g in groups.items()}
 
 
-def relative_to_passive(agg) -> dict:
-    """{(spectrum, speed, controller): {metric: value / passive - 1}} for RELATIVE metrics."""
+def relative_to_passive(agg, relative=RELATIVE) -> dict:
+    """{(spectrum or case, speed, controller): {metric: value / passive - 1}} for the
+    ``relative`` metrics (RELATIVE, or SPATIAL_RELATIVE for a spatial suite)."""
     out = {}
-    for (s, v, c), vals in agg.items():
-        ref = agg[(s, v, "passive")]
-        out[(s, v, c)] = {m: vals[m] / ref[m] - 1.0 for m in RELATIVE if ref[m] != 0}
+    for key, vals in agg.items():
+        ref = agg[(*key[:-1], "passive")]
+        out[key] = {m: vals[m] / ref[m] - 1.0 for m in relative if m in vals and ref[m] != 0}
     return out
 
 
 def summary(rows, names) -> dict:
-    """{controller: {metric: mean relative change over the suite's scenarios}}."""
+    """{controller: {metric: mean relative change over the suite's scenarios}}; the safety
+    figures also as ``<metric>_worst`` (the largest change over the scenarios)."""
+    metrics, relative, worst = _table_for(rows)
     agg = aggregate(rows, names)
-    rel = relative_to_passive(agg)
+    rel = relative_to_passive(agg, relative)
+    spatial = metrics is SPATIAL_METRICS
     out = {}
     for c in names:
-        cases = [d for (s, v, cc), d in rel.items() if cc == c]
-        out[c] = {m: float(np.mean([d[m] for d in cases])) for m in RELATIVE}
+        cases = [d for k, d in rel.items() if k[-1] == c]
+        absolute = [d for k, d in agg.items() if k[-1] == c]
+        out[c] = {m: float(np.mean([d[m] for d in cases])) for m in relative}
         # worst case over the scenarios for the safety figures (the "no worse than" test)
-        for m in ("wheel_rail_force_max_kN", "wheel_load_reduction", "stroke_use"):
+        for m in worst:
             out[c][m + "_worst"] = float(np.max([d[m] for d in cases]))
-        out[c]["actuator_force_rms_kN"] = float(np.mean(
-            [d["actuator_force_rms_kN"] for (s, v, cc), d in agg.items() if cc == c]))
-        out[c]["actuator_force_peak_kN"] = float(np.max(
-            [d["actuator_force_peak_kN"] for (s, v, cc), d in agg.items() if cc == c]))
-        out[c]["stroke_use_max"] = float(np.max(
-            [d["stroke_use"] for (s, v, cc), d in agg.items() if cc == c]))
+        if not spatial:
+            out[c]["actuator_force_rms_kN"] = float(np.mean(
+                [d["actuator_force_rms_kN"] for d in absolute]))
+            out[c]["actuator_force_peak_kN"] = float(np.max(
+                [d["actuator_force_peak_kN"] for d in absolute]))
+            out[c]["stroke_use_max"] = float(np.max([d["stroke_use"] for d in absolute]))
+            continue
+        for m in ("actuator_lateral_force_rms_kN", "actuator_vertical_force_rms_kN",
+                  "actuator_lateral_power_rms_kW", "actuator_vertical_power_rms_kW"):
+            out[c][m] = float(np.mean([d[m] for d in absolute]))
+        for m in ("actuator_lateral_force_peak_kN", "actuator_vertical_force_peak_kN",
+                  "actuator_lateral_power_peak_kW", "actuator_vertical_power_peak_kW"):
+            out[c][m] = float(np.max([d[m] for d in absolute]))
+        for m in ("lateral_stroke_use", "vertical_stroke_use", "wheelset_lateral_force_use",
+                  "derailment_coefficient", "wheel_load_reduction"):
+            out[c][m + "_max"] = float(np.max([d[m] for d in absolute]))
     return out
 
 
@@ -274,6 +580,8 @@ def _pct(x):
 
 def summary_markdown(rows, names) -> str:
     s = summary(rows, names)
+    if _table_for(rows)[0] is SPATIAL_METRICS:
+        return _spatial_summary_markdown(s, names)
     lines = ["| controller | a_w Wb (3 pts) | W_z centre | a 99.85 % | max P (worst) | "
              "max dP/P (worst) | u RMS kN | u peak kN | stroke use max |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -288,37 +596,113 @@ def summary_markdown(rows, names) -> str:
     return "\n".join(lines)
 
 
-def markdown_report(suite: Suite, rows, names) -> str:
+def _spatial_summary_markdown(s, names) -> str:
+    lines = ["| controller | a_w lat. Wd (3 pts) | W_y centre | a_w vert. Wb (3 pts) | "
+             "W_z centre | max Q/P (worst) | max dP/P (worst) | max H (worst) | "
+             "bogie lat. acc. (worst) | u lat. RMS kN | u lat. peak kN | u vert. RMS kN | "
+             "u vert. peak kN | Q/P max | H / Prud'homme max | lat. stroke use max | "
+             "vert. stroke use max |",
+             "|---" * 17 + "|"]
+    for c in names:
+        d = s[c]
+        lines.append(
+            f"| {c} | {_pct(d['weighted_rms_Wd_lateral_3pt'])} | "
+            f"{_pct(d['sperling_lateral'])} | {_pct(d['weighted_rms_Wb_3pt'])} | "
+            f"{_pct(d['sperling_vertical'])} | {_pct(d['derailment_coefficient_worst'])} | "
+            f"{_pct(d['wheel_load_reduction_worst'])} | "
+            f"{_pct(d['wheelset_lateral_force_max_kN_worst'])} | "
+            f"{_pct(d['bogie_lateral_acc_peak_worst'])} | "
+            f"{d['actuator_lateral_force_rms_kN']:.2f} | "
+            f"{d['actuator_lateral_force_peak_kN']:.2f} | "
+            f"{d['actuator_vertical_force_rms_kN']:.2f} | "
+            f"{d['actuator_vertical_force_peak_kN']:.2f} | "
+            f"{d['derailment_coefficient_max']:.3f} | {d['wheelset_lateral_force_use_max']:.3f} | "
+            f"{d['lateral_stroke_use_max']:.2f} | {d['vertical_stroke_use_max']:.2f} |")
+    return "\n".join(lines)
+
+
+def _scenario_table(title, key, agg, rel, metrics, names, description="") -> list[str]:
+    out = [f"## {title}", ""]
+    if description:
+        out += [description, ""]
+    cols = list(metrics)
+    out.append("| controller | " + " | ".join(
+        f"{metrics[m][0]} ({metrics[m][1]})" for m in cols) + " |")
+    out.append("|---" * (len(cols) + 1) + "|")
+    for c in names:
+        vals = agg[(*key, c)]
+        cells = []
+        for m in cols:
+            cell = metrics[m][2].format(vals[m])
+            if c != "passive" and m in rel[(*key, c)]:
+                cell += f" ({_pct(rel[(*key, c)][m])})"
+            cells.append(cell)
+        out.append(f"| {c} | " + " | ".join(cells) + " |")
+    out.append("")
+    return out
+
+
+def markdown_report(suite: Suite, rows, names, runs=None) -> str:
+    runs = runs if runs is not None else suite.runs()
+    metrics, relative, _ = _table_for(rows)
     agg = aggregate(rows, names)
-    rel = relative_to_passive(agg)
-    out = [f"# Benchmark {suite.name} (version {suite.version})", "",
-           suite.description.strip(), "",
-           f"{len(suite.seeds)} held-out irregularity seeds per scenario "
-           f"({', '.join(str(s) for s in suite.seeds)}), {suite.duration_s:g} s each; control "
-           f"at {suite.control_rate_hz:g} Hz; actuator limit {suite.force_limit_N / 1e3:g} kN, "
-           f"bandwidth {suite.actuator_bandwidth_hz} Hz; stroke use = max |stroke| / "
-           f"{1e3 * suite.stroke_limit_m:g} mm. Values are means over the seeds; brackets: "
-           "change against passive.", "",
-           "## Summary: mean change against passive over all scenarios "
-           "(safety figures: worst scenario)", "", summary_markdown(rows, names), ""]
-    for spectrum in suite.spectra:
-        for v in suite.speeds_kmh:
-            out += [f"## {spectrum['name']}, {v:g} km/h", ""]
-            cols = list(METRICS)
-            out.append("| controller | " + " | ".join(
-                f"{METRICS[m][0]} ({METRICS[m][1]})" for m in cols) + " |")
-            out.append("|---" * (len(cols) + 1) + "|")
-            for c in names:
-                vals = agg[(spectrum["name"], float(v), c)]
-                cells = []
-                for m in cols:
-                    cell = METRICS[m][2].format(vals[m])
-                    if c != "passive" and m in rel[(spectrum["name"], float(v), c)]:
-                        cell += f" ({_pct(rel[(spectrum['name'], float(v), c)][m])})"
-                    cells.append(cell)
-                out.append(f"| {c} | " + " | ".join(cells) + " |")
-            out.append("")
-    out += ["Plots: `psd.png` (car-body acceleration PSD), `traces.png` (time traces), "
+    rel = relative_to_passive(agg, relative)
+    if suite.cases is None:
+        out = [f"# Benchmark {suite.name} (version {suite.version})", "",
+               suite.description.strip(), "",
+               f"{len(suite.seeds)} held-out irregularity seeds per scenario "
+               f"({', '.join(str(s) for s in suite.seeds)}), {suite.duration_s:g} s each; "
+               f"control at {suite.control_rate_hz:g} Hz; actuator limit "
+               f"{suite.force_limit_N / 1e3:g} kN, bandwidth {suite.actuator_bandwidth_hz} Hz;"
+               f" stroke use = max |stroke| / {1e3 * suite.stroke_limit_m:g} mm. Values are "
+               "means over the seeds; brackets: change against passive.", "",
+               "## Summary: mean change against passive over all scenarios "
+               "(safety figures: worst scenario)", "", summary_markdown(rows, names), ""]
+        for run in runs:
+            out += _scenario_table(run.title, (run.row["spectrum"], run.speed_kmh), agg, rel,
+                                   metrics, names)
+        out += ["Plots: `psd.png` (car-body acceleration PSD), `traces.png` (time traces), "
+                "for the suite's plot case.", ""]
+        return "\n".join(out)
+    spatial = metrics is SPATIAL_METRICS
+    strokes = (f"lateral stroke use = max |secondary lateral stroke| / "
+               f"{1e3 * suite.lateral_stroke_limit_m:g} mm, vertical = max |secondary stroke| "
+               f"/ {1e3 * suite.stroke_limit_m:g} mm" if spatial else
+               f"stroke use = max |stroke| / {1e3 * suite.stroke_limit_m:g} mm")
+    out = [f"# Benchmark {suite.name} (version {suite.version}, model {suite.model})", "",
+           " ".join(suite.description.split()), "",
+           f"{len(suite.seeds)} held-out irregularity seeds per case "
+           f"({', '.join(str(s) for s in suite.seeds)}), {suite.duration_s:g} s each unless "
+           f"the case says; control at {suite.control_rate_hz:g} Hz; actuator limit "
+           f"{suite.force_limit_N / 1e3:g} kN, bandwidth {suite.actuator_bandwidth_hz} Hz; "
+           f"{strokes}. Values are means over the seeds; brackets: change against passive.",
+           ""]
+    if spatial:
+        out += ["a_w: RMS of the Wd-weighted lateral (Wb-weighted vertical) car-body "
+                "acceleration, quadratic mean over the centre and above the two bogies; W: "
+                "Sperling (ends: the worse of above the bogies); Q/P: derailment coefficient "
+                "(limit 0.8); H: wheelset lateral force against Prud'homme's 10 + P0/3 kN; "
+                "bogie lat. acc.: 0.5-10 Hz peak (hunting: >= 8 m/s^2); actuators: lateral "
+                "= 0, 1 (front, rear), vertical = 2..5; power = force x stroke rate (the "
+                "vertical ones with the bogie's mean vertical stroke rate).", ""]
+    out += ["## Cases", "", "| case | scenario | speed (km/h) | duration (s) | description |",
+            "|---|---|---|---|---|"]
+    by_name = {c["name"]: c for c in suite.cases}
+    for run in runs:
+        c = by_name[run.name]
+        out.append(f"| {run.name} | {c.get('scenario') or suite.base_scenario} | "
+                   f"{run.speed_kmh:g} | {run.scenario.duration_s:g} | "
+                   f"{run.description or '-'} |")
+    out += ["", "## Summary: mean change against passive over all cases "
+            "(safety figures: worst case; absolute figures: worst case)", "",
+            summary_markdown(rows, names), ""]
+    for run in runs:
+        out += _scenario_table(run.title, (run.name, run.speed_kmh), agg, rel, metrics, names)
+    out += ["Plots: `psd.png` (PSD of the car-body acceleration above the front bogie, "
+            "lateral and vertical), `traces.png` (time traces: car-body lateral acceleration, "
+            "Q/P of the leading wheelset, lateral actuator force and lateral stroke, front), "
+            "for the suite's plot case." if spatial else
+            "Plots: `psd.png` (car-body acceleration PSD), `traces.png` (time traces), "
             "for the suite's plot case.", ""]
     return "\n".join(out)
 
@@ -368,6 +752,55 @@ def plot_traces(results: dict, out: Path, title: str) -> None:
     plt.close(fig)
 
 
+def plot_spatial_traces(results: dict, out: Path, title: str) -> None:
+    """A spatial suite's plots: ``psd.png`` (car-body lateral and vertical acceleration PSD
+    above the front bogie) and ``traces.png`` (car-body lateral acceleration, Q/P of the
+    leading wheelset, lateral actuator force and lateral stroke, front)."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from scipy.signal import welch
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, lab in zip(axes, ("lateral", "vertical"), strict=True):
+        top = 0.0
+        for name, r in results.items():
+            a = r.arrays
+            fs = 1.0 / float(np.median(np.diff(a["t"])))
+            sig = a["carbody_lateral_acc"][:, 1] if lab == "lateral" else a["carbody_acc_front"]
+            f, p = welch(sig, fs=fs, nperseg=min(len(a["t"]), int(4 * fs)))
+            ax.loglog(f[1:], p[1:], label=name, lw=1.2)
+            top = max(top, float(p[(f > 0.3) & (f < 100)].max()))
+        ax.set_xlim(0.3, 100)
+        ax.set_ylim(top * 1e-8, top * 5)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(f"PSD of car-body {lab} acc. above front bogie ((m/s²)²/Hz)", fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out / "psd.png", dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
+    for name, r in results.items():
+        a = r.arrays
+        axes[0].plot(a["t"], a["carbody_lateral_acc"][:, 1], lw=0.8, label=name)
+        axes[1].plot(a["t"], a["derailment_coefficient"][:, 0, :].max(axis=1), lw=0.6)
+        axes[2].plot(a["t"], a["actuator_force"][:, 0] / 1e3, lw=0.8)
+        axes[3].plot(a["t"], 1e3 * a["secondary_lateral_stroke"][:, 0], lw=0.8)
+    for ax, lab in zip(axes, ("car-body lat. acc. front (m/s²)", "Q/P wheelset 1 (max L/R)",
+                              "lat. actuator front (kN)", "lat. stroke front (mm)"),
+                       strict=True):
+        ax.set_ylabel(lab, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=3)
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(out / "traces.png", dpi=110)
+    plt.close(fig)
+
 # ------------------------------------------------------------------------------ CLI
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("suite", nargs="?", default=None,
@@ -377,6 +810,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                                                "configs/agents/controllers.yaml)")
     ap.add_argument("--out", help="output folder (default runs/benchmark/<suite>)")
     ap.add_argument("--seeds", type=int, help="use only the suite's first N seeds (quick look)")
+    ap.add_argument("--cases", help="comma-separated case names: run only these (a suite with "
+                                    "cases: their names; spectra x speeds: e.g. china_hsr_300kmh)")
     ap.add_argument("--no-plots", action="store_true")
 
 
@@ -397,7 +832,10 @@ def run_from_args(args) -> int:
                 print(f"vtgym benchmark: stable-baselines3 is not installed: skipping "
                       f"{', '.join(skipped)} (pip install -e '.[rl]')", file=sys.stderr)
         out = args.out or f"runs/benchmark/{suite.name}"
-        rows = run_benchmark(suite, names, specs, out, plots=not args.no_plots)
+        cases = None
+        if getattr(args, "cases", None):
+            cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+        rows = run_benchmark(suite, names, specs, out, plots=not args.no_plots, cases=cases)
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:
         print(f"vtgym benchmark: error: {e}", file=sys.stderr)
         return 2
@@ -413,7 +851,7 @@ def register_cli(subparsers) -> None:
         "benchmark", help="run controllers on a benchmark suite (tables, plots)",
         description="Every controller on a versioned suite of scenarios and held-out "
                     "irregularity seeds; writes benchmark.md, benchmark.csv, psd.png and "
-                    "traces.png.")
+                    "traces.png. Shipped suites: vertical_v1 (default), spatial_v1.")
     add_arguments(bm)
     bm.set_defaults(func=run_from_args)
 

@@ -90,8 +90,18 @@ class SimulationResult:
 
     @property
     def actuator_power(self) -> np.ndarray:
-        """Mechanical power the actuators deliver (n, 2), W: force times extension rate."""
-        return self.arrays["actuator_force"] * self.arrays["secondary_stroke_rate"]
+        """Mechanical power the actuators deliver (n, n_actuators), W: force times the
+        stroke rate it acts along. Spatial model: the lateral actuators' exactly (lateral
+        stroke rate per bogie); the vertical ones' with the bogie's mean vertical stroke rate
+        (the per-side rate, which adds the car body's roll against the bogie, is not
+        recorded)."""
+        a = self.arrays
+        if "secondary_lateral_stroke_rate" not in a:
+            return a["actuator_force"] * a["secondary_stroke_rate"]
+        lat, vert = a["secondary_lateral_stroke_rate"], a["secondary_stroke_rate"]
+        rate = np.stack([lat[:, 0], lat[:, 1], vert[:, 0], vert[:, 0], vert[:, 1],
+                         vert[:, 1]], axis=1)
+        return a["actuator_force"] * rate
 
     def summary(self) -> dict:
         a = self.arrays
