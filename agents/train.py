@@ -10,6 +10,10 @@ A run shorter than the off-policy algorithms' ``learning_starts`` (SAC, TD3: ran
 actions until then) would train nothing; it is refused before anything is built. If no
 validation ran during training (fewer steps than ``eval.every_steps``), the final model is
 validated at the end, so ``best_model`` always carries a validation score.
+
+Learning curves: ``<out_dir>/learning_curve.csv`` (steps, wall time, the validation reward
+per step, the mean training-episode reward per step over the episodes finished since the
+last validation) and ``learning_curve.png``, written at every validation.
 """
 
 from __future__ import annotations
@@ -89,6 +93,34 @@ def evaluate(model, env_kwargs: dict, seeds, speeds) -> float:
     return float(np.mean(rewards))
 
 
+def write_learning_curve(rows, out: Path, title: str = "") -> None:
+    """``learning_curve.csv`` and ``learning_curve.png`` in ``out`` from
+    (steps, wall_s, validation reward/step, training reward/step) rows."""
+    import csv
+
+    with open(out / "learning_curve.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["steps", "wall_s", "validation_reward_per_step",
+                    "training_reward_per_step"])
+        w.writerows(rows)
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    a = np.array(rows, float).reshape(-1, 4)
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.plot(a[:, 0], a[:, 2], "o-", label="validation (deterministic, fixed seeds)")
+    ax.plot(a[:, 0], a[:, 3], "s--", label="training episodes (stochastic)")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("reward per step")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "learning_curve.png", dpi=110)
+    plt.close(fig)
+
+
 def train(config: dict, total_timesteps: int | None = None, out_dir: str | None = None,
           config_path: str | None = None):
     import stable_baselines3 as sb3
@@ -121,13 +153,33 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
             self.next_eval = every
             self.next_ckpt = ckpt
             self.history = []
+            self.curve = []  # (steps, wall_s, validation, training episodes' reward/step)
+            self._ret = None
+            self._len = None
+            self._episodes = []
+
+        def _track_episodes(self):
+            r = np.asarray(self.locals["rewards"], float)
+            d = np.asarray(self.locals["dones"], bool)
+            if self._ret is None:
+                self._ret, self._len = np.zeros_like(r), np.zeros_like(r)
+            self._ret += r
+            self._len += 1
+            for i in np.nonzero(d)[0]:
+                self._episodes.append(self._ret[i] / self._len[i])
+                self._ret[i] = self._len[i] = 0.0
 
         def _on_step(self) -> bool:
             n = self.num_timesteps
+            self._track_episodes()
             if n >= self.next_eval:
                 self.next_eval += every
                 score = evaluate(self.model, env_kwargs, seeds, speeds)
                 self.history.append((n, score))
+                train_mean = float(np.mean(self._episodes)) if self._episodes else np.nan
+                self._episodes = []
+                self.curve.append((n, time.time() - self.t0, score, train_mean))
+                write_learning_curve(self.curve, out, f"{algo}, seed {seed}")
                 tag = ""
                 if score > self.best:
                     self.best = score
@@ -150,6 +202,9 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     if not cb.history:  # no validation ran during training: validate the final model
         score = evaluate(model, env_kwargs, seeds, speeds)
         cb.history.append((int(model.num_timesteps), score))
+        cb.curve.append((int(model.num_timesteps), time.time() - cb.t0, score,
+                         float(np.mean(cb._episodes)) if cb._episodes else np.nan))
+        write_learning_curve(cb.curve, out, f"{algo}, seed {seed}")
         cb.best = score
         model.save(out / "best_model")
         print(f"[{algo}] {model.num_timesteps:9d} steps  (final model) validation "
