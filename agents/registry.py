@@ -1,8 +1,11 @@
 """Controllers by name: specs (type + gains) from ``configs/agents/controllers.yaml``.
 
-A spec is a mapping with ``type`` (passive, skyhook, groundhook, hybrid, lqg, policy) and
-the constructor's keyword arguments; scenario-dependent values (the passive damper c2, the
-control rate, the force limit, the LQG design speed) come from the scenario it runs on.
+A spec is a mapping with ``type`` (passive, skyhook, groundhook, hybrid, lqg, policy on the
+vertical model; lateral_skyhook, modal_skyhook, spatial_skyhook, spatial_combined,
+lqg_lateral on the spatial model) and the constructor's keyword arguments;
+scenario-dependent values (the passive damper c2, the control rate, the force limit, the
+LQG design speed and, for ``lqg_lateral``, the vehicle it linearises) come from the
+scenario it runs on.
 """
 
 from __future__ import annotations
@@ -17,14 +20,29 @@ from .controllers import (
     PassiveController,
     SkyhookController,
 )
+from .lateral import (
+    LateralSkyhookController,
+    ModalSkyhookController,
+    SpatialCombinedController,
+    SpatialVerticalSkyhookController,
+)
 from .lqg import LQGController
+from .lqg_lateral import LateralLQGController
 
 __all__ = ["CONTROLLER_TYPES", "DEFAULT_CONTROLLERS_FILE", "load_controller_specs",
            "make_controller"]
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_CONTROLLERS_FILE = "controllers.yaml"
-CONTROLLER_TYPES = ("passive", "skyhook", "groundhook", "hybrid", "lqg", "policy")
+CONTROLLER_TYPES = ("passive", "skyhook", "groundhook", "hybrid", "lqg", "policy",
+                    "lateral_skyhook", "modal_skyhook", "spatial_skyhook", "spatial_combined",
+                    "lqg_lateral")
+# the spatial model's classical controllers (agents.lateral, agents.lqg_lateral)
+SPATIAL_TYPES = {"lateral_skyhook": LateralSkyhookController,
+                 "modal_skyhook": ModalSkyhookController,
+                 "spatial_skyhook": SpatialVerticalSkyhookController,
+                 "spatial_combined": SpatialCombinedController,
+                 "lqg_lateral": LateralLQGController}
 
 
 def load_controller_specs(path=None) -> dict:
@@ -58,9 +76,12 @@ def make_controller(name: str, spec: dict, scenario):
         return PassiveController()
     if kind == "lqg":
         ctl = LQGController.from_scenario(scenario, name=name, **kw)
+    elif kind in SPATIAL_TYPES:
+        ctl = SPATIAL_TYPES[kind].from_scenario(scenario, name=name, **kw)
     elif kind == "policy":
         from .policy import PolicyController
-        ctl = PolicyController(resolve_policy_path(kw.pop("path")), name=name, **kw)
+        ctl = PolicyController(resolve_policy_path(kw.pop("path")), name=name,
+                               scenario=scenario, **kw)
     else:
         cls = {"skyhook": SkyhookController, "groundhook": GroundhookController,
                "hybrid": HybridController}[kind]

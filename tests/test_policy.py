@@ -77,3 +77,33 @@ def test_missing_or_malformed_metadata_is_refused(tmp_path):
     (tmp_path / "p.yaml").write_text(yaml.safe_dump({"env": {}}))
     with pytest.raises(ValueError, match="algo"):
         PolicyController(z)
+
+
+SPATIAL = SHIPPED.with_name("sac_spatial.zip")
+
+
+def test_spatial_policy_in_simulate_equals_the_policy_in_the_env():
+    """The spatial policy (six actuators, curve preview) through the measurement dict: the
+    same forces as in the env, on a curve scenario whose preview is not zero."""
+    from vtgym.envs import ActiveSuspensionEnv
+
+    over = {"curve.start_m": 20.0, "curve.transition_in_m": 100.0, "curve.radius_m": 6000.0}
+    kw = {k: v for k, v in load_policy_meta(SPATIAL)[1]["env"].items()
+          if k != "speed_range_kmh"}
+    kw.update(speed_kmh=300.0, episode_s=0.6, scenario="curve", track="rigid", overrides=over)
+    env = ActiveSuspensionEnv(**kw)
+    sc = env.core.scenario
+    policy = PolicyController(SPATIAL, scenario=sc)
+    assert policy.models == ("spatial",)
+    obs, _ = env.reset(seed=0, options={"profile_seed": 7})
+    forces, done = [], False
+    while not done:
+        action, _ = policy.model.predict(obs, deterministic=True)
+        obs, _, term, trunc, info = env.step(action)
+        forces.append(np.asarray(info["actuator_force"]))
+        done = term or trunc
+    assert np.abs(obs[env.observation_names.index("curvature_ahead_200m")]) > 0.5
+    r = vtgym.simulate(sc, controller=LaggedActuator(policy, 1e4, 200.0), seed=7)
+    n = int(round(0.005 / np.median(np.diff(r.arrays["t"]))))
+    sim = r.arrays["actuator_force"][n - 1::n][:len(forces)]
+    assert np.max(np.abs(np.array(forces) - sim)) < 1e-3  # N, on forces of kN

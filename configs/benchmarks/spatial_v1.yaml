@@ -26,7 +26,7 @@ stroke_limit_m: 0.035           # vertical (secondary_stroke, mean of the sides)
 lateral_stroke_limit_m: 0.04    # hs_passenger's lateral bump-stop clearance
 seeds: [20260001, 20260002]     # two seeds: a 10 s ballasted spatial run takes ~12-15 s
 controllers: [passive, lateral_skyhook, modal_skyhook, spatial_vertical_skyhook,
-              modal_skyhook_vertical, lqg_lateral]
+              modal_skyhook_vertical, lqg_lateral, rl_sac_spatial]
 plot_case: {case: tangent_350, seed: 20260001}
 cases:
   - name: tangent_250

@@ -1,0 +1,265 @@
+"""Classical controllers of the spatial model: measurement dict in, six actuator forces out.
+
+The spatial model's actuators, in the order of the action vector (``SpatialModel.actuators``):
+``lateral_front``, ``lateral_rear`` (N, the car body pushed to the RIGHT +, the reaction on
+the bogie), ``vertical_left_front``, ``vertical_right_front``, ``vertical_left_rear``,
+``vertical_right_rear`` (N, the car body pushed UP +). Every controller here is a callable
+``controller(measurement) -> np.ndarray`` of those six forces with ``reset(seed=None)``,
+``name``, ``models = ("spatial",)``, ``control_rate_hz`` and a ``from_scenario`` taking the
+control rate and the force limit from ``scenario.control`` (as :mod:`agents.controllers`).
+
+* lateral skyhook (:class:`LateralSkyhookController`): ``u_lat,j = -c_sky v_lat,j``, with
+  ``v_lat,j`` the car body's absolute lateral velocity above bogie j: a damper to an inertial
+  reference beside the car body;
+* modal skyhook (:class:`ModalSkyhookController`): the car body's sway
+  ``(v_f + v_r) / 2`` and yaw ``(v_f - v_r) / 2`` (the velocity above the bogies split into
+  its symmetric and antisymmetric parts), each damped with its own gain and recombined:
+  ``u_f = -(c_sway sway + c_yaw yaw)``, ``u_r = -(c_sway sway - c_yaw yaw)``; with
+  ``c_sway = c_yaw`` it is the per-bogie lateral skyhook, exactly;
+* vertical skyhook on the spatial model (:class:`SpatialVerticalSkyhookController`): the
+  vertical model's per-bogie skyhook ``F_j = -c_sky v_z,j`` (car body above bogie j), split
+  equally between the left and the right actuator of that bogie (``F_j / 2`` each);
+* combined (:class:`SpatialCombinedController`): the modal lateral skyhook on the lateral
+  actuators and the vertical skyhook on the vertical ones (they act on different actuators:
+  the force vector is the sum).
+
+Absolute velocities are estimated as a real vehicle must, by leaky (high-pass) integration
+of the car-body accelerometers (:class:`vtgym.control.LeakyIntegrator`), unless
+``velocity="privileged"`` takes the simulator's true values (``carbody_lateral_vel``,
+``carbody_vel``). The lateral estimator's high-pass (``highpass_hz``) keeps the skyhook from
+fighting quasi-static curving: a steady lateral acceleration (cant deficiency) integrates to
+a velocity that decays with the time constant ``1 / (2 pi highpass_hz)`` instead of growing,
+so the actuator does not push against the curving load and drive the stroke into the bump
+stops. (The spatial model's lateral accelerometer channel is the acceleration in the track
+frame, which already leaves out the steady centripetal part; a real accelerometer also
+senses the uncompensated lateral acceleration, which the high-pass removes the same way.)
+Through a transition the car body drifts outwards at a few mm/s; the high-passed estimate
+forgets that drift, but when it stops at the transition's end the estimate swings the other
+way and the skyhook pushes the car body outwards for about ``1 / (2 pi highpass_hz)``: the
+tuned corners (0.5-1 Hz, ``configs/agents/controllers.yaml``) keep that within a few mm.
+
+Caveat (the design model of :mod:`agents.lqg_lateral` shows it): a lateral skyhook on the
+velocity at the centre of gravity, strong enough to hold it still, leaves the car body free
+to roll about it on the primary springs and the anti-roll bar with little damping (a 0.9 Hz
+mode, zeta ~0.09 at c_sky = 1e6 N s/m against the passive car body's least-damped 0.17);
+the sway gain sets it, the yaw gain hardly (the modal skyhook's reason to keep them apart).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vtgym.control import LeakyIntegrator
+
+__all__ = ["LateralSkyhookController", "ModalSkyhookController",
+           "SpatialVerticalSkyhookController", "SpatialCombinedController", "N_ACTUATORS",
+           "LATERAL", "VERTICAL"]
+
+N_ACTUATORS = 6
+LATERAL = slice(0, 2)  # lateral_front, lateral_rear
+VERTICAL = slice(2, 6)  # vertical left/right front, left/right rear
+VELOCITY_MODES = ("estimated", "privileged")
+
+
+def check_gain(name: str, value) -> float:
+    """A damping gain: finite and >= 0 (else ValueError naming ``name``)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} must be a number >= 0") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise ValueError(f"{name} = {value} must be >= 0 and finite")
+    return v
+
+
+def check_positive(name: str, value, allow_inf: bool = False) -> float:
+    """A rate, corner frequency or limit: > 0 (finite unless ``allow_inf``)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} must be a number > 0") from None
+    if not (v > 0 and (allow_inf or math.isfinite(v))):
+        raise ValueError(f"{name} = {value} must be > 0" + ("" if allow_inf else " and finite"))
+    return v
+
+
+def check_velocity(velocity: str) -> str:
+    if velocity not in VELOCITY_MODES:
+        raise ValueError(f"velocity = {velocity!r}; allowed: 'estimated', 'privileged'")
+    return velocity
+
+
+class _SpatialController:
+    """Shared: the velocity mode, the control rate, the force limit and ``from_scenario``."""
+
+    kind = "spatial"
+    models = ("spatial",)  # reads the spatial model's measurement keys, six actuators
+
+    def _setup(self, velocity, control_rate_hz, force_limit_N, name):
+        self.velocity = check_velocity(velocity)
+        self.control_rate_hz = check_positive("control_rate_hz", control_rate_hz)
+        self.limit = check_positive("force_limit_N", force_limit_N, allow_inf=True)
+        self.name = name or f"{self.kind}_{velocity}"
+
+    def _clip(self, u: np.ndarray) -> np.ndarray:
+        return np.clip(u, -self.limit, self.limit)
+
+    @classmethod
+    def from_scenario(cls, scenario, **gains):
+        """With the control rate and the force limit taken from a ``ScenarioConfig``."""
+        gains.setdefault("control_rate_hz", scenario.control.control_rate_hz)
+        gains.setdefault("force_limit_N", scenario.control.actuator_force_limit_N)
+        return cls(**gains)
+
+
+class ModalSkyhookController(_SpatialController):
+    """Modal lateral skyhook (see the module doc): sway and yaw of the car body damped with
+    ``c_sway_Ns_per_m`` and ``c_yaw_Ns_per_m`` (N s/m per actuator, >= 0).
+
+    ``velocity``: "estimated" (leaky-integrated ``carbody_lateral_acc`` above the bogies) or
+    "privileged" (``carbody_lateral_vel``); ``highpass_hz``: the estimator's corner;
+    ``control_rate_hz``: the rate it is called at (the estimator's step); ``force_limit_N``:
+    saturation (the simulator saturates again at its actuator limit). The vertical actuators
+    get zero.
+    """
+
+    kind = "modal_skyhook"
+
+    def __init__(self, c_sway_Ns_per_m: float = 1.0e5, c_yaw_Ns_per_m: float = 1.0e5,
+                 velocity: str = "estimated", highpass_hz: float = 0.2,
+                 control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
+                 name: str | None = None):
+        self.c_sway = check_gain("c_sway_Ns_per_m", c_sway_Ns_per_m)
+        self.c_yaw = check_gain("c_yaw_Ns_per_m", c_yaw_Ns_per_m)
+        self.highpass_hz = check_positive("highpass_hz", highpass_hz)
+        self._setup(velocity, control_rate_hz, force_limit_N, name)
+        self._body = LeakyIntegrator(self.highpass_hz, 1.0 / self.control_rate_hz)
+        self.reset()
+
+    def reset(self, seed=None):
+        self._body.reset()
+
+    @property
+    def v_est(self) -> np.ndarray:
+        """The car-body lateral velocity estimate above the bogies (front, rear), m/s."""
+        return self._body.state
+
+    def lateral_velocities(self, m) -> np.ndarray:
+        """The car body's absolute lateral velocity above each bogie (front, rear), m/s."""
+        if self.velocity == "privileged":
+            return np.asarray(m["carbody_lateral_vel"], float)
+        return self._body(np.asarray(m["carbody_lateral_acc"], float)[1:3])
+
+    def lateral_forces(self, m) -> np.ndarray:
+        v = self.lateral_velocities(m)
+        sway = 0.5 * (v[0] + v[1])
+        yaw = 0.5 * (v[0] - v[1])
+        f_sway = -self.c_sway * sway
+        f_yaw = -self.c_yaw * yaw
+        return np.array([f_sway + f_yaw, f_sway - f_yaw])
+
+    def __call__(self, m) -> np.ndarray:
+        u = np.zeros(N_ACTUATORS)
+        u[LATERAL] = self.lateral_forces(m)
+        return self._clip(u)
+
+
+class LateralSkyhookController(ModalSkyhookController):
+    """Per-bogie lateral skyhook ``u_lat,j = -c_sky v_lat,j`` (``c_sky_Ns_per_m`` >= 0, N s/m
+    per actuator): the modal skyhook with equal sway and yaw gains; the other arguments as
+    :class:`ModalSkyhookController`."""
+
+    kind = "lateral_skyhook"
+
+    def __init__(self, c_sky_Ns_per_m: float = 1.0e5, velocity: str = "estimated", **kw):
+        c = check_gain("c_sky_Ns_per_m", c_sky_Ns_per_m)
+        super().__init__(c_sway_Ns_per_m=c, c_yaw_Ns_per_m=c, velocity=velocity, **kw)
+        self.c_sky = c
+
+    def lateral_forces(self, m) -> np.ndarray:
+        return -self.c_sky * self.lateral_velocities(m)
+
+
+class SpatialVerticalSkyhookController(_SpatialController):
+    """Vertical skyhook on the spatial model's four vertical actuators: per bogie
+    ``F_j = -c_sky v_z,j`` (``c_sky_Ns_per_m`` >= 0, N s/m per bogie; v_z,j the car body's
+    absolute vertical velocity above bogie j), half of it on the left and half on the right
+    actuator. ``velocity``: "estimated" (leaky-integrated ``carbody_acc`` above the bogies)
+    or "privileged" (``carbody_vel``); the lateral actuators get zero. Note the unit: the
+    vertical model's per-bogie actuator drives half the car body, so its gain corresponds to
+    twice that value here (the same force per unit of car-body mass).
+    """
+
+    kind = "spatial_vertical_skyhook"
+
+    def __init__(self, c_sky_Ns_per_m: float = 1.0e6, velocity: str = "estimated",
+                 highpass_hz: float = 0.2, control_rate_hz: float = 500.0,
+                 force_limit_N: float = math.inf, name: str | None = None):
+        self.c_sky = check_gain("c_sky_Ns_per_m", c_sky_Ns_per_m)
+        self.highpass_hz = check_positive("highpass_hz", highpass_hz)
+        self._setup(velocity, control_rate_hz, force_limit_N, name)
+        self._body = LeakyIntegrator(self.highpass_hz, 1.0 / self.control_rate_hz)
+        self.reset()
+
+    def reset(self, seed=None):
+        self._body.reset()
+
+    @property
+    def v_est(self) -> np.ndarray:
+        """The car-body vertical velocity estimate above the bogies (front, rear), m/s."""
+        return self._body.state
+
+    def vertical_velocities(self, m) -> np.ndarray:
+        if self.velocity == "privileged":
+            return np.asarray(m["carbody_vel"], float)
+        return self._body(np.asarray(m["carbody_acc"], float)[1:3])
+
+    def vertical_forces(self, m) -> np.ndarray:
+        """(left front, right front, left rear, right rear), N."""
+        f = -0.5 * self.c_sky * self.vertical_velocities(m)
+        return np.array([f[0], f[0], f[1], f[1]])
+
+    def __call__(self, m) -> np.ndarray:
+        u = np.zeros(N_ACTUATORS)
+        u[VERTICAL] = self.vertical_forces(m)
+        return self._clip(u)
+
+
+class SpatialCombinedController(_SpatialController):
+    """Modal lateral skyhook (``c_sway_Ns_per_m``, ``c_yaw_Ns_per_m``, ``lateral_highpass_hz``)
+    on the lateral actuators plus the vertical skyhook (``c_sky_vertical_Ns_per_m`` per
+    bogie, ``vertical_highpass_hz``) on the vertical ones; see the two classes."""
+
+    kind = "spatial_combined"
+
+    def __init__(self, c_sway_Ns_per_m: float = 1.0e5, c_yaw_Ns_per_m: float = 1.0e5,
+                 c_sky_vertical_Ns_per_m: float = 1.0e6, velocity: str = "estimated",
+                 lateral_highpass_hz: float = 0.2, vertical_highpass_hz: float = 0.2,
+                 control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
+                 name: str | None = None):
+        # checked here first, so that an error names this class's parameters
+        check_gain("c_sway_Ns_per_m", c_sway_Ns_per_m)
+        check_gain("c_yaw_Ns_per_m", c_yaw_Ns_per_m)
+        check_gain("c_sky_vertical_Ns_per_m", c_sky_vertical_Ns_per_m)
+        check_positive("lateral_highpass_hz", lateral_highpass_hz)
+        check_positive("vertical_highpass_hz", vertical_highpass_hz)
+        self._setup(velocity, control_rate_hz, force_limit_N, name)
+        self.lateral = ModalSkyhookController(
+            c_sway_Ns_per_m, c_yaw_Ns_per_m, velocity=velocity, highpass_hz=lateral_highpass_hz,
+            control_rate_hz=control_rate_hz, force_limit_N=force_limit_N)
+        self.vertical = SpatialVerticalSkyhookController(
+            c_sky_vertical_Ns_per_m, velocity=velocity, highpass_hz=vertical_highpass_hz,
+            control_rate_hz=control_rate_hz, force_limit_N=force_limit_N)
+        self.reset()
+
+    def reset(self, seed=None):
+        self.lateral.reset(seed)
+        self.vertical.reset(seed)
+
+    def __call__(self, m) -> np.ndarray:
+        u = np.zeros(N_ACTUATORS)
+        u[LATERAL] = self.lateral.lateral_forces(m)
+        u[VERTICAL] = self.vertical.vertical_forces(m)
+        return self._clip(u)

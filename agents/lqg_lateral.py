@@ -1,0 +1,540 @@
+"""LQR / LQG lateral active suspension on the spatial model's linearised lateral subsystem.
+
+Design model (:class:`LateralDesignModel`): the spatial model on rigid, perfect tangent
+track, linearised about its centred running state at the design speed by
+:func:`vtgym.hunting.state_matrix` (creep linearised at that speed, non-symmetric; the yaw
+dampers' series-stiffness force states included), reduced to the lateral subsystem, which
+the vehicle's left-right symmetry decouples from the vertical one:
+
+* kept: lateral, roll and yaw of the car body and the two bogie frames, lateral and yaw of
+  the four wheelsets (17 DOF: positions and velocities), and the yaw dampers' differential
+  force per bogie (``(f_left - f_right) / 2``: the common part acts on pitch only);
+* the wheelsets' roll (on their stiff contact springs: ~180 Hz on rigid track, above the
+  control rate's Nyquist frequency) is eliminated quasi-statically (singular perturbation:
+  its states follow the slow ones), so is nothing else: the vertical states (bounce, pitch,
+  the spins, the common yaw-damper force) do not drive the lateral ones (checked: the
+  coupling is below ``COUPLING_TOL`` of the kept block).
+
+Inputs: the two lateral actuators (``B`` by central differences of ``model.forces`` in the
+actuator force ``u``, the argument the force routine takes it through), with their
+first-order lag (``actuator_bandwidth_hz``, 15 Hz default as :mod:`agents.lqg`) as two more
+states driven by the commands. Disturbance: the track's alignment and cross-level under
+each wheelset, first-order shaped white noise ``w' = -omega_0 w + sigma xi`` (``omega_0 =
+2 pi v / lambda_c``), entering through the contact's stiffness and damping columns (the
+Jacobian of the wheel-rail forces in the wheelset's lateral position or roll and their
+rates, with the suspension's linear part taken out): eight states, independent.
+
+* LQR: on the zero-order-hold discretisation at the control rate, minimise the integral of
+  the car body's lateral accelerations squared (centre, above the bogies: the points the
+  Wd-weighted ride index is evaluated at), ``q_velocity`` (v / velocity_ref)^2 of the
+  car body's lateral velocity above the bogies (the low-frequency end Wd keeps),
+  ``q_roll`` (roll rate / roll_rate_ref)^2, ``q_floor`` times the lateral accelerations at
+  the floor (``floor_below_cg_m`` below the centre of gravity), ``q_stroke``
+  (stroke / stroke_ref)^2 and ``r_force`` (u / force_ref)^2. The roll term matters: with
+  the accelerations at the centre of gravity alone the optimum holds the centre of gravity
+  still and lets the car body roll about it, on the primary springs and the anti-roll bar
+  with little damping (a 0.9 Hz mode at zeta ~0.07, against the passive car body's least
+  damped 0.17), which curve transitions excite.
+* LQG: the same gain on a steady-state Kalman filter's estimate from the lateral sensors
+  (``sensors``; default :data:`DEFAULT_SENSORS`: the car-body lateral accelerometers above
+  the bogies, the bogie-frame lateral accelerometers and the lateral stroke rates),
+  predicting with the commanded force, the actuator-force states replaced by the measured
+  force (``last_action``) as in :mod:`agents.lqg`.
+
+:meth:`LateralLQGController.damping_ratios` reports the least-damped oscillatory mode of the
+design model without control and of the closed loop with the controller and its estimator
+(the discrete loop's eigenvalues mapped back by ``log(z) / dt``), overall and per group
+(car body, running gear) by where the mode's kinetic energy sits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from vtgym.physics.spatial.kernels import CHANNELS
+
+from .lateral import LATERAL, N_ACTUATORS, check_positive
+from .lqg import kalman_gain, lqr_gain
+
+__all__ = ["LateralDesignModel", "LateralLQGController", "design_scenario",
+           "least_damped", "MIN_OSCILLATION_HZ"]
+
+MIN_OSCILLATION_HZ = 0.5  # an oscillatory mode: |Im lambda| > 2 pi * this (as vtgym.hunting)
+COUPLING_TOL = 1e-6  # relative size of the vertical -> lateral coupling that may be dropped
+# the Kalman filter's default sensors: the accelerometers and the stroke rates. Left out:
+# the strokes (in a curve they carry the quasi-static curving offset, which the design
+# model, on tangent track, can only explain as a dynamic state: the filter then drives the
+# actuators against the curving load into the bump stops) and the roll accelerometer (the
+# model's roll channel is relative to the canted track frame: at a transition's end it
+# carries the frame's roll-acceleration impulse, which a sampled filter takes for a roll)
+DEFAULT_SENSORS = ("carbody_lateral_acc_front", "carbody_lateral_acc_rear",
+                   "bogie_lateral_acc_front", "bogie_lateral_acc_rear",
+                   "lateral_stroke_rate_front", "lateral_stroke_rate_rear")
+CH_ROLL_ACC = CHANNELS.offset("carbody_roll_acc")  # in the measurement's channel row
+RAIL_HALF_SPACING_M = 0.75  # b: cross-level c is the roll angle c / (2 b)
+
+
+def design_scenario(scenario):
+    """The scenario on rigid, perfect tangent track (the design model's linearisation)."""
+    return scenario.replace(**{"track": "rigid", "curve": None, "excitation.spectrum": None,
+                               "excitation.defects": [], "excitation.lateral_defects": [],
+                               "excitation.support_defects": [],
+                               "excitation.profile_file": None})
+
+
+def least_damped(eigenvalues, groups=None, min_hz: float = MIN_OSCILLATION_HZ) -> dict:
+    """The least-damped oscillatory eigenvalue (|Im| > 2 pi min_hz): {"damping_ratio",
+    "frequency_hz", "eigenvalue"} overall and, with ``groups`` (a label per eigenvalue),
+    per label (``{"by_group": {label: {...}}}``)."""
+    lam = np.asarray(eigenvalues, complex)
+    osc = np.abs(lam.imag) > 2 * math.pi * min_hz
+
+    def pick(sel):
+        idx = np.flatnonzero(sel & osc)
+        if idx.size == 0:
+            return None
+        z = -lam[idx].real / np.abs(lam[idx])
+        k = idx[int(np.argmin(z))]
+        return {"damping_ratio": float(-lam[k].real / abs(lam[k])),
+                "frequency_hz": float(abs(lam[k].imag) / (2 * math.pi)),
+                "eigenvalue": complex(lam[k])}
+
+    out = pick(np.ones(lam.shape, bool)) or {"damping_ratio": math.nan,
+                                             "frequency_hz": math.nan, "eigenvalue": None}
+    if groups is not None:
+        g = np.asarray(groups)
+        out["by_group"] = {str(lab): pick(g == lab) for lab in sorted(set(g.tolist()))}
+    return out
+
+
+@dataclass
+class LateralDesignModel:
+    """x' = A x + B u + G xi; performance z = Cz x + Dz u; sensors y = Cy x + Dy u.
+
+    States (``state_names``): the 17 lateral DOF's positions, their velocities, the two
+    differential yaw-damper forces (if the vehicle's yaw dampers have a series stiffness),
+    the track inputs (alignment and cross-level under each wheelset) and, with the actuator
+    lag, the two actuator forces (last). ``n_plant``: the states before the track inputs
+    (the vehicle). ``Cz`` rows: ``PERFORMANCE_NAMES``; ``Cy`` rows: ``SENSOR_NAMES``."""
+
+    A: np.ndarray
+    B: np.ndarray
+    G: np.ndarray
+    Cz: np.ndarray
+    Dz: np.ndarray
+    Cy: np.ndarray
+    Dy: np.ndarray
+    state_names: list
+    n_plant: int
+    speed_m_per_s: float
+    kinetic: np.ndarray = field(repr=False)  # (n_states,): m_i on the velocity states
+    group_of_velocity: list = field(repr=False, default_factory=list)  # label per state
+    coupling: float = 0.0  # the largest dropped vertical -> lateral coupling (relative)
+
+    PERFORMANCE_NAMES = ("carbody_lateral_acc_centre", "carbody_lateral_acc_front",
+                         "carbody_lateral_acc_rear", "carbody_lateral_vel_front",
+                         "carbody_lateral_vel_rear", "lateral_stroke_front",
+                         "lateral_stroke_rear", "floor_lateral_acc_centre",
+                         "floor_lateral_acc_front", "floor_lateral_acc_rear",
+                         "carbody_roll_rate")
+    SENSOR_NAMES = ("carbody_lateral_acc_front", "carbody_lateral_acc_rear",
+                    "carbody_roll_acc", "bogie_lateral_acc_front", "bogie_lateral_acc_rear",
+                    "lateral_stroke_front", "lateral_stroke_rear",
+                    "lateral_stroke_rate_front", "lateral_stroke_rate_rear")
+
+    @classmethod
+    def from_scenario(cls, scenario, speed_kmh: float | None = None,
+                      actuator_bandwidth_hz: float | None = 15.0,
+                      corner_wavelength_m: float = 100.0,
+                      irregularity_rms_m: float = 1.0e-3, cross_level_rms_m: float = 1.0e-3,
+                      floor_below_cg_m: float = 0.7) -> LateralDesignModel:
+        """Linearise the scenario's spatial vehicle (on rigid track) at ``speed_kmh``
+        (default: the scenario's speed)."""
+        from vtgym.hunting import state_matrix, steady_running_state
+        from vtgym.physics import make_model
+        from vtgym.physics.spatial.vehicle import (
+            CARBODY,
+            DOF_NAMES,
+            ROLL,
+            WHEELSET1,
+            YAW,
+            Y,
+            dof,
+        )
+
+        if scenario.model != "spatial":
+            raise ValueError(f"the lateral design model needs model = spatial, not "
+                             f"{scenario.model!r}")
+        speed_kmh = float(scenario.speed_kmh if speed_kmh is None else speed_kmh)
+        check_positive("speed_kmh", speed_kmh)
+        cfg = design_scenario(scenario)
+        span = 2 * (cfg.vehicle.half_bogie_spacing_m + cfg.vehicle.half_wheelbase_m)
+        model = make_model(cfg, n_envs=1, distance_m=span + 50.0, check_stability=False)
+        model.set_excitation(cfg, seed=0)
+        Afull, lay = state_matrix(model, speed_kmh)
+        X, V = steady_running_state(model, speed_kmh / 3.6)
+        pos, npos, n, nf = lay["pos"], lay["n_pos"], lay["n_dof"], lay["n_force"]
+        mass = model.mass
+        nfull = Afull.shape[0]
+        # inputs: the two lateral actuators (exactly linear: central differences)
+        Bfull = np.zeros((nfull, 2))
+        h = 1.0  # N
+        for j in range(2):
+            up, um = np.zeros(model.n_actuators), np.zeros(model.n_actuators)
+            up[j], um[j] = h, -h
+            fp = model.forces(X, V, 0.0, up, env=0)
+            fm = model.forces(X, V, 0.0, um, env=0)
+            Bfull[npos:npos + n, j] = (fp - fm) / (2 * h) / mass
+        # alignment inputs: the contact's columns in each wheelset's lateral position and
+        # velocity (the generalised forces' Jacobian without the linear suspension)
+        Jx = np.zeros((n, n))
+        Jx[:, pos] = mass[:, None] * Afull[npos:npos + n, :npos]
+        Jv = mass[:, None] * Afull[npos:npos + n, npos:npos + n]
+        asm = model.assembly
+        nv = asm.K.shape[0]
+        Jcx, Jcv = Jx.copy(), Jv.copy()
+        Jcx[:nv, :nv] += asm.K
+        Jcv[:nv, :nv] += asm.C
+        # alignment (the rails shifted laterally by w) and cross-level (the track rolled by
+        # theta = c / (2 b)) under each wheelset, each first-order shaped noise
+        omega0 = 2 * math.pi * (speed_kmh / 3.6) / corner_wavelength_m
+        inputs = ([(dof(WHEELSET1 + i, Y), irregularity_rms_m) for i in range(4)]
+                  + [(dof(WHEELSET1 + i, ROLL), cross_level_rms_m / (2 * RAIL_HALF_SPACING_M))
+                     for i in range(4)])
+        nw = len(inputs)
+        sig = np.array([rms * math.sqrt(2 * omega0) for _, rms in inputs])
+        # the wheelset moved relative to the rail by -w: forces -Jc[:, d] w - Jcv[:, d] w'
+        Ew = np.zeros((nfull, nw))  # velocity rows per unit w
+        Gv = np.zeros((nfull, nw))  # velocity rows per unit xi (the white part of w')
+        for i, (d, _) in enumerate(inputs):
+            Ew[npos:npos + n, i] = (-Jcx[:, d] + omega0 * Jcv[:, d]) / mass
+            Gv[npos:npos + n, i] = -Jcv[:, d] * sig[i] / mass
+
+        # --- reduction: kept (slow lateral), eliminated (wheelset roll), dropped (vertical)
+        lat_dofs = ([dof(CARBODY, c) for c in (Y, ROLL, YAW)]
+                    + [dof(1 + j, c) for j in range(2) for c in (Y, ROLL, YAW)]
+                    + [dof(WHEELSET1 + i, c) for i in range(4) for c in (Y, YAW)])
+        roll_dofs = [dof(WHEELSET1 + i, ROLL) for i in range(4)]
+        pos_index = {int(d): k for k, d in enumerate(pos)}
+
+        def states_of(dofs):
+            return [pos_index[d] for d in dofs] + [npos + d for d in dofs]
+
+        # the force states: differential per bogie kept, common dropped (a basis change)
+        Tf = np.eye(nfull)
+        if nf:
+            if nf != 4:
+                raise ValueError(f"expected 4 yaw-damper force states, got {nf}")
+            blk = np.array([[1, -1, 0, 0], [1, 1, 0, 0], [0, 0, 1, -1], [0, 0, 1, 1]]) * 0.5
+            Tf[npos + n:, npos + n:] = blk  # new = blk @ old: (diff1, common1, diff2, common2)
+        Tinv = np.linalg.inv(Tf)
+        At = Tf @ Afull @ Tinv
+        Bt, Ewt, Gvt = Tf @ Bfull, Tf @ Ew, Tf @ Gv
+        keep = states_of(lat_dofs) + ([npos + n, npos + n + 2] if nf else [])
+        fast = states_of(roll_dofs)
+        rest = [i for i in range(nfull) if i not in set(keep) | set(fast)]
+        sf = keep + fast
+        # the dropped (vertical) states must not drive the kept ones (their columns in the
+        # kept rows vanish; the lateral states may drive the vertical ones at second order)
+        coupling = float(np.abs(At[np.ix_(sf, rest)]).max() / max(np.abs(
+            At[np.ix_(sf, sf)]).max(), 1.0)) if rest else 0.0
+        if coupling > COUPLING_TOL:
+            raise RuntimeError(f"the vertical states drive the lateral ones (relative coupling "
+                               f"{coupling:.2g} > {COUPLING_TOL:g}): the reduction does not hold")
+        Ass, Asr = At[np.ix_(keep, keep)], At[np.ix_(keep, fast)]
+        Ars, Arr = At[np.ix_(fast, keep)], At[np.ix_(fast, fast)]
+        # quasi-static fast states: 0 = Ars x + Arr x_fast + (inputs)_fast
+        S = np.linalg.solve(Arr, Ars)
+        Ared = Ass - Asr @ S
+        Sb = np.linalg.solve(Arr, Bt[fast])
+        Bred = Bt[keep] - Asr @ Sb
+        Se = np.linalg.solve(Arr, Ewt[fast])
+        Ered = Ewt[keep] - Asr @ Se
+        Sg = np.linalg.solve(Arr, Gvt[fast])
+        Gred = Gvt[keep] - Asr @ Sg
+        nk = len(keep)
+        nl = len(lat_dofs)
+        names = ([f"x:{DOF_NAMES[d]}" for d in lat_dofs] + [f"v:{DOF_NAMES[d]}" for d in lat_dofs]
+                 + ([f"yaw_damper_diff_{j + 1}" for j in range(2)] if nf else []))
+        # the plant with the track inputs
+        ntot = nk + nw
+        A = np.zeros((ntot, ntot))
+        A[:nk, :nk] = Ared
+        A[:nk, nk:] = Ered
+        A[nk:, nk:] = -omega0 * np.eye(nw)
+        B = np.vstack([Bred, np.zeros((nw, 2))])
+        G = np.vstack([Gred, np.diag(sig)])
+        names += ([f"alignment_{i + 1}" for i in range(4)]
+                  + [f"cross_level_{i + 1}" for i in range(4)])
+        # outputs in the kept DOFs: the fast (roll) states do not enter them
+        li = {d: k for k, d in enumerate(lat_dofs)}
+        lc = float(asm.body_x[1])
+        acc_row = A[nl:2 * nl]  # the velocity rows: accelerations of the kept DOFs
+        acc_u = B[nl:2 * nl]
+
+        def point(dofw):  # a linear combination of kept DOFs {dof: weight}
+            r = np.zeros(nl)
+            for d, w in dofw.items():
+                r[li[d]] += w
+            return r
+
+        P_cb = np.array([point({dof(CARBODY, Y): 1.0}),
+                         point({dof(CARBODY, Y): 1.0, dof(CARBODY, YAW): lc}),
+                         point({dof(CARBODY, Y): 1.0, dof(CARBODY, YAW): -lc})])
+        # the same points at the floor, floor_below_cg_m under the centre of gravity
+        # (a point h below the CG moves by y - h phi: z down, roll right side down +)
+        P_fl = P_cb - floor_below_cg_m * point({dof(CARBODY, ROLL): 1.0})[None, :]
+        P_bg = np.array([point({dof(1, Y): 1.0}), point({dof(2, Y): 1.0})])
+        stroke = asm.stroke_rows[:2]
+        full_other = set(range(stroke.shape[1])) - set(lat_dofs)
+        if np.abs(stroke[:, sorted(full_other)]).max() > 1e-12:
+            raise RuntimeError("the lateral strokes depend on a dropped DOF")
+        P_st = stroke[:, lat_dofs]
+
+        def on_pos(P):
+            return np.hstack([P, np.zeros((P.shape[0], ntot - nl))])
+
+        def on_vel(P):
+            return np.hstack([np.zeros((P.shape[0], nl)), P,
+                              np.zeros((P.shape[0], ntot - 2 * nl))])
+
+        P_roll = point({dof(CARBODY, ROLL): 1.0})[None, :]
+        Cz = np.vstack([P_cb @ acc_row, on_vel(P_cb[1:]), on_pos(P_st), P_fl @ acc_row,
+                        on_vel(P_roll)])
+        Dz = np.vstack([P_cb @ acc_u, np.zeros((4, 2)), P_fl @ acc_u, np.zeros((1, 2))])
+        Cy = np.vstack([P_cb[1:] @ acc_row, P_roll @ acc_row, P_bg @ acc_row, on_pos(P_st),
+                        on_vel(P_st)])
+        Dy = np.vstack([P_cb[1:] @ acc_u, P_roll @ acc_u, P_bg @ acc_u, np.zeros((4, 2))])
+        # kinetic-energy weights (mode classification) on the velocity states
+        kin = np.zeros(ntot)
+        grp = ["other"] * ntot
+        for d in lat_dofs:
+            kin[nl + li[d]] = mass[d]
+            grp[nl + li[d]] = "carbody" if d < 5 else "running_gear"
+        if actuator_bandwidth_hz is not None:
+            wa = 2 * math.pi * check_positive("actuator_bandwidth_hz", actuator_bandwidth_hz)
+            A = np.block([[A, B], [np.zeros((2, ntot)), -wa * np.eye(2)]])
+            B = np.vstack([np.zeros((ntot, 2)), wa * np.eye(2)])
+            G = np.vstack([G, np.zeros((2, nw))])
+            Cz, Dz = np.hstack([Cz, Dz]), np.zeros_like(Dz)
+            Cy, Dy = np.hstack([Cy, Dy]), np.zeros_like(Dy)
+            names += ["force_lateral_front", "force_lateral_rear"]
+            kin = np.concatenate([kin, np.zeros(2)])
+            grp += ["other", "other"]
+        return cls(A, B, G, Cz, Dz, Cy, Dy, names, nk, speed_kmh / 3.6, kin, grp, coupling)
+
+    @property
+    def actuator_states(self) -> bool:
+        return self.state_names[-1] == "force_lateral_rear"
+
+    def plant_eigenvalues(self) -> np.ndarray:
+        """The vehicle's eigenvalues without control (the alignment and actuator states,
+        first-order and decoupled from it, left out)."""
+        k = self.n_plant
+        return np.linalg.eigvals(self.A[:k, :k])
+
+    def discretise(self, dt_s: float):
+        """(Ad, Bd, Qxi): zero-order hold of u, and the process-noise covariance of xi
+        (unit intensity) over one step (Van Loan)."""
+        n, m = self.B.shape
+        E = np.zeros((n + m, n + m))
+        E[:n, :n], E[:n, n:] = self.A, self.B
+        F = sla.expm(E * dt_s)
+        Ad, Bd = F[:n, :n], F[:n, n:]
+        V = np.zeros((2 * n, 2 * n))
+        V[:n, :n], V[:n, n:], V[n:, n:] = -self.A, self.G @ self.G.T, self.A.T
+        W = sla.expm(V * dt_s)
+        Qxi = W[n:, n:].T @ W[:n, n:]
+        return Ad, Bd, 0.5 * (Qxi + Qxi.T)
+
+    def mode_groups(self, vectors: np.ndarray) -> list[str]:
+        """A label per eigenvector (columns): where its kinetic energy sits."""
+        labels = []
+        g = np.array(self.group_of_velocity)
+        for j in range(vectors.shape[1]):
+            e = self.kinetic * np.abs(vectors[:, j]) ** 2
+            tot = e.sum()
+            if tot <= 0:
+                labels.append("other")
+                continue
+            shares = {lab: e[g == lab].sum() / tot for lab in ("carbody", "running_gear")}
+            labels.append(max(shares, key=shares.get))
+        return labels
+
+
+class LateralLQGController:
+    """LQR gain on a Kalman state estimate of the lateral design model (module doc).
+
+    ``r_force`` weighs (u / force_ref)^2, ``q_stroke`` (stroke / stroke_ref)^2 and
+    ``q_velocity`` (v / velocity_ref)^2 against the car-body lateral accelerations in
+    m/s^2; ``*_noise`` are the sensor noise standard deviations the filter assumes
+    (the bogie accelerometers' is large: they see the wheelsets' and the rails'
+    high-frequency content the design model leaves out). ``speed_m_per_s``: the design
+    speed. Returns the six forces, the vertical ones zero.
+    """
+
+    models = ("spatial",)
+
+    def __init__(self, scenario, speed_m_per_s: float | None = None,
+                 control_rate_hz: float = 500.0, r_force: float = 0.1,
+                 force_ref_N: float = 1.0e4, q_stroke: float = 0.01, stroke_ref_m: float = 0.02,
+                 q_velocity: float = 0.0, velocity_ref_m_s: float = 0.01,
+                 q_floor: float = 0.0, floor_below_cg_m: float = 0.7,
+                 q_roll: float = 0.0, roll_rate_ref_rad_s: float = 0.01,
+                 force_limit_N: float = math.inf, corner_wavelength_m: float = 100.0,
+                 irregularity_rms_m: float = 1.0e-3, cross_level_rms_m: float = 1.0e-3,
+                 acc_noise_m_s2: float = 0.002,
+                 roll_acc_noise_rad_s2: float = 0.002,
+                 bogie_acc_noise_m_s2: float = 0.5, stroke_noise_m: float = 2.0e-4,
+                 stroke_rate_noise_m_s: float = 2.0e-3,
+                 actuator_bandwidth_hz: float | None = 15.0, sensors=None,
+                 name: str = "lqg_lateral"):
+        for n, v in (("q_stroke", q_stroke), ("q_velocity", q_velocity), ("q_floor", q_floor),
+                     ("q_roll", q_roll),
+                     ("floor_below_cg_m", floor_below_cg_m), ("r_force", r_force)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{n} = {v} must be >= 0 and finite")
+        if r_force <= 0:
+            raise ValueError(f"r_force = {r_force} must be > 0 (the LQR needs R > 0)")
+        for n, v in (("force_ref_N", force_ref_N), ("stroke_ref_m", stroke_ref_m),
+                     ("velocity_ref_m_s", velocity_ref_m_s),
+                     ("roll_rate_ref_rad_s", roll_rate_ref_rad_s),
+                     ("control_rate_hz", control_rate_hz),
+                     ("corner_wavelength_m", corner_wavelength_m),
+                     ("irregularity_rms_m", irregularity_rms_m),
+                     ("cross_level_rms_m", cross_level_rms_m),
+                     ("acc_noise_m_s2", acc_noise_m_s2),
+                     ("roll_acc_noise_rad_s2", roll_acc_noise_rad_s2),
+                     ("bogie_acc_noise_m_s2", bogie_acc_noise_m_s2),
+                     ("stroke_noise_m", stroke_noise_m),
+                     ("stroke_rate_noise_m_s", stroke_rate_noise_m_s)):
+            check_positive(n, v)
+        self.limit = check_positive("force_limit_N", force_limit_N, allow_inf=True)
+        self.name = name
+        from vtgym.simulation import check_controller_model
+
+        check_controller_model(self, scenario.model)  # a ConfigError naming both models
+        self.control_rate_hz = float(control_rate_hz)
+        self.dt = dt = 1.0 / control_rate_hz
+        speed_kmh = None if speed_m_per_s is None else 3.6 * check_positive(
+            "speed_m_per_s", speed_m_per_s)
+        self.model = mdl = LateralDesignModel.from_scenario(
+            scenario, speed_kmh, actuator_bandwidth_hz, corner_wavelength_m, irregularity_rms_m,
+            cross_level_rms_m, floor_below_cg_m)
+        self.speed_m_per_s = mdl.speed_m_per_s
+        self.actuator_states = mdl.actuator_states
+        Ad, Bd, Qxi = mdl.discretise(dt)
+        Wz = np.diag([1.0, 1.0, 1.0] + [q_velocity / velocity_ref_m_s**2] * 2
+                     + [q_stroke / stroke_ref_m**2] * 2 + [q_floor] * 3
+                     + [q_roll / roll_rate_ref_rad_s**2])
+        Ru = r_force / force_ref_N**2 * np.eye(2)
+        Q = mdl.Cz.T @ Wz @ mdl.Cz * dt
+        N = mdl.Cz.T @ Wz @ mdl.Dz * dt
+        R = (mdl.Dz.T @ Wz @ mdl.Dz + Ru) * dt
+        self.K, _ = lqr_gain(Ad, Bd, Q + 1e-12 * np.eye(Ad.shape[0]), R, N)
+        noise = dict(zip(mdl.SENSOR_NAMES, [acc_noise_m_s2] * 2 + [roll_acc_noise_rad_s2]
+                         + [bogie_acc_noise_m_s2] * 2 + [stroke_noise_m] * 2
+                         + [stroke_rate_noise_m_s] * 2, strict=True))
+        sensors = DEFAULT_SENSORS if sensors is None else tuple(sensors)
+        unknown = [s for s in sensors if s not in noise]
+        if unknown or not sensors:
+            raise ValueError(f"sensors = {list(sensors)}: allowed (non-empty) "
+                             f"{', '.join(mdl.SENSOR_NAMES)}")
+        self.sensors = sensors
+        self.sensor_idx = np.array([mdl.SENSOR_NAMES.index(s) for s in sensors])
+        self.Cy, self.Dy = mdl.Cy[self.sensor_idx], mdl.Dy[self.sensor_idx]
+        Rv = np.diag([noise[s] ** 2 for s in sensors])
+        Qw = Qxi.copy()
+        if self.actuator_states:  # the actuator forces are measured: not estimated
+            Qw[-2:, -2:] += 1e-6 * np.eye(2)
+        self.Rv = Rv
+        self.L = kalman_gain(Ad, self.Cy, Qw + 1e-12 * np.eye(Ad.shape[0]), Rv)
+        self.Ad, self.Bd = Ad, Bd
+        self.reset()
+
+    def reset(self, seed=None):
+        self.x = np.zeros(self.Ad.shape[0])
+        self._started = False
+        self.u_cmd = np.zeros(2)
+
+    @staticmethod
+    def measurement_vector(m) -> np.ndarray:
+        roll = np.asarray(m["channels"], float)[CH_ROLL_ACC:CH_ROLL_ACC + 1]
+        return np.concatenate([np.asarray(m["carbody_lateral_acc"], float)[1:3], roll,
+                               np.asarray(m["bogie_lateral_acc"], float),
+                               np.asarray(m["secondary_lateral_stroke"], float),
+                               np.asarray(m["secondary_lateral_stroke_rate"], float)])
+
+    def __call__(self, m) -> np.ndarray:
+        u_prev = np.asarray(m["last_action"], float)[LATERAL]  # the force applied
+        if self._started:
+            self.x = self.Ad @ self.x + self.Bd @ (self.u_cmd if self.actuator_states
+                                                   else u_prev)
+        self._started = True
+        y = self.measurement_vector(m)[self.sensor_idx]
+        self.x = self.x + self.L @ (y - self.Cy @ self.x - self.Dy @ u_prev)
+        if self.actuator_states:
+            self.x[-2:] = u_prev
+        u_lat = np.clip(-self.K @ self.x, -self.limit, self.limit)
+        self.u_cmd = u_lat
+        u = np.zeros(N_ACTUATORS)
+        u[LATERAL] = u_lat
+        return u
+
+    # ------------------------------------------------------------------ analysis
+    def closed_loop_matrix(self) -> np.ndarray:
+        """The discrete closed loop of the design model with this controller: state
+        (x_k, x_hat_{k-1}), the recursion of ``__call__`` (prediction with the command,
+        update, the actuator states replaced by the plant's)."""
+        Ad, Bd, K, L = self.Ad, self.Bd, self.K, self.L
+        C = self.Cy
+        D = self.Dy
+        n = Ad.shape[0]
+        keep = np.eye(n)
+        act = np.zeros((n, n))
+        if self.actuator_states:
+            keep[-2:, -2:] = 0.0
+            act[-2:, -2:] = np.eye(2)
+        # x_hat_k = keep [(I - L C)(Ad - Bd K) x_hat_{k-1} + L C x_k - L D u_prev] + act x_k
+        # with u_prev the plant's actuator force (lag states) or, without them, -K x_hat_{k-1}
+        M1 = keep @ (np.eye(n) - L @ C) @ (Ad - Bd @ K)
+        if not self.actuator_states:
+            M1 = M1 + keep @ L @ D @ K
+        M2 = keep @ L @ C + act
+        top = np.hstack([Ad - Bd @ K @ M2, -Bd @ K @ M1])
+        bot = np.hstack([M2, M1])
+        return np.vstack([top, bot])
+
+    def damping_ratios(self) -> dict:
+        """Least-damped oscillatory modes (> 0.5 Hz) of the design model at the design
+        speed: ``{"open_loop": ..., "closed_loop": ..., "speed_kmh"}``, each
+        ``{"damping_ratio", "frequency_hz", "eigenvalue", "by_group": {"carbody": ...,
+        "running_gear": ...}}`` (see :func:`least_damped`). The closed loop holds the
+        plant's and the estimator's modes."""
+        mdl = self.model
+        k = mdl.n_plant
+        lam, vec = np.linalg.eig(mdl.A[:k, :k])
+        vec_full = np.zeros((mdl.A.shape[0], k), complex)
+        vec_full[:k] = vec
+        ol = least_damped(lam, mdl.mode_groups(vec_full))
+        z, W = np.linalg.eig(self.closed_loop_matrix())
+        keep = np.abs(z) > 1e-12
+        z, W = z[keep], W[:, keep]
+        lam_cl = np.log(z.astype(complex)) / self.dt
+        n = self.Ad.shape[0]
+        # classify by the plant part; the estimator's modes by the estimate part
+        parts = np.where(np.linalg.norm(W[:n], axis=0) > 1e-6 * np.linalg.norm(W, axis=0),
+                         0, 1)
+        vecs = np.where(parts[None, :] == 0, W[:n], W[n:])
+        cl = least_damped(lam_cl, mdl.mode_groups(vecs))
+        return {"speed_kmh": 3.6 * self.speed_m_per_s, "open_loop": ol, "closed_loop": cl}
+
+    @classmethod
+    def from_scenario(cls, scenario, **kw):
+        kw.setdefault("control_rate_hz", scenario.control.control_rate_hz)
+        kw.setdefault("force_limit_N", scenario.control.actuator_force_limit_N)
+        return cls(scenario, **kw)
