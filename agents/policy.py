@@ -14,7 +14,7 @@ import numpy as np
 
 from vtgym.config import load_yaml
 from vtgym.control import CurvePreview, LeakyIntegrator, ObservationLayout, finalise_observation
-from vtgym.envs.core import EnvConfig, select_actuators
+from vtgym.envs.core import EnvConfig, make_base_controller, select_actuators
 from vtgym.envs.tasks import task_for_model
 from vtgym.physics import model_class
 
@@ -99,6 +99,10 @@ class PolicyController:
         self.curve_preview.set_curve(0, run_sc.curve)
         n_obs = self.model.observation_space.shape[0]
         self.base_skyhook = float(cfg.base_skyhook_Ns_per_m)
+        # a residual policy on a classical controller: the same controller, for this run
+        self._base = (None if cfg.base_controller is None
+                      else make_base_controller(cfg.base_controller, run_sc.replace(**{
+                          "control.control_rate_hz": self.control_rate_hz})))
         dim = self.obs_layout.dim + 2 * len(self._curve_ahead)
         if n_obs != dim:
             raise ValueError(f"{zip_path}: the policy takes {n_obs} observations, its env "
@@ -112,6 +116,8 @@ class PolicyController:
 
     def reset(self, seed=None):
         self._velocity.reset()
+        if getattr(self, "_base", None) is not None:
+            self._base.reset()
         self.last_action = np.zeros(len(self._skyhook_velocity))
         self._t_last = None
 
@@ -136,8 +142,14 @@ class PolicyController:
     def __call__(self, m) -> np.ndarray:
         action, _ = self.model.predict(self.observation(m), deterministic=self.deterministic)
         a = np.asarray(action, float).reshape(-1)
-        if self.base_skyhook > 0:  # a residual policy: the env's built-in skyhook plus it
-            a = a - self.base_skyhook * self.v_est[self._skyhook_velocity] / self.force_limit
+        if self.base_skyhook > 0 or self._base is not None:  # a residual policy
+            a = self.config.residual_scale * a
+            if self.base_skyhook > 0:  # the env's built-in skyhook plus it
+                a = a - self.base_skyhook * self.v_est[self._skyhook_velocity] / \
+                    self.force_limit
+            if self._base is not None:  # a classical controller plus it
+                a = a + np.asarray(self._base(m), float).reshape(-1)[self.active] / \
+                    self.force_limit
         a = np.clip(a, -1.0, 1.0)
         self.last_action = a
         forces = np.zeros(self.n_model_actuators)

@@ -93,6 +93,41 @@ def evaluate(model, env_kwargs: dict, seeds, speeds) -> float:
     return float(np.mean(rewards))
 
 
+def init_policy(model, algo: str, init: dict) -> None:
+    """``policy_init``: ``zero_mean`` starts the actor at a zero action (a residual policy
+    then starts as its base controller), ``initial_std`` (SAC) its exploration's standard
+    deviation (before the tanh squashing, i.e. about the action's for small actions)."""
+    import torch
+
+    unknown = set(init) - {"zero_mean", "initial_std"}
+    if unknown:
+        raise ValueError(f"policy_init: unknown key(s) {sorted(unknown)}; allowed: zero_mean, "
+                         f"initial_std")
+    actor = model.actor
+    with torch.no_grad():
+        if algo == "SAC":
+            if init.get("zero_mean"):
+                actor.mu.weight.zero_()
+                actor.mu.bias.zero_()
+            if init.get("initial_std") is not None:
+                std = float(init["initial_std"])
+                if not std > 0:
+                    raise ValueError(f"policy_init.initial_std = {std} must be > 0")
+                actor.log_std.weight.zero_()
+                actor.log_std.bias.fill_(float(np.log(std)))
+        elif algo == "TD3":
+            if init.get("initial_std") is not None:
+                raise ValueError("policy_init.initial_std is SAC's; TD3 explores with "
+                                 "action_noise_std")
+            if init.get("zero_mean"):
+                last = [m for m in actor.mu if isinstance(m, torch.nn.Linear)][-1]
+                last.weight.zero_()
+                last.bias.zero_()
+                model.actor_target.load_state_dict(actor.state_dict())
+        elif init:
+            raise ValueError(f"policy_init applies to SAC and TD3, not {algo}")
+
+
 def write_learning_curve(rows, out: Path, title: str = "") -> None:
     """``learning_curve.csv`` and ``learning_curve.png`` in ``out`` from
     (steps, wall_s, validation reward/step, training reward/step) rows."""
@@ -192,8 +227,16 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
                 self.model.save(out / f"checkpoint_{n}")
             return True
 
+    algo_kwargs = dict(cfg.get("algo_kwargs", {}))
+    if cfg.get("action_noise_std") is not None:  # TD3: Gaussian exploration, scaled
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        n_act = venv.action_space.shape[0]
+        algo_kwargs["action_noise"] = NormalActionNoise(
+            np.zeros(n_act), float(cfg["action_noise_std"]) * np.ones(n_act))
     model = getattr(sb3, algo)("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
-                               **cfg.get("algo_kwargs", {}))
+                               **algo_kwargs)
+    init_policy(model, algo, cfg.get("policy_init") or {})
     cb = Progress()
     t0 = time.time()
     model.learn(total_timesteps=steps, callback=cb)

@@ -290,3 +290,26 @@ def test_residual_env_with_zero_action_is_the_skyhook_controller():
     assert np.max(np.abs(f1 - f2)) < 5.0
     with pytest.raises(Exception, match="base_skyhook_Ns_per_m"):
         VerticalActiveSuspensionEnv(base_skyhook_Ns_per_m=-1.0)
+
+
+def test_residual_on_a_base_controller_with_zero_action_is_that_controller():
+    """base_controller='lqg' (the shipped spec), zero residual: the env's actuator forces
+    equal vtgym.simulate's with the same LQG behind the same lagged actuator."""
+    import vtgym
+    from vtgym.agents import LaggedActuator
+    from vtgym.agents.registry import load_controller_specs, make_controller
+
+    env = VerticalActiveSuspensionEnv(base_controller="lqg", control_dt_s=0.005, episode_s=0.5)
+    env.reset(seed=0, options={"profile_seed": 5})
+    forces = [env.step(np.zeros(2, np.float32))[4]["actuator_force"] for _ in range(100)]
+    sc = env.core.scenario
+    ctl = make_controller("lqg", load_controller_specs()["lqg"], sc)
+    r = vtgym.simulate(sc, controller=LaggedActuator(ctl, env.core.force_limit, 200.0), seed=5)
+    n = int(round(0.005 / np.median(np.diff(r.arrays["t"]))))
+    sim = r.actuator_force[n - 1::n][:100]
+    assert np.max(np.abs(sim)) > 500.0  # the LQG is working
+    assert np.max(np.abs(np.array(forces) - sim)) < 1e-6
+    with pytest.raises(vtgym.ConfigError, match="base_controller = .nope. is not in the controller"):
+        VerticalActiveSuspensionEnv(base_controller="nope")
+    with pytest.raises(vtgym.ConfigError, match="two residual bases"):
+        VerticalActiveSuspensionEnv(base_controller="lqg", base_skyhook_Ns_per_m=1e5)

@@ -111,6 +111,10 @@ class EnvConfig:
     # residual control: the action adds to a built-in skyhook command -c v_est (N s/m per
     # bogie, on the car-body velocity estimates above the bogies); 0 = the action alone
     base_skyhook_Ns_per_m: float = 0.0
+    # residual control on any classical controller: the action adds to its command (a name
+    # in configs/agents/controllers.yaml or a spec mapping, built for the env's scenario)
+    base_controller: object = None
+    residual_scale: float = 1.0  # residual control: the action's share of the force limit
     preview_m: float = 0.0  # append the rail profile ahead of the leading wheel
     preview_points: int = 10
     curve_preview_m: tuple = (0.0, 100.0, 200.0)  # curvature and cant ahead (spatial)
@@ -157,6 +161,13 @@ class EnvConfig:
         need(self.base_skyhook_Ns_per_m >= 0 and math.isfinite(self.base_skyhook_Ns_per_m),
              f"base_skyhook_Ns_per_m = {self.base_skyhook_Ns_per_m} must be >= 0")
         need(self.velocity_highpass_hz > 0, "velocity_highpass_hz must be > 0")
+        need(0 < self.residual_scale <= 1, f"residual_scale = {self.residual_scale} must be "
+                                           "in (0, 1]")
+        need(self.base_controller is None or self.base_skyhook_Ns_per_m == 0,
+             "base_controller and base_skyhook_Ns_per_m are two residual bases: give one")
+        need(self.base_controller is None or isinstance(self.base_controller, (str, dict)),
+             f"base_controller = {self.base_controller!r} must be a controller name "
+             "(configs/agents/controllers.yaml) or a spec mapping with 'type'")
         need(self.obs_noise >= 0, f"obs_noise = {self.obs_noise} must be >= 0")
         need(int(self.obs_delay_steps) == self.obs_delay_steps and self.obs_delay_steps >= 0,
              "obs_delay_steps must be a whole number >= 0")
@@ -242,6 +253,31 @@ class EnvConfig:
         sc = self.scenario
         return sc.replace(**over) if isinstance(sc, ScenarioConfig) else load_scenario(
             sc, overrides=over)
+
+
+def make_base_controller(spec, scenario):
+    """The residual's base controller (``EnvConfig.base_controller``) for ``scenario``: a
+    name in the shipped controller specs or a spec mapping (``vtgym.agents``)."""
+    try:
+        from ..agents.registry import load_controller_specs, make_controller
+    except ImportError as e:  # pragma: no cover - the agents ship with vtgym
+        raise ConfigError(f"base_controller needs vtgym.agents: {e}") from e
+    from ..simulation import check_controller_model
+
+    if isinstance(spec, str):
+        specs = load_controller_specs()
+        if spec not in specs:
+            raise ConfigError(f"base_controller = {spec!r} is not in the controller specs; "
+                              f"allowed: {', '.join(specs)}")
+        name, spec = spec, specs[spec]
+    else:
+        name = str(spec.get("name", spec.get("type")))
+        spec = {k: v for k, v in spec.items() if k != "name"}
+    if spec.get("type") == "policy":
+        raise ConfigError("base_controller: a stored policy cannot be the residual's base")
+    ctl = make_controller(name, spec, scenario)
+    check_controller_model(ctl, scenario.model)
+    return ctl
 
 
 def check_vehicle_ranges(ranges: dict | None, model_cls) -> None:
@@ -397,6 +433,8 @@ class SuspensionCore:
         self._curve_set = np.zeros(self.n_envs, dtype=bool)
         self._contact = np.zeros(self.n_envs, dtype=np.int64)
         self._u_full = np.zeros((self.n_envs, model.n_actuators))
+        self._base = (None if cfg.base_controller is None else
+                      [make_base_controller(cfg.base_controller, sc) for _ in range(self.n_envs)])
 
     def _check_randomisation(self, model_cls) -> None:
         cfg = self.cfg
@@ -525,6 +563,10 @@ class SuspensionCore:
         self.wstate_l[envs] = 0.0
         self.velocity.reset(envs)
         self.u[envs] = 0.0
+        self._u_full[envs] = 0.0
+        if self._base is not None:
+            for b in envs:
+                self._base[b].reset()
         self.last_action[envs] = 0.0
         self.steps[envs] = 0
         self.airborne_s[envs] = 0.0
@@ -591,13 +633,28 @@ class SuspensionCore:
                 f"({self.actuator_names[j]} actuator): a diverged policy? Actions must "
                 f"be finite, in [-1, 1]")
 
+    def _base_command(self) -> np.ndarray:
+        """(n_envs, n_enabled) forces the base controller commands from each run's
+        measurement (the one ``vtgym.simulate`` gives a controller)."""
+        out = np.empty((self.n_envs, self.n_actuators))
+        for b in range(self.n_envs):
+            m = self.model.measurement(b)
+            m["last_action"] = self._u_full[b].copy()
+            out[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
+        return out
+
     def step(self, action: np.ndarray):
         cfg = self.cfg
         a = np.asarray(action, dtype=np.float64).reshape(self.n_envs, self.n_actuators)
         self._check_actions(a)
-        if cfg.base_skyhook_Ns_per_m > 0:  # residual: the skyhook command plus the action
-            a = a - cfg.base_skyhook_Ns_per_m * self.v_est[:, self._skyhook_velocity] / \
-                self.force_limit
+        if cfg.base_skyhook_Ns_per_m > 0 or self._base is not None:
+            # residual control: the base's command plus the action, scaled
+            a = cfg.residual_scale * a
+            if cfg.base_skyhook_Ns_per_m > 0:  # the built-in skyhook
+                a = a - cfg.base_skyhook_Ns_per_m * self.v_est[:, self._skyhook_velocity] / \
+                    self.force_limit
+            if self._base is not None:  # a classical controller
+                a = a + self._base_command() / self.force_limit
         np.clip(a, -1.0, 1.0, out=self.last_action)
         self.actuator.step(self.last_action * self.force_limit, self.u)
         self._u_full[:, self.active] = self.u
