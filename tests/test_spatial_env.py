@@ -206,3 +206,29 @@ def test_observation_options_and_rendering_on_the_spatial_model():
     img = env.render()
     assert img.ndim == 3 and img.shape[2] == 3 and img.std() > 0
     env.close()
+
+
+def test_vehicle_and_conicity_randomisation_on_the_spatial_model():
+    """vehicle_ranges draws per-run vehicle parameters (the static loads follow) and
+    contact_choices per-run wheel/rail pairs; reset options set them exactly."""
+    kw = {**RIGID, "vehicle_ranges": {"carbody_mass_kg": (30000.0, 42000.0),
+                                      "yaw_damper_damping_Ns_per_m": (1e5, 1.3e6)},
+          "contact_choices": ({}, {"wheel_profile": "S1002", "back_to_back_m": 1.360})}
+    env = ActiveSuspensionEnv(**kw)
+    core = env.core
+    loads, variants = [], set()
+    for s in range(8):
+        env.reset(seed=s)
+        loads.append(core.P0[0].sum())
+        variants.add(int(core._contact[0]))
+        mass = core.model.vehicle_config(0).carbody_mass_kg
+        assert 30000 <= mass <= 42000
+    assert len(set(np.round(loads))) == 8 and variants == {0, 1}
+    m = core.model
+    assert m.contact_variant_conicity(1) > 2 * m.contact_variant_conicity(0)
+    env.reset(seed=0, options={"contact": 1, "vehicle": {"carbody_mass_kg": 40000.0}})
+    assert core._contact[0] == 1 and m.vehicle_config(0).carbody_mass_kg == 40000.0
+    with pytest.raises(ValueError, match="contact = 5 must index contact_choices"):
+        env.reset(options={"contact": 5})
+    with pytest.raises(ConfigError, match="vehicle_ranges: 'flux' cannot be randomised"):
+        ActiveSuspensionEnv(**{**RIGID, "vehicle_ranges": {"flux": (1.0, 2.0)}})

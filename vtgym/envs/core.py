@@ -540,7 +540,6 @@ class SuspensionCore:
                 if n_var:
                     m.set_contact(b, int(k))
                 self._contact[b] = int(k)
-            self._set_static_loads(b)
             cls = options.get("spectrum_class")
             if cls is None and cfg.spectrum_class_choices:
                 cls = int(rng.choice(np.asarray(cfg.spectrum_class_choices)))
@@ -558,6 +557,8 @@ class SuspensionCore:
                 self._curve_set[b] = True
             m.set_excitation(sc, seed, env=b)
         m.reset(envs)
+        for b in envs:  # after the static solve: the spatial model's P0 come from it
+            self._set_static_loads(b)
         self._static_X[envs] = m.privileged_state(envs)[0]  # (pre-rolled) static state
         self.wstate[envs] = 0.0
         self.wstate_l[envs] = 0.0

@@ -144,6 +144,11 @@ VehicleArrays = namedtuple("VehicleArrays", [
 P_YAW_KS, P_GRAVITY, P_YAW_C, P_YAW_FSAT, P_BUMP_GAP, P_BUMP_K, P_SPIN_INERTIA, \
     P_CENTRE_OFFSET = range(8)
 N_PARAMS = 8
+# The batch kernels' vehicles: the per-run fields (K, C, mass, body_mass, params) stacked
+# over the model's runs, (n_envs, ...); the geometry rows shared; ``run[j]``: the model run
+# (the slot) whose vehicle kernel run j uses. ``run_vehicle`` gives kernel run j's
+# VehicleArrays (views, so the force routine is compiled once for both callers).
+BatchVehicle = namedtuple("BatchVehicle", VehicleArrays._fields + ("run",))
 
 ContactArrays = namedtuple("ContactArrays", [
     "y0", "dy", "phi0", "dphi", "values",  # the wheel table (vtgym.contact.WheelContactTable)
@@ -153,6 +158,13 @@ ContactArrays = namedtuple("ContactArrays", [
     "plane_modulus", "shear_modulus", "poisson", "friction",
     "law", "n_strips", "n_cells",
 ])
+# The batch kernels' contact: per contact variant its table ``values`` (n_variants, ...) and
+# its scalars ``geometry`` (n_variants, 8) = (y0, dy, phi0, dphi, r0, y_ref, rail_ref_y,
+# rail_ref_z); the material, creep law and its tables shared; ``run[j]``: the variant
+# kernel run j rolls on (``run_contact``).
+CONTACT_GEOMETRY = ("y0", "dy", "phi0", "dphi", "r0", "y_ref", "rail_ref_y", "rail_ref_z")
+BatchContact = namedtuple("BatchContact", ("geometry", "values") + ContactArrays._fields[9:]
+                          + ("run",))
 TrackArrays = namedtuple("TrackArrays", [
     # the two-rail track (vtgym.physics.spatial.track.SpatialTrackSystem), on the ring
     "basis", "n_harmonics", "length", "s_offset",  # basis kind, modes, ring length, phase
@@ -763,8 +775,30 @@ def new_frames():
     return np.zeros((4, N_BODIES, N_VEHICLE_DOF))
 
 
+@njit(cache=True, inline="always")
+def run_vehicle(veh, j):
+    """Kernel run j's VehicleArrays from a BatchVehicle (views of its slot)."""
+    s = veh.run[j]
+    return VehicleArrays(veh.K[s], veh.C[s], veh.mass[s], veh.body_mass[s], veh.body_x,
+                         veh.actuator_rows, veh.actuator_sign, veh.yaw_damper_rows,
+                         veh.bump_rows, veh.stroke_rows, veh.params[s])
+
+
+@njit(cache=True, inline="always")
+def run_contact(con, j):
+    """Kernel run j's ContactArrays from a BatchContact (its variant's table)."""
+    k = con.run[j]
+    g = con.geometry[k]
+    return ContactArrays(g[0], g[1], g[2], g[3], con.values[k], g[4], g[5], g[6], g[7],
+                         con.hertz_table, con.kalker_table, con.plane_modulus,
+                         con.shear_modulus, con.poisson, con.friction, con.law, con.n_strips,
+                         con.n_cells)
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
+    """Advance kernel run b on its own vehicle and contact (``run_vehicle``,
+    ``run_contact``)."""
     out_wheel = np.zeros((N_WHEELSETS, 2, 3))
     rail_state = np.zeros((N_WHEELSETS, 2, 10))
     wheel_basis = np.zeros((N_WHEELSETS, trk.mode_omega2.shape[1]))
@@ -797,12 +831,16 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def run_batch(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
-    """Advance every run by ``n_steps`` Zhai steps, runs spread over threads."""
+    """Advance every run by ``n_steps`` Zhai steps, runs spread over threads; ``veh`` a
+    BatchVehicle, ``con`` a BatchContact (each run its own vehicle and contact variant)."""
     for b in prange(state.X.shape[0]):
-        advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec)
+        advance_run(b, n_steps, decimation, dt, state, run_vehicle(veh, b), run_contact(con, b),
+                    trk, exc, rec)
 
 
 @njit(cache=True, fastmath=FASTMATH)
 def run_batch_serial(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
+    """``run_batch`` on one thread."""
     for b in range(state.X.shape[0]):
-        advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec)
+        advance_run(b, n_steps, decimation, dt, state, run_vehicle(veh, b), run_contact(con, b),
+                    trk, exc, rec)

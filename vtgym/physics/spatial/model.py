@@ -12,6 +12,7 @@ ballast, subgrade and lateral ballast elements, as in the vertical model.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -44,9 +45,17 @@ ANGULAR_ACC_SCALE = 0.1  # rad/s^2
 
 
 class SpatialModel(CoupledModel):
-    """35-DOF vehicle on two rails with wheel-rail creep (rigid track in this version).
+    """35-DOF vehicle on two rails with wheel-rail creep.
 
     Parameters as for :class:`~vtgym.physics.vertical.VerticalModel`.
+
+    Domain randomisation, per run of the batch: the vehicle parameters ``RANDOMISABLE``
+    (``set_vehicle``: the run's 35-DOF vehicle re-assembled; ``vehicle_config(env)``,
+    ``mass_of(env)``) and the wheel-rail pair (``set_contact_variants`` gives the pairs,
+    one wheel table each; ``set_contact(env, k)`` puts a run on one;
+    ``contact_variant_conicity(k)`` reports its equivalent conicity). The kernels take the
+    per-run arrays stacked (``kernels.BatchVehicle``, ``kernels.BatchContact``). ``mass``,
+    ``wheelset_geometry``, ``wheel_table`` and ``describe`` are run 0's.
     """
 
     name = "spatial"
@@ -93,7 +102,32 @@ class SpatialModel(CoupledModel):
         Sensor("carbody_vel_est_front", "carbody_acc_front", (), VELOCITY_SCALE),
         Sensor("carbody_vel_est_rear", "carbody_acc_rear", (), VELOCITY_SCALE),
     )
-    RANDOMISABLE: dict = {}  # per-run vehicle parameters: not yet for the spatial model
+    # per-run vehicle parameters (``set_vehicle``): flat name -> the config section that
+    # holds it ("vehicle" or "vehicle.spatial"); masses and inertias are per body, the
+    # suspension values per axle box (primary) or per bogie side (secondary), as in the
+    # vehicle config. Geometry and the wheel radius are fixed by the model's layout; the
+    # wheel-rail contact pair is chosen per run from contact variants (``set_contact``).
+    RANDOMISABLE: dict = {
+        **{n: "vehicle" for n in (
+            "carbody_mass_kg", "carbody_pitch_inertia_kgm2", "bogie_mass_kg",
+            "bogie_pitch_inertia_kgm2", "wheelset_mass_kg", "primary_stiffness_N_per_m",
+            "primary_damping_Ns_per_m", "secondary_stiffness_N_per_m",
+            "secondary_damping_Ns_per_m")},
+        **{n: "vehicle.spatial" for n in (
+            "carbody_roll_inertia_kgm2", "carbody_yaw_inertia_kgm2", "bogie_roll_inertia_kgm2",
+            "bogie_yaw_inertia_kgm2", "wheelset_roll_inertia_kgm2", "wheelset_yaw_inertia_kgm2",
+            "wheelset_spin_inertia_kgm2", "primary_lateral_stiffness_N_per_m",
+            "primary_longitudinal_stiffness_N_per_m", "primary_lateral_damping_Ns_per_m",
+            "primary_longitudinal_damping_Ns_per_m", "secondary_lateral_stiffness_N_per_m",
+            "secondary_lateral_damping_Ns_per_m", "secondary_longitudinal_stiffness_N_per_m",
+            "anti_roll_stiffness_Nm_per_rad", "yaw_damper_damping_Ns_per_m")},
+    }
+    # the keys of a contact variant (``set_contact_variants``) and the config section each
+    # defaults from
+    CONTACT_VARIANT_KEYS = {"wheel_profile": "vehicle.spatial", "back_to_back_m":
+                            "vehicle.spatial", "rail_profile": "track.spatial",
+                            "rail_inclination": "track.spatial", "track_gauge_m":
+                            "track.spatial", "gauge_depth_m": "track.spatial"}
     MEASUREMENT = {
         "carbody_acc": ("carbody_acc", "carbody_acc_front", "carbody_acc_rear"),
         **{k: (k,) for k in ("carbody_lateral_acc", "bogie_acc", "bogie_lateral_acc",
@@ -103,14 +137,17 @@ class SpatialModel(CoupledModel):
         "last_action": ("actuator_force",),
     }
     STATE_ARRAYS = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "actuator_force",
-                    "stroke_ref", "last", "rails", "curve", "P0", "damper_force", "sup_tab")
+                    "stroke_ref", "last", "rails", "curve", "P0", "damper_force", "sup_tab",
+                    # the run's vehicle (set_vehicle) and contact variant (set_contact)
+                    "vehicle_values", "vehicle_K", "vehicle_C", "vehicle_mass", "body_mass",
+                    "vehicle_params", "dof_mass", "vehicle_statics", "contact_variant")
     n_wheels = 8
     vehicle_dof_names = DOF_NAMES
     KERNELS = (K.accelerations, K.run_batch_serial)
 
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
                  check_stability: bool = True):
-        from ...contact import build_wheel_table, hertz_table, law_id, make_wheelset
+        from ...contact import hertz_table, law_id
         from ...contact.creep import KALKER_TABLE
         from ...contact.hertz import Material
 
@@ -130,43 +167,40 @@ class SpatialModel(CoupledModel):
         if distance_m is None:
             distance_m = scenario.speed_m_per_s * scenario.duration_s
         self.distance_m = float(distance_m)
+        # --- the vehicle: the config's (nominal) assembly; per run its own matrices
+        # (set_vehicle), stacked (n_envs, ...) for the batch kernels
         self.assembly = a = assemble_vehicle(veh, GRAVITY_M_PER_S2)
-        sp = veh.spatial
-        tsp = getattr(scenario.track, "spatial", None)
-        rail = tsp.rail_profile if tsp is not None else "60N"
-        incl = tsp.rail_inclination if tsp is not None else "1/40"
-        gauge = tsp.track_gauge_m if tsp is not None else 1.435
-        depth = tsp.gauge_depth_m if tsp is not None else None
-        kw = {} if depth is None else {"gauge_depth_m": depth}
-        self.wheelset_geometry = make_wheelset(sp.wheel_profile, rail, inclination=incl,
-                                               track_gauge_m=gauge,
-                                               back_to_back_m=sp.back_to_back_m,
-                                               nominal_radius_m=veh.wheel_radius_m, **kw)
-        self.wheel_table = tab = build_wheel_table(self.wheelset_geometry)
+        rows = self._vehicle_rows(veh, a)
+        n = self.n_envs
+        self.vehicle_values = np.full((n, len(self.RANDOMISABLE)), np.nan)  # NaN: config's
+
+        def per_run(x):  # (n, ...) writable copies, one row per run
+            return np.array(np.broadcast_to(x, (n, *np.shape(x))), dtype=np.float64, order="C")
+
+        self.vehicle_K = per_run(rows["K"])
+        self.vehicle_C = per_run(rows["C"])
+        self.vehicle_mass = per_run(a.mass)
+        self.body_mass = per_run(rows["body_mass"])
+        self.vehicle_params = per_run(rows["params"])
+        self.vehicle_statics = per_run(rows["guess"])
+        self._batch_vehicle = K.BatchVehicle(
+            self.vehicle_K, self.vehicle_C, self.vehicle_mass, self.body_mass, a.body_x,
+            np.ascontiguousarray(a.actuator_rows), a.actuator_sign,
+            np.ascontiguousarray(a.yaw_damper_rows), np.ascontiguousarray(a.bump_stop_rows),
+            np.ascontiguousarray(a.stroke_rows), self.vehicle_params,
+            np.arange(n, dtype=np.int64))
+        # --- the wheel-rail contact: one table per contact variant (default: the
+        # scenario's pair); each run rolls on one of them (set_contact)
         ctc = scenario.contact
         mat = Material(ctc.shear_modulus_Pa, ctc.poisson_ratio)
-        ref_y, ref_z = self.wheelset_geometry.rail_reference
-        self._contact = K.ContactArrays(
-            tab.y0, tab.dy, tab.phi0, tab.dphi, tab.values, tab.nominal_radius_m,
-            tab.wheel_reference_y_m, float(ref_y), float(ref_z), hertz_table(), KALKER_TABLE,
-            mat.plane_modulus_pa, mat.shear_modulus_pa, mat.poisson,
-            ctc.friction_coefficient,
-            -1 if ctc.creep_law == "none" else law_id(ctc.creep_law), int(ctc.fastsim_strips),
-            int(ctc.fastsim_cells))
-        params = np.zeros(K.N_PARAMS)
-        params[K.P_GRAVITY] = GRAVITY_M_PER_S2
-        params[K.P_YAW_C] = sp.yaw_damper_damping_Ns_per_m
-        params[K.P_YAW_FSAT] = sp.yaw_damper_saturation_force_N or 0.0
-        params[K.P_YAW_KS] = sp.yaw_damper_series_stiffness_N_per_m or 0.0
-        params[K.P_BUMP_GAP] = sp.lateral_bump_stop_clearance_m
-        params[K.P_BUMP_K] = sp.lateral_bump_stop_stiffness_N_per_m
-        params[K.P_SPIN_INERTIA] = sp.wheelset_spin_inertia_kgm2
-        body_mass = np.array([a.mass[dof(b, Z)] for b in range(7)])
-        self._vehicle = K.VehicleArrays(
-            np.ascontiguousarray(a.K), np.ascontiguousarray(a.C), a.mass, body_mass,
-            a.body_x, np.ascontiguousarray(a.actuator_rows), a.actuator_sign,
-            np.ascontiguousarray(a.yaw_damper_rows), np.ascontiguousarray(a.bump_stop_rows),
-            np.ascontiguousarray(a.stroke_rows), params)
+        self._contact_shared = (hertz_table(), KALKER_TABLE, mat.plane_modulus_pa,
+                                mat.shear_modulus_pa, mat.poisson, ctc.friction_coefficient,
+                                -1 if ctc.creep_law == "none" else law_id(ctc.creep_law),
+                                int(ctc.fastsim_strips), int(ctc.fastsim_cells))
+        self._contact_cache = {}  # resolved variant -> (WheelsetOnTrack, WheelContactTable)
+        self._conicity_cache = {}
+        self.contact_variant = np.zeros(n, dtype=np.int64)
+        self.set_contact_variants(None)
         # --- the track: two rails on the tracking ring (none on rigid track)
         from ..track import RAIL_BASIS_RING
         from .track import build_spatial_track
@@ -214,7 +248,8 @@ class SpatialModel(CoupledModel):
                           + [f"rail{r}_{fam}_mode_{k}" for r in ("left", "right")
                              for fam in ("vertical", "lateral", "torsion") for k in range(nm)]
                           + (list(tr.sub_dof_names) if not rigid else []))
-        self.mass = np.concatenate([a.mass, np.ones(6 * nm), sub_mass])
+        self._track_mass = np.concatenate([np.ones(6 * nm), sub_mass])
+        self.dof_mass = per_run(np.concatenate([a.mass, self._track_mass]))
         # excitation grid: the leading wheelset's position x_lead; the trailing one is a
         # span behind, and the pre-roll before the start
         self.span_m = float(a.body_x[WHEELSET1] - a.body_x[WHEELSET1 + 3])
@@ -239,13 +274,14 @@ class SpatialModel(CoupledModel):
         self.actuator_force = np.zeros((self.n_envs, self.n_actuators))
         self.stroke_ref = np.zeros((self.n_envs, 4))
         self.last = np.zeros((self.n_envs, K.N_CHANNELS))
-        self.P0 = np.full((self.n_envs, 4, 2), a.wheel_load_N)
+        self.P0 = np.full((self.n_envs, 4, 2), a.wheel_load_N)  # statics (reset)
         self.damper_force = np.zeros((self.n_envs, 4))  # yaw dampers (Maxwell state)
         self._out_wheel = np.zeros((4, 2, 3))
         self._rail_state = np.zeros((4, 2, 10))
         self._wheel_basis = np.zeros((4, nm))
         self._scratch = np.zeros((2, 3, K.N_FIELDS))
         self._frames = K.new_frames()
+        self._static_key = None
         self.invalidate_statics()
         self.stability = None
         if check_stability:
@@ -315,13 +351,271 @@ class SpatialModel(CoupledModel):
             self.curve[b] = curve
         self.invalidate_statics()
 
+    # ------------------------------------------------------------------ vehicle
+    @staticmethod
+    def _vehicle_rows(v, a) -> dict:
+        """The kernel's per-run vehicle arrays of config ``v`` (assembled as ``a``) and the
+        static guess's (wheel load, primary and secondary static deflections)."""
+        sp = v.spatial
+        g = GRAVITY_M_PER_S2
+        params = np.zeros(K.N_PARAMS)
+        params[K.P_GRAVITY] = g
+        params[K.P_YAW_C] = sp.yaw_damper_damping_Ns_per_m
+        params[K.P_YAW_FSAT] = sp.yaw_damper_saturation_force_N or 0.0
+        params[K.P_YAW_KS] = sp.yaw_damper_series_stiffness_N_per_m or 0.0
+        params[K.P_BUMP_GAP] = sp.lateral_bump_stop_clearance_m
+        params[K.P_BUMP_K] = sp.lateral_bump_stop_stiffness_N_per_m
+        params[K.P_SPIN_INERTIA] = sp.wheelset_spin_inertia_kgm2
+        P = a.wheel_load_N
+        dp = (P - v.wheelset_mass_kg * g / 2) / v.primary_stiffness_N_per_m
+        ds = (v.carbody_mass_kg * g / 4) / v.secondary_stiffness_N_per_m
+        return {"K": a.K, "C": a.C, "body_mass": np.array([a.mass[dof(b, Z)] for b in range(7)]),
+                "params": params, "guess": np.array([P, dp, ds])}
+
+    def vehicle_config(self, env: int = 0):
+        """Run ``env``'s vehicle: the scenario's with the values ``set_vehicle`` gave it."""
+        v = self.scenario.vehicle
+        top, sp = {}, {}
+        for (name, section), value in zip(self.RANDOMISABLE.items(), self.vehicle_values[env],
+                                          strict=True):
+            if not math.isnan(value):
+                (top if section == "vehicle" else sp)[name] = float(value)
+        if not top and not sp:
+            return v
+        return dataclasses.replace(v, **top, spatial=dataclasses.replace(v.spatial, **sp))
+
     def set_vehicle(self, env: int, **values) -> None:
-        if values:
-            raise ConfigError(f"vehicle parameter(s) {', '.join(values)} cannot be set per run "
-                              f"on the spatial model (none are randomisable yet)")
+        """Per-run vehicle parameters (``RANDOMISABLE``; config names and units: per-body
+        masses and inertias, per axle box / bogie side suspension values); unnamed ones
+        revert to the config's. Re-assembles run ``env``'s 35-DOF vehicle; its nominal wheel
+        loads follow at once (the static value), the static equilibrium at its reset."""
+        env = self._check_env(env)
+        row = np.full(len(self.RANDOMISABLE), np.nan)
+        names = list(self.RANDOMISABLE)
+        for name, value in values.items():
+            if name not in self.RANDOMISABLE:
+                raise ConfigError(f"vehicle parameter {name!r} cannot be set per run on the "
+                                  f"spatial model; allowed: {', '.join(self.RANDOMISABLE)}")
+            section = self.RANDOMISABLE[name]
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{section}.{name} must be a number, got {value!r}") from None
+            if "damping" in name:
+                if not (math.isfinite(value) and value >= 0):
+                    raise ConfigError(f"{section}.{name} = {value} must be >= 0")
+            elif not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"{section}.{name} = {value} must be > 0")
+            row[names.index(name)] = value
+        if np.array_equal(row, self.vehicle_values[env], equal_nan=True):
+            return  # unchanged: keep the statics
+        old = self.vehicle_values[env].copy()
+        self.vehicle_values[env] = row
+        try:
+            v = self.vehicle_config(env)
+            v.validate("vehicle")
+            v.spatial.validate("vehicle.spatial")
+        except ConfigError:
+            self.vehicle_values[env] = old
+            raise
+        a = assemble_vehicle(v, GRAVITY_M_PER_S2)
+        r = self._vehicle_rows(v, a)
+        self.vehicle_K[env] = r["K"]
+        self.vehicle_C[env] = r["C"]
+        self.vehicle_mass[env] = a.mass
+        self.body_mass[env] = r["body_mass"]
+        self.vehicle_params[env] = r["params"]
+        self.vehicle_statics[env] = r["guess"]
+        self.dof_mass[env, :N_VEHICLE_DOF] = a.mass
+        self.P0[env] = a.wheel_load_N  # until the reset's statics
+        self.invalidate_statics()
 
     def nominal_wheel_loads(self, env: int = 0) -> np.ndarray:
+        """Static wheel loads (N, (4, 2)) of run ``env``: from its static equilibrium at its
+        last reset; after ``set_vehicle`` (before the reset) the vehicle's weight over 8."""
         return self.P0[env].copy()
+
+    def mass_of(self, env: int = 0) -> np.ndarray:
+        """Run ``env``'s diagonal generalised masses (``mass`` is run 0's)."""
+        return self.dof_mass[env]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """Run 0's diagonal generalised masses (linearisation, modes; see ``mass_of``)."""
+        return self.dof_mass[0]
+
+    def _run_vehicle(self, env: int) -> K.VehicleArrays:
+        bv = self._batch_vehicle
+        return K.VehicleArrays(self.vehicle_K[env], self.vehicle_C[env],
+                               self.vehicle_mass[env], self.body_mass[env], bv.body_x,
+                               bv.actuator_rows, bv.actuator_sign, bv.yaw_damper_rows,
+                               bv.bump_rows, bv.stroke_rows, self.vehicle_params[env])
+
+    @property
+    def _vehicle(self) -> K.VehicleArrays:
+        """Run 0's kernel vehicle arrays (benchmarks, diagnostics)."""
+        return self._run_vehicle(0)
+
+    def _check_env(self, env) -> int:
+        e = int(env)
+        if not 0 <= e < self.n_envs:
+            raise ConfigError(f"env = {env!r}: the batch has runs 0 to {self.n_envs - 1}")
+        return e
+
+    # ------------------------------------------------------------------ contact variants
+    def _resolve_variant(self, spec) -> tuple:
+        """A contact variant's full key (the scenario's values where ``spec`` names none)."""
+        if spec is None:
+            spec = {}
+        if not isinstance(spec, dict):
+            raise ConfigError(f"a contact variant must be a mapping of "
+                              f"{', '.join(self.CONTACT_VARIANT_KEYS)}, got {spec!r}")
+        unknown = sorted(set(spec) - set(self.CONTACT_VARIANT_KEYS))
+        if unknown:
+            raise ConfigError(f"unknown contact variant key(s) {', '.join(unknown)}; allowed: "
+                              f"{', '.join(self.CONTACT_VARIANT_KEYS)}")
+        sp = self.scenario.vehicle.spatial
+        tsp = getattr(self.scenario.track, "spatial", None)
+        full = {"wheel_profile": sp.wheel_profile, "back_to_back_m": sp.back_to_back_m,
+                "rail_profile": tsp.rail_profile if tsp is not None else "60N",
+                "rail_inclination": tsp.rail_inclination if tsp is not None else "1/40",
+                "track_gauge_m": tsp.track_gauge_m if tsp is not None else 1.435,
+                "gauge_depth_m": tsp.gauge_depth_m if tsp is not None else None}
+        full.update(spec)
+        from ...config import SpatialTrackConfig, SpatialVehicleConfig
+
+        for key in ("back_to_back_m", "track_gauge_m", "gauge_depth_m"):
+            if full[key] is None:
+                continue
+            cls = SpatialVehicleConfig if key == "back_to_back_m" else SpatialTrackConfig
+            section = self.CONTACT_VARIANT_KEYS[key]
+            try:
+                full[key] = float(full[key])
+            except (TypeError, ValueError):
+                raise ConfigError(f"contact variant {section}.{key} must be a number, got "
+                                  f"{full[key]!r}") from None
+            lo, hi, inclusive = next(f for f in dataclasses.fields(cls)
+                                     if f.name == key).metadata["range"]
+            if not (math.isfinite(full[key]) and (full[key] >= lo if inclusive
+                                                  else full[key] > lo) and full[key] <= hi):
+                raise ConfigError(f"contact variant {section}.{key} = {full[key]!r} is outside "
+                                  f"the allowed range {'[' if inclusive else '('}{lo:g}, "
+                                  f"{hi:g}]")
+        for key in ("wheel_profile", "rail_profile"):
+            if not isinstance(full[key], str):
+                raise ConfigError(f"contact variant {key} must be a preset name or a profile "
+                                  f"file, got {full[key]!r}")
+        return tuple(full[k] for k in self.CONTACT_VARIANT_KEYS)
+
+    def _contact_tables(self, key: tuple):
+        """(WheelsetOnTrack, WheelContactTable) of a resolved variant (built once)."""
+        if key not in self._contact_cache:
+            from ...contact import build_wheel_table, make_wheelset
+
+            f = dict(zip(self.CONTACT_VARIANT_KEYS, key, strict=True))
+            kw = {} if f["gauge_depth_m"] is None else {"gauge_depth_m": f["gauge_depth_m"]}
+            ws = make_wheelset(f["wheel_profile"], f["rail_profile"],
+                               inclination=f["rail_inclination"],
+                               track_gauge_m=f["track_gauge_m"],
+                               back_to_back_m=f["back_to_back_m"],
+                               nominal_radius_m=self.scenario.vehicle.wheel_radius_m, **kw)
+            self._contact_cache[key] = (ws, build_wheel_table(ws))
+        return self._contact_cache[key]
+
+    def set_contact_variants(self, variants) -> None:
+        """The wheel-rail pairs the runs may roll on (equivalent-conicity randomisation): a
+        list of mappings with optional keys ``CONTACT_VARIANT_KEYS`` (wheel_profile,
+        back_to_back_m, rail_profile, rail_inclination, track_gauge_m, gauge_depth_m; the
+        scenario's values where a key is left out). One wheel table per variant (on the
+        same grid, stacked for the kernels). None or [] : the scenario's pair alone.
+        Every run goes back to variant 0 (``set_contact`` picks another)."""
+        if variants is None or (isinstance(variants, (list, tuple)) and len(variants) == 0):
+            variants = [{}]
+        if not isinstance(variants, (list, tuple)):
+            raise ConfigError(f"contact variants must be a list of mappings, got {variants!r}")
+        keys = [self._resolve_variant(v) for v in variants]
+        built = [self._contact_tables(k) for k in keys]
+        tabs = [t for _, t in built]
+        t0 = tabs[0]
+        for k, t in zip(keys, tabs, strict=True):
+            if (t.values.shape != t0.values.shape or (t.y0, t.dy, t.phi0, t.dphi)
+                    != (t0.y0, t0.dy, t0.phi0, t0.dphi)):
+                spec = dict(zip(self.CONTACT_VARIANT_KEYS, k, strict=True))
+                raise ConfigError(f"contact variant {spec}: its wheel table's grid differs "
+                                  f"from the first variant's")
+        self._variant_keys = keys
+        self._contact_cache = {k: self._contact_cache[k] for k in keys}  # only those in use
+        self._wheelsets = [ws for ws, _ in built]
+        self._wheel_tables = tabs
+        geometry = np.array([[t.y0, t.dy, t.phi0, t.dphi, t.nominal_radius_m,
+                              t.wheel_reference_y_m, *map(float, ws.rail_reference)]
+                             for ws, t in built], dtype=np.float64)
+        values = (np.ascontiguousarray(t0.values[None]) if len(tabs) == 1
+                  else np.ascontiguousarray(np.stack([t.values for t in tabs])))
+        shared = self._contact_shared
+        self._batch_contact = K.BatchContact(geometry, values, *shared, self.contact_variant)
+        self._contacts = [K.ContactArrays(*map(float, geometry[k, :4]), values[k],
+                                          *map(float, geometry[k, 4:]), *shared)
+                          for k in range(len(tabs))]
+        self.contact_variant[:] = 0
+        self.invalidate_statics()
+
+    @property
+    def contact_variants(self) -> list[dict]:
+        """The contact variants, resolved (every key, the scenario's where not given)."""
+        return [dict(zip(self.CONTACT_VARIANT_KEYS, k, strict=True))
+                for k in self._variant_keys]
+
+    @property
+    def n_contact_variants(self) -> int:
+        return len(self._variant_keys)
+
+    def set_contact(self, env: int, variant: int) -> None:
+        """Run ``env`` rolls on contact variant ``variant`` (from its next reset: the
+        statics follow it)."""
+        env = self._check_env(env)
+        k = int(variant)
+        if not 0 <= k < len(self._variant_keys):
+            raise ConfigError(f"contact variant {variant!r}: the model has variants 0 to "
+                              f"{len(self._variant_keys) - 1}")
+        if self.contact_variant[env] != k:
+            self.contact_variant[env] = k
+            self.invalidate_statics()
+
+    def contact_variant_conicity(self, k: int, amplitude_m: float = 0.003,
+                                 method: str = "harmonic") -> float:
+        """Equivalent conicity tan(gamma_e) of contact variant ``k`` at ``amplitude_m``
+        (``vtgym.contact.wheelset_conicity``; EN 15302's harmonic method by default)."""
+        from ...contact.conicity import wheelset_conicity
+
+        k = int(k)
+        if not 0 <= k < len(self._variant_keys):
+            raise ConfigError(f"contact variant {k}: the model has variants 0 to "
+                              f"{len(self._variant_keys) - 1}")
+        ck = (self._variant_keys[k], float(amplitude_m), method)
+        if ck not in self._conicity_cache:
+            self._conicity_cache[ck] = float(wheelset_conicity(self._wheelsets[k],
+                                                               amplitude_m, method)[0])
+        return self._conicity_cache[ck]
+
+    def wheelset_geometry_of(self, env: int = 0):
+        """The WheelsetOnTrack run ``env`` rolls on (its contact variant's)."""
+        return self._wheelsets[int(self.contact_variant[env])]
+
+    @property
+    def wheelset_geometry(self):
+        """Run 0's wheel-rail pair (``wheelset_geometry_of`` for another run)."""
+        return self.wheelset_geometry_of(0)
+
+    @property
+    def wheel_table(self):
+        """Run 0's wheel contact table."""
+        return self._wheel_tables[int(self.contact_variant[0])]
+
+    @property
+    def _contact(self) -> K.ContactArrays:
+        """Run 0's kernel contact arrays (benchmarks, diagnostics)."""
+        return self._contacts[int(self.contact_variant[0])]
 
     def privileged_state(self, envs):
         """The vehicle's 35 DOF (``vehicle_dof_names``): positions and rates."""
@@ -339,13 +633,20 @@ class SpatialModel(CoupledModel):
         out = np.zeros(self.n_dof) if out is None else out
         u = np.zeros(self.n_actuators) if u is None else np.asarray(u, float)
         K.accelerations(np.ascontiguousarray(X, float), np.ascontiguousarray(V, float), out,
-                        float(x_lead), float(self.speed[env]), u, self._vehicle, self._contact,
+                        float(x_lead), float(self.speed[env]), u, self._run_vehicle(env),
+                        self._contacts[self.contact_variant[env]],
                         self._track_arrays, self._run_excitation(env), self.P0[env],
                         self._out_wheel, self._rail_state, self._wheel_basis, self._scratch,
                         self._frames, self.damper_force[env])
         if out_P is not None:
             out_P[...] = self._out_wheel[..., 0]
         return out
+
+    def forces(self, X, V, x_lead, u=None, env: int = 0, out_P=None):
+        """Generalised forces M*A at one state of run ``env`` (its own masses)."""
+        A = np.zeros(self.n_dof)
+        self.accelerations(X, V, x_lead, u, env, A, out_P)
+        return A * self.dof_mass[env]
 
     def contact_compressions(self, X, x_lead, env: int = 0) -> np.ndarray:
         """Each wheel's vertical approach to its rail (m; the kernel's contact search):
@@ -359,25 +660,42 @@ class SpatialModel(CoupledModel):
         spin = {dof(WHEELSET1 + i, 3) for i in range(4)}
         return np.array([i for i in range(self.n_dof) if i not in spin])
 
+    def _statics_key(self, env: int) -> bytes:
+        """What run ``env``'s static solve depends on beyond the shared excitation: its
+        vehicle and contact variant (runs alike share the chord Jacobian)."""
+        return (self.vehicle_values[env].tobytes() + self.vehicle_K[env].tobytes()
+                + self.vehicle_C[env].tobytes() + self.dof_mass[env].tobytes()
+                + self.vehicle_params[env].tobytes() + self.vehicle_statics[env].tobytes()
+                + int(self.contact_variant[env]).to_bytes(8, "little"))
+
+    def static_equilibrium(self, x_lead: float = 0.0, env: int = 0,
+                           max_iter: int = 60) -> np.ndarray:
+        """The base class's solve; the chord Jacobian is kept for runs with the same
+        vehicle and contact variant only."""
+        key = self._statics_key(env)
+        if key != self._static_key:
+            CoupledModel.invalidate_statics(self)
+            self._static_key = key
+        return super().static_equilibrium(x_lead, env, max_iter)
+
+    def invalidate_statics(self) -> None:
+        super().invalidate_statics()
+        self._static_key = None
+
     def _static_guess(self, x_lead: float, env: int):
-        a = self.assembly
-        v = self.scenario.vehicle
-        g = GRAVITY_M_PER_S2
-        P = a.wheel_load_N
+        P, dp, ds = self.vehicle_statics[env]  # wheel load, primary, secondary deflection
+        P = float(P)
         # Hertz approach at the centred tread contact, from the table's curvatures
         from ...contact.hertz import hertz_contact, relative_curvatures
 
-        st = self.wheelset_geometry.solve(0.0)
+        st = self.wheelset_geometry_of(env).solve(0.0)
         c = st.main("right")
         A_, B_ = relative_curvatures(c.rolling_radius_m, c.wheel_slope, c.wheel_curvature_1pm,
                                      c.rail_curvature_1pm)
         delta = hertz_contact(A_, B_, P).penetration_m
         X = np.zeros(self.n_dof)
         # the centred wheelset's centre touches at center_z_m (z down) from the rail top
-        zw = st.center_z_m + self._contact.r0 + delta
-        kp, ks = v.primary_stiffness_N_per_m, v.secondary_stiffness_N_per_m
-        dp = (P - v.wheelset_mass_kg * g / 2) / kp
-        ds = (v.carbody_mass_kg * g / 4) / ks
+        zw = st.center_z_m + self._contacts[self.contact_variant[env]].r0 + delta
         for i in range(4):
             X[dof(WHEELSET1 + i, Z)] = zw
         for j in range(2):
@@ -438,13 +756,19 @@ class SpatialModel(CoupledModel):
 
     def _run(self, n_steps, decimation, state, envs, rec):
         kernel = self._pick_kernel(K, state.X.shape[0])
-        kernel(int(n_steps), int(decimation), self.dt, state, self._vehicle, self._contact,
+        veh, con = self._batch_vehicle, self._batch_contact
+        if envs is not None:  # kernel run j is model run envs[j]
+            idx = np.ascontiguousarray(envs, dtype=np.int64)
+            veh = veh._replace(run=idx)
+            con = con._replace(run=np.ascontiguousarray(self.contact_variant[idx]))
+        kernel(int(n_steps), int(decimation), self.dt, state, veh, con,
                self._track_arrays, self._batch_excitation(envs), rec)
 
-    def static_wheel_forces(self, x_lead: float = 0.0) -> np.ndarray:
-        X = self.static_equilibrium(x_lead, env=0)
+    def static_wheel_forces(self, x_lead: float = 0.0, env: int = 0) -> np.ndarray:
+        """Wheel-rail forces (N, (4, 2)) at the static equilibrium of run ``env``."""
+        X = self.static_equilibrium(x_lead, env=env)
         P = np.zeros((4, 2))
-        self.forces(X, np.zeros(self.n_dof), x_lead, env=0, out_P=P)
+        self.forces(X, np.zeros(self.n_dof), x_lead, env=env, out_P=P)
         return P
 
     def describe(self) -> dict:
