@@ -11,6 +11,10 @@ actions until then) would train nothing; it is refused before anything is built.
 validation ran during training (fewer steps than ``eval.every_steps``), the final model is
 validated at the end, so ``best_model`` always carries a validation score.
 
+``normalize_reward: true`` divides the rewards the learner sees by a running standard
+deviation of the discounted return (SB3 ``VecNormalize``, observations untouched);
+validation always scores the raw reward.
+
 Learning curves: ``<out_dir>/learning_curve.csv`` (steps, wall time, the validation reward
 per step, the mean training-episode reward per step over the episodes finished since the
 last validation) and ``learning_curve.png``, written at every validation.
@@ -174,6 +178,13 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     # one thread by default: the env batch is small, and extra threads only contend
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     venv = _make_vec_env(int(cfg.get("n_envs", 4)), seed, **env_kwargs)
+    if cfg.get("normalize_reward"):
+        # the learner sees rewards divided by a running std of the discounted return (the
+        # policy's inputs are unchanged, so the stored policy needs no statistics)
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        gamma = float(cfg.get("algo_kwargs", {}).get("gamma", 0.99))
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=gamma)
     ev = cfg.get("eval", {})
     seeds = ev.get("seeds", [900001])
     speeds = ev.get("speed_kmh", [300.0] * len(seeds))
