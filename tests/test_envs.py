@@ -313,3 +313,20 @@ def test_residual_on_a_base_controller_with_zero_action_is_that_controller():
         VerticalActiveSuspensionEnv(base_controller="nope")
     with pytest.raises(vtgym.ConfigError, match="two residual bases"):
         VerticalActiveSuspensionEnv(base_controller="lqg", base_skyhook_Ns_per_m=1e5)
+
+
+def test_spectrum_choices_draw_a_spectrum_per_reset():
+    env = VerticalActiveSuspensionEnv(spectrum_choices=("china_hsr", "german_low"),
+                                      episode_s=0.05)
+    drawn = set()
+    for s in range(6):
+        env.reset(seed=s)
+        drawn.add(env.unwrapped.core.run_spectrum[0])
+    assert drawn == {"china_hsr", "german_low"}
+    rough = []
+    for name in ("china_hsr", "german_low"):
+        env.reset(seed=0, options={"spectrum": name, "profile_seed": 3})
+        rough.append(np.std(env.unwrapped.core.model.profile_ahead([0], np.linspace(0, 50, 200))))
+    assert rough[1] > 2 * rough[0]  # German low interference: about 3.6x the RMS at 2-120 m
+    with pytest.raises(vtgym.ConfigError, match="spectrum_choices"):
+        VerticalActiveSuspensionEnv(spectrum_choices=("nope",))

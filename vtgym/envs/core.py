@@ -90,6 +90,7 @@ class EnvConfig:
     speed_kmh: float | None = None
     speed_range_kmh: tuple | None = None
     spectrum_class_choices: tuple | None = None  # e.g. (4, 5, 6) with spectrum="fra"
+    spectrum_choices: tuple | None = None  # e.g. ("china_hsr", "german_low"), one per reset
     vehicle_ranges: dict | None = None  # e.g. {"carbody_mass_kg": (30000, 40000)}
     spectrum: str | None = "__scenario__"
     spectrum_class: int | None = None
@@ -205,6 +206,14 @@ class EnvConfig:
             lo, hi = self.speed_range_kmh
             need(0 <= lo <= hi <= 600, f"speed_range_kmh = {self.speed_range_kmh} must satisfy "
                                        "0 <= lo <= hi <= 600")
+        if self.spectrum_choices is not None:
+            from ..spectra import list_spectra
+
+            names = [n for n in list_spectra() if n != "fra"]  # fra needs its class
+            need(len(self.spectrum_choices) >= 1 and all(c in names
+                                                          for c in self.spectrum_choices),
+                 f"spectrum_choices = {self.spectrum_choices}: each one of "
+                 f"{', '.join(names)} (FRA classes: spectrum='fra', spectrum_class_choices)")
         if self.spectrum_class_choices is not None:
             need(all(int(c) == c and 1 <= c <= 6 for c in self.spectrum_class_choices),
                  f"spectrum_class_choices = {self.spectrum_class_choices}: classes 1..6")
@@ -220,6 +229,7 @@ class EnvConfig:
             raise ConfigError(f"unknown env option(s) {', '.join(unknown)}; allowed: "
                               f"{', '.join(sorted(names))}")
         for k in ("defects", "support_defects", "speed_range_kmh", "spectrum_class_choices",
+                  "spectrum_choices",
                   "curve_preview_m", "actuators", "curve_radius_range_m", "contact_choices"):
             if kw.get(k) is not None:
                 kw[k] = (tuple(kw[k]) if not isinstance(kw[k], str) else (kw[k],))
@@ -430,6 +440,7 @@ class SuspensionCore:
         self._speed_nominal = sc.speed_m_per_s
         self._static_X = np.zeros((self.n_envs, n_vehicle))
         self._curves = [sc.curve] * self.n_envs  # each run's curve (radius randomised)
+        self.run_spectrum = [sc.excitation.spectrum] * self.n_envs  # each run's, drawn
         self._curve_set = np.zeros(self.n_envs, dtype=bool)
         self._contact = np.zeros(self.n_envs, dtype=np.int64)
         self._u_full = np.zeros((self.n_envs, model.n_actuators))
@@ -498,8 +509,8 @@ class SuspensionCore:
         return finalise_observation(out)
 
     # ------------------------------------------------------------------ reset
-    RESET_OPTIONS = ("speed_kmh", "profile_seed", "spectrum_class", "vehicle", "curve_radius_m",
-                     "contact")
+    RESET_OPTIONS = ("speed_kmh", "profile_seed", "spectrum", "spectrum_class", "vehicle",
+                     "curve_radius_m", "contact")
 
     def reset_envs(self, envs, rngs=None, options=None) -> np.ndarray:
         envs = list(envs)
@@ -543,13 +554,17 @@ class SuspensionCore:
             cls = options.get("spectrum_class")
             if cls is None and cfg.spectrum_class_choices:
                 cls = int(rng.choice(np.asarray(cfg.spectrum_class_choices)))
+            spectrum = options.get("spectrum")
+            if spectrum is None and cfg.spectrum_choices:
+                spectrum = str(rng.choice(np.asarray(cfg.spectrum_choices)))
             radius = options.get("curve_radius_m")
             if radius is None and cfg.curve_radius_range_m is not None:
                 radius = rng.uniform(*cfg.curve_radius_range_m)
             # drawn profile seeds are >= 2**32, so the validation and benchmark seeds
             # (below 2**32) are never met in training
             seed = int(options.get("profile_seed", rng.integers(2**32, 2**63 - 1)))
-            sc = self._scenario_for(cls, radius)
+            sc = self._scenario_for(cls, radius, spectrum)
+            self.run_spectrum[b] = sc.excitation.spectrum
             if len(self._curve_ahead) and (sc.curve is not self._curves[b]
                                            or not self._curve_set[b]):
                 self._curves[b] = sc.curve
@@ -578,11 +593,13 @@ class SuspensionCore:
             obs = self._observe(envs)  # fill the delay line with the start state
         return obs
 
-    def _scenario_for(self, cls, radius_m=None):
-        """The scenario of a run with spectrum class ``cls`` and curve radius ``radius_m``
-        (None: the env's)."""
+    def _scenario_for(self, cls, radius_m=None, spectrum=None):
+        """The scenario of a run with spectrum class ``cls``, curve radius ``radius_m`` and
+        irregularity ``spectrum`` (None: the env's)."""
         sc = self.scenario
         over = {}
+        if spectrum is not None and spectrum != sc.excitation.spectrum:
+            over["excitation.spectrum"] = str(spectrum)
         if cls is not None and cls != sc.excitation.spectrum_class:
             if sc.excitation.spectrum != "fra":
                 raise ValueError("spectrum_class applies to the 'fra' spectrum only")
