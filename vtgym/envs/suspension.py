@@ -1,29 +1,37 @@
 """Gymnasium interface: one env class and one native vector env over any registered model
-(``model=``); ``vtgym/VerticalActiveSuspension-v0`` is the vertical model's.
+(``model=``); ``vtgym/VerticalActiveSuspension-v0`` is the vertical model's,
+``vtgym/SpatialActiveSuspension-v0`` the spatial model's. The task (reward terms, costs) is
+the model's (:mod:`vtgym.envs.tasks`).
 
-Actions: Box(-1, 1, (n_actuators,)) per env, the model's actuators in order (vertical: the
-front and rear bogie actuators) as a fraction of
+Actions: Box(-1, 1, (n_enabled_actuators,)) per env, the model's actuators in order
+(vertical: the front and rear bogie actuators; spatial: lateral front and rear, vertical
+left/right front and rear; ``actuators=`` enables a subset) as a fraction of
 ``force_limit_N`` (default 10 kN), through the actuator model (first-order lag at
 ``actuator_bandwidth_hz`` with a rate limit, or ideal). One env step = ``control_dt_s``
 (default 2 ms, 500 Hz) = 20 physics steps of 1e-4 s.
 
 Observations (float32, scaled to order one; names in ``env.unwrapped.observation_names``):
-car-body accelerations at the centre and above each bogie, bogie accelerations, secondary
-strokes and stroke rates, speed, last action; optionally noise (``obs_noise``) and delay
-(``obs_delay_steps``), the privileged full vehicle state (``privileged_obs``) and a preview
-of the rail profile ahead (``preview_m``, ``preview_points``).
+the model's sensors (vertical: car-body accelerations at the centre and above each bogie,
+bogie accelerations, secondary strokes and rates; spatial: lateral, vertical, roll and yaw
+car-body accelerations, bogie lateral and yaw accelerations, lateral and vertical strokes
+and rates), speed, last action, for the spatial task the design curvature and cant ahead;
+optionally velocity estimates, noise (``obs_noise``) and delay (``obs_delay_steps``), the
+privileged full vehicle state (``privileged_obs``) and a preview of the rail profile ahead
+(``preview_m``, ``preview_points``).
 
-Reward = reward_ride + reward_wheel_load + reward_effort + reward_stroke (all in ``info``),
-each -w * term: the Wb-weighted car-body acceleration squared (streaming EN 12299 filter at
-the physics rate, mean over the step and the three car-body points), ((P - P0)/P0)^2,
-(u/u_max)^2 and the stroke beyond 80 % of the bump-stop travel; divided by the passive
-vehicle's values on the default scenario, so passive scores about -1 per step there.
-``info["cost"]`` (for constrained RL) is 1 on a step with wheel unloading above
-``unloading_limit``, a wheel off the rail, or a stroke at the bump stops. ``carbody_acc``
-(centre, front, rear; m/s^2, up +) and ``wheel_rail_force`` (N, per wheel) in ``info`` are
-the values at the end of the step.
+Reward: the sum of the task's terms (all in ``info``), each -w * signal / reference, the
+references the passive vehicle's values on the task's default scenario, so passive scores
+about -1 per step there. Vertical: reward_ride (Wb, streaming EN 12299 filter at the
+physics rate, three car-body points), reward_wheel_load ((P - P0)/P0)^2, reward_effort
+(u/u_max)^2, reward_stroke (beyond 80 % of the bump-stop travel). Spatial: also
+reward_ride_lateral (Wd), reward_derailment (Q/P), reward_axle_force (H against
+Prud'homme's limit); its vertical ride term is reward_ride_vertical. ``info["cost"]`` (for
+constrained RL) is 1 on a step with wheel unloading above ``unloading_limit``, a wheel off
+the rail, a stroke at the bump stops and, spatial, Q/P above ``derailment_limit``, H above
+``axle_force_limit`` of Prud'homme's limit, Q/P above Nadal's flange-climb limit.
 
-``terminated``: divergence, a wheel off the rail for longer than ``max_airborne_s``, or (if
+``terminated``: divergence, a wheel off the rail for longer than ``max_airborne_s``, Q/P
+above Nadal's limit for longer than ``max_flange_climb_s``, or (if
 ``terminate_on_bump_stop``) a bump-stop hit. ``truncated``: the episode's end
 (``episode_s``, default 10 s).
 """
