@@ -2,9 +2,9 @@
 env (a batch of one), the native vector env and the SB3 adapter, for any registered model.
 
 Physics (a :class:`~vtgym.physics.base.CoupledModel`, found by ``scenario.model``) | task
-(this module: actuator, observation, reward, cost, termination; it uses only the names the
-model declares: channels, actuators, sensors) | interface (``suspension.py``: gymnasium
-envs; ``sb3.py``).
+(this module: actuator, observation, termination; ``tasks.py``: each model's reward terms
+and the kernel that scores them; both use only the names the model declares: channels,
+actuators, sensors) | interface (``suspension.py``: gymnasium envs; ``sb3.py``).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ REFERENCE_FIELDS = ("ride_reference", "ride_lateral_reference", "wheel_load_refe
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Options of the active vertical suspension task (all reachable as ``gym.make`` kwargs).
+    """Options of the active suspension tasks (all reachable as ``gym.make`` kwargs).
 
     Scenario: ``scenario`` (preset, YAML path, mapping or config), then the shortcuts
     ``model``, ``vehicle``, ``track``, ``speed_kmh``, ``spectrum``, ``spectrum_class``,
