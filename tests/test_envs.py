@@ -330,3 +330,22 @@ def test_spectrum_choices_draw_a_spectrum_per_reset():
     assert rough[1] > 2 * rough[0]  # German low interference: about 3.6x the RMS at 2-120 m
     with pytest.raises(vtgym.ConfigError, match="spectrum_choices"):
         VerticalActiveSuspensionEnv(spectrum_choices=("nope",))
+
+
+def test_references_by_spectrum_rescale_that_spectrums_terms_only():
+    kw = {"spectrum_choices": ("china_hsr", "german_low"), "episode_s": 0.1}
+    plain = VerticalActiveSuspensionEnv(**kw)
+    scaled = VerticalActiveSuspensionEnv(
+        references_by_spectrum={"german_low": {"ride_reference": 2.0e-3}}, **kw)
+    for name, factor in (("china_hsr", 1.0), ("german_low", 0.5)):  # 1e-3 -> 2e-3: half
+        opts = {"spectrum": name, "profile_seed": 4}
+        plain.reset(seed=0, options=opts)
+        scaled.reset(seed=0, options=opts)
+        for _ in range(20):
+            a = plain.step(np.zeros(2, np.float32))[4]
+            b = scaled.step(np.zeros(2, np.float32))[4]
+        assert b["reward_ride"] == pytest.approx(factor * a["reward_ride"], rel=1e-12)
+        assert b["reward_wheel_load"] == pytest.approx(a["reward_wheel_load"], rel=1e-12)
+    with pytest.raises(vtgym.ConfigError, match="derailment_reference has no reward term"):
+        VerticalActiveSuspensionEnv(references_by_spectrum={"german_low": {
+            "derailment_reference": 1.0}})

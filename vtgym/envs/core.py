@@ -134,6 +134,9 @@ class EnvConfig:
     ride_weighting: str = "Wb"
     lateral_ride_weighting: str = "Wd"
     ride_reference: float | None = None
+    # per-spectrum normalisers, e.g. {"german_low": {"ride_reference": 1.6e-2}}: each
+    # spectrum's passive vehicle then scores about -1 per step (with spectrum_choices)
+    references_by_spectrum: dict | None = None
     ride_lateral_reference: float | None = None
     wheel_load_reference: float | None = None
     derailment_reference: float | None = None
@@ -180,6 +183,13 @@ class EnvConfig:
         for n in REFERENCE_FIELDS:
             v = getattr(self, n)
             need(v is None or (v > 0 and math.isfinite(v)), f"{n} = {v} must be > 0")
+        for spec, refs in (self.references_by_spectrum or {}).items():
+            need(isinstance(refs, dict) and all(k in REFERENCE_FIELDS for k in refs),
+                 f"references_by_spectrum[{spec!r}] = {refs!r}: a mapping of "
+                 f"{', '.join(REFERENCE_FIELDS)}")
+            need(all(isinstance(v, (int, float)) and v > 0 and math.isfinite(v)
+                     for v in refs.values()),
+                 f"references_by_spectrum[{spec!r}]: references must be > 0")
         for n in WEIGHT_FIELDS:
             v = getattr(self, n)
             need(v is None or (v >= 0 and math.isfinite(v)), f"{n} = {v} must be >= 0")
@@ -428,10 +438,14 @@ class SuspensionCore:
         self._out = np.zeros((self.n_envs, 3))
         self.term_keys = [t.key for t in task.terms]
         self._term_signal = np.array([SIGNALS.index(t.signal) for t in task.terms], np.int64)
-        self._term_scale = np.array([
-            settings[t.weight] / (settings[t.reference] if t.reference else 1.0)
-            for t in task.terms])
         self.reward_settings = settings
+        for spec, refs in (cfg.references_by_spectrum or {}).items():
+            bad = sorted(set(refs) - set(task.reference_fields))
+            if bad:
+                raise ConfigError(f"references_by_spectrum[{spec!r}]: {', '.join(bad)} has no "
+                                  f"reward term on the {task.name} task; its references: "
+                                  f"{', '.join(task.reference_fields)}")
+        self._term_scale = np.tile(self._scales_for(sc.excitation.spectrum), (self.n_envs, 1))
         self.flange_climb_limit = nadal_limit(cfg.flange_angle_deg,
                                               sc.contact.friction_coefficient)
         self._limits = np.array([cfg.unloading_limit, cfg.derailment_limit,
@@ -446,6 +460,14 @@ class SuspensionCore:
         self._u_full = np.zeros((self.n_envs, model.n_actuators))
         self._base = (None if cfg.base_controller is None else
                       [make_base_controller(cfg.base_controller, sc) for _ in range(self.n_envs)])
+
+    def _scales_for(self, spectrum) -> np.ndarray:
+        """weight / reference of every term for a run on ``spectrum``: the task's settings,
+        the references replaced by ``references_by_spectrum[spectrum]`` where given."""
+        ref = dict(self.reward_settings)
+        ref.update((self.cfg.references_by_spectrum or {}).get(spectrum, {}))
+        return np.array([ref[t.weight] / (ref[t.reference] if t.reference else 1.0)
+                         for t in self.task.terms])
 
     def _check_randomisation(self, model_cls) -> None:
         cfg = self.cfg
@@ -565,6 +587,8 @@ class SuspensionCore:
             seed = int(options.get("profile_seed", rng.integers(2**32, 2**63 - 1)))
             sc = self._scenario_for(cls, radius, spectrum)
             self.run_spectrum[b] = sc.excitation.spectrum
+            if self.cfg.references_by_spectrum:
+                self._term_scale[b] = self._scales_for(sc.excitation.spectrum)
             if len(self._curve_ahead) and (sc.curve is not self._curves[b]
                                            or not self._curve_set[b]):
                 self._curves[b] = sc.curve
@@ -620,7 +644,8 @@ class SuspensionCore:
 
     # ------------------------------------------------------------------ state
     _STATE_CORE = ("u", "last_action", "P0", "H_lim", "steps", "airborne_s", "climb_s",
-                   "history", "wstate", "wstate_l", "_static_X", "v_est", "_contact")
+                   "history", "wstate", "wstate_l", "_static_X", "v_est", "_contact",
+                   "_term_scale")
 
     def get_state(self, b: int) -> dict:
         """Everything that determines run b's future (for planners): a dict of copies."""

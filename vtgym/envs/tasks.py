@@ -273,7 +273,8 @@ def task_step(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, 
               out):
     """Reward terms, reward, cost and flags of every run after a control step.
 
-    ``terms[b, k] = -term_scale[k] * signal[term_signal[k]]`` (scale = weight / reference);
+    ``terms[b, k] = -term_scale[b, k] * signal[term_signal[k]]`` (scale = weight /
+    reference, per run: the references may depend on the run's spectrum);
     limits = (unloading, Q/P, H / H_lim, Nadal Q/P, control period). ``out[b]`` = (reward,
     cost, finite); ``airborne_s`` / ``climb_s`` count how long a wheel has been off the rail
     / above the Nadal limit.
@@ -293,7 +294,7 @@ def task_step(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, 
         signals[b, S_EFFORT] = effort / n_act if n_act else 0.0
         reward = 0.0
         for k in range(term_signal.shape[0]):
-            terms[b, k] = -term_scale[k] * signals[b, term_signal[k]]
+            terms[b, k] = -term_scale[b, k] * signals[b, term_signal[k]]
             reward += terms[b, k]
         out[b, 0] = reward if finite else -10.0
         over = (signals[b, F_AIR] + signals[b, F_BUMP] + signals[b, F_CLIMB]
