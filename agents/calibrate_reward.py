@@ -16,6 +16,8 @@ import numpy as np
 from vtgym.envs import ENV_IDS, EnvConfig, SuspensionCore
 from vtgym.envs.tasks import task_for_model
 
+ENV_MODELS = {kw["model"] for kw in ENV_IDS.values()}
+
 
 def passive_terms(episodes: int = 20, seed: int = 0, model: str = "vertical",
                   **env_kwargs) -> dict:
@@ -43,7 +45,8 @@ def passive_terms(episodes: int = 20, seed: int = 0, model: str = "vertical",
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--model", default="vertical", help="the task's model (vertical, spatial)")
+    ap.add_argument("--model", default="vertical", choices=sorted(ENV_MODELS),
+                    help="the task's model")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()

@@ -39,6 +39,21 @@ def lqr_gain(A, B, Q, R, N=None) -> tuple[np.ndarray, np.ndarray]:
     return K, P
 
 
+def discretise_van_loan(A, B, G, dt_s: float):
+    """(Ad, Bd, Qxi) of x' = A x + B u + G xi over one step dt_s: zero-order hold of u, and
+    the covariance of the integrated unit-intensity white noise xi (Van Loan, 1978)."""
+    n, m = B.shape
+    E = np.zeros((n + m, n + m))
+    E[:n, :n], E[:n, n:] = A, B
+    F = sla.expm(E * dt_s)
+    Ad, Bd = F[:n, :n], F[:n, n:]
+    V = np.zeros((2 * n, 2 * n))
+    V[:n, :n], V[:n, n:], V[n:, n:] = -A, G @ G.T, A.T
+    W = sla.expm(V * dt_s)
+    Qxi = W[n:, n:].T @ W[:n, n:]
+    return Ad, Bd, 0.5 * (Qxi + Qxi.T)
+
+
 def kalman_gain(A, C, Qw, Rv) -> np.ndarray:
     """Steady-state Kalman gain L of x+ = Ax + w, y = Cx + v (cov Qw, Rv): the update is
     x = x_pred + L (y - C x_pred)."""
@@ -125,16 +140,7 @@ class HalfVehicleDesignModel:
     def discretise(self, dt_s: float):
         """(Ad, Bd, Qxi): zero-order hold of u, and the process-noise covariance of xi
         (unit intensity) over one step (Van Loan)."""
-        n, m = self.B.shape
-        E = np.zeros((n + m, n + m))
-        E[:n, :n], E[:n, n:] = self.A, self.B
-        F = sla.expm(E * dt_s)
-        Ad, Bd = F[:n, :n], F[:n, n:]
-        V = np.zeros((2 * n, 2 * n))
-        V[:n, :n], V[:n, n:], V[n:, n:] = -self.A, self.G @ self.G.T, self.A.T
-        W = sla.expm(V * dt_s)
-        Qxi = W[n:, n:].T @ W[:n, n:]
-        return Ad, Bd, 0.5 * (Qxi + Qxi.T)
+        return discretise_van_loan(self.A, self.B, self.G, dt_s)
 
 
 class LQGController:

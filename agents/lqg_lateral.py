@@ -53,12 +53,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
 from vtgym.physics.spatial.kernels import CHANNELS
 
 from .lateral import LATERAL, N_ACTUATORS, check_positive
-from .lqg import kalman_gain, lqr_gain
+from .lqg import discretise_van_loan, kalman_gain, lqr_gain
 
 __all__ = ["LateralDesignModel", "LateralLQGController", "design_scenario",
            "least_damped", "MIN_OSCILLATION_HZ"]
@@ -340,16 +339,7 @@ class LateralDesignModel:
     def discretise(self, dt_s: float):
         """(Ad, Bd, Qxi): zero-order hold of u, and the process-noise covariance of xi
         (unit intensity) over one step (Van Loan)."""
-        n, m = self.B.shape
-        E = np.zeros((n + m, n + m))
-        E[:n, :n], E[:n, n:] = self.A, self.B
-        F = sla.expm(E * dt_s)
-        Ad, Bd = F[:n, :n], F[:n, n:]
-        V = np.zeros((2 * n, 2 * n))
-        V[:n, :n], V[:n, n:], V[n:, n:] = -self.A, self.G @ self.G.T, self.A.T
-        W = sla.expm(V * dt_s)
-        Qxi = W[n:, n:].T @ W[:n, n:]
-        return Ad, Bd, 0.5 * (Qxi + Qxi.T)
+        return discretise_van_loan(self.A, self.B, self.G, dt_s)
 
     def mode_groups(self, vectors: np.ndarray) -> list[str]:
         """A label per eigenvector (columns): where its kinetic energy sits."""

@@ -484,7 +484,14 @@ def main(argv=None) -> int:
                          "combined controller and the checks are run as needed)")
     ap.add_argument("--out", default=str(DEFAULT_OUT), help="the sweep record (YAML)")
     args = ap.parse_args(argv)
-    seeds = [int(s) for s in args.seeds.split(",")]
+    try:
+        seeds = [int(s) for s in args.seeds.split(",")]
+    except ValueError:
+        ap.error(f"--seeds {args.seeds!r}: comma-separated whole numbers, e.g. 1001,1002")
+    if not 5.0 < args.duration <= 600.0:
+        ap.error(f"--duration {args.duration:g}: s per run, in (5, 600] (Sperling needs 5 s)")
+    if args.reselect and not Path(args.reselect).is_file():
+        ap.error(f"--reselect {args.reselect}: no such sweep record")
     clash = set(seeds) & set(BENCHMARK_SEEDS)
     if clash:
         raise SystemExit(f"tuning seeds {sorted(clash)} are benchmark seeds: refused")

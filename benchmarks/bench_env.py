@@ -57,8 +57,9 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
     return {"env_steps_per_s": n_envs * steps / best_env,
             "overhead": 1 - float(np.median(ratio)),
             "overhead_range": (1 - float(np.percentile(ratio, 75)),
-                               1 - float(np.percentile(ratio, 25))), "rtf": n_envs * steps * core.control_dt /
-            best_env, "reset_per_env_ms": 1e3 * t_reset / n_envs}
+                               1 - float(np.percentile(ratio, 25))),
+            "rtf": n_envs * steps * core.control_dt / best_env,
+            "reset_per_env_ms": 1e3 * t_reset / n_envs}
 
 
 def main() -> None:
@@ -67,8 +68,13 @@ def main() -> None:
     ap.add_argument("--sizes", default=None, help="batch sizes, e.g. 1,8 (default 1,8,64; "
                                                   "spatial 1,8)")
     args = ap.parse_args()
-    sizes = ([int(n) for n in args.sizes.split(",")] if args.sizes else
-             ([1, 8, 64] if args.model == "vertical" else [1, 8]))
+    try:
+        sizes = ([int(n) for n in args.sizes.split(",")] if args.sizes else
+                 ([1, 8, 64] if args.model == "vertical" else [1, 8]))
+    except ValueError:
+        ap.error(f"--sizes {args.sizes!r}: comma-separated whole numbers >= 1, e.g. 1,8")
+    if min(sizes) < 1:
+        ap.error(f"--sizes {args.sizes!r}: every batch size must be >= 1")
     steps_for = {"vertical": {1: 2000, 8: 400, 64: 60}, "spatial": {1: 300, 8: 60, 64: 8}}
     env_id = next(i for i, kw in ENV_IDS.items() if kw["model"] == args.model)
     print(f"{env_id} (model {args.model})")
@@ -78,8 +84,8 @@ def main() -> None:
         print(f"n_envs = {n:3d}: {r['env_steps_per_s']:8.0f} env-steps/s "
               f"({r['rtf']:5.1f}x real time summed), env overhead {100 * r['overhead']:4.1f} % "
               f"of the step (quartiles of paired steps {100 * r['overhead_range'][0]:.1f}-"
-              f"{100 * r['overhead_range'][1]:.1f} %), reset {r['reset_per_env_ms']:.1f} ms per env (new profile, "
-              f"static solve, pre-roll)")
+              f"{100 * r['overhead_range'][1]:.1f} %), reset {r['reset_per_env_ms']:.1f} ms "
+              f"per env (new profile, static solve, pre-roll)")
 
 
 if __name__ == "__main__":

@@ -309,7 +309,7 @@ def test_residual_on_a_base_controller_with_zero_action_is_that_controller():
     sim = r.actuator_force[n - 1::n][:100]
     assert np.max(np.abs(sim)) > 500.0  # the LQG is working
     assert np.max(np.abs(np.array(forces) - sim)) < 1e-6
-    with pytest.raises(vtgym.ConfigError, match="base_controller = .nope. is not in the controller"):
+    with pytest.raises(vtgym.ConfigError, match="base_controller = .nope. is not in the"):
         VerticalActiveSuspensionEnv(base_controller="nope")
     with pytest.raises(vtgym.ConfigError, match="two residual bases"):
         VerticalActiveSuspensionEnv(base_controller="lqg", base_skyhook_Ns_per_m=1e5)

@@ -232,3 +232,30 @@ def test_vehicle_and_conicity_randomisation_on_the_spatial_model():
         env.reset(options={"contact": 5})
     with pytest.raises(ConfigError, match="vehicle_ranges: 'flux' cannot be randomised"):
         ActiveSuspensionEnv(**{**RIGID, "vehicle_ranges": {"flux": (1.0, 2.0)}})
+
+
+def test_task_signals_agree_with_vtgym_metrics_on_the_same_run():
+    """The env's streaming scoring against the offline indices of vtgym.metrics on the same
+    profile: the Wd-weighted lateral ride (streaming biquads against a whole-record filter),
+    max Q/P (the channel against Q/P from the lateral and vertical forces) and H against
+    Prud'homme's limit (per wheelset static load against the mean)."""
+    import vtgym
+    from vtgym.metrics import weighted_rms
+
+    env = ActiveSuspensionEnv(**{**RIGID, "episode_s": 2.0, "w_ride_lateral": 1.0,
+                                 "ride_lateral_reference": 1.0})
+    env.reset(seed=0, options={"profile_seed": 11})
+    steps = [env.step(np.zeros(6, np.float32))[4] for _ in range(env.core.episode_steps)]
+    r = vtgym.simulate(env.core.scenario, seed=11)
+    a = r.arrays
+    fs = 1.0 / float(np.median(np.diff(a["t"])))
+    lat = a["carbody_lateral_acc"]
+    aw2 = np.mean([weighted_rms(lat[:, j], fs, "Wd") ** 2 for j in range(3)])
+    ride = -np.mean([s["reward_ride_lateral"] for s in steps])
+    assert ride == pytest.approx(aw2, rel=1e-6)
+    m = r.metrics()
+    assert max(s["derailment_coefficient"] for s in steps) == pytest.approx(
+        m["derailment_coefficient"].value, rel=1e-9)
+    h = m["wheelset_lateral_force"]
+    assert max(s["axle_force_ratio"] for s in steps) == pytest.approx(h.value / h.limit,
+                                                                      rel=1e-3)

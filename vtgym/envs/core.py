@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from numba import njit
 
 from ..config import ConfigError, ScenarioConfig, load_scenario
 from ..control import (
