@@ -51,6 +51,7 @@ METRICS = {
     "actuator_power_rms_kW": ("power RMS", "kW", "{:.2f}", True),
     "actuator_power_peak_kW": ("power peak", "kW", "{:.2f}", True),
     "stroke_use": ("stroke use", "-", "{:.2f}", True),
+    "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.4f}", True),
 }
 # relative changes in the tables only for these (actuator figures are zero for passive)
 RELATIVE = ("weighted_rms_Wb_3pt", "weighted_rms_Wb", "sperling_vertical",
@@ -82,6 +83,7 @@ SPATIAL_METRICS = {
     "actuator_vertical_force_peak_kN": ("u vert. peak", "kN", "{:.2f}", True),
     "actuator_vertical_power_rms_kW": ("power vert. RMS", "kW", "{:.2f}", True),
     "actuator_vertical_power_peak_kW": ("power vert. peak", "kW", "{:.2f}", True),
+    "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.4f}", True),
 }
 SPATIAL_RELATIVE = ("weighted_rms_Wd_lateral_3pt", "weighted_rms_Wb_3pt", "sperling_lateral",
                     "sperling_lateral_ends", "sperling_vertical", "sperling_vertical_ends",
@@ -324,6 +326,21 @@ def load_suite(path=None) -> Suite:
     return suite
 
 
+CHATTER_HZ = 40.0  # actuator force content above this is chatter (issue 13's criterion)
+
+
+def force_share_above(u, fs: float, f_c: float = CHATTER_HZ) -> float:
+    """Share of the actuator forces' variance (all columns, means removed) above ``f_c``
+    Hz, from Welch periodograms (Hann, 1 s segments or the run); 0 for zero forces."""
+    from scipy import signal
+
+    u = np.asarray(u, float).reshape(len(u), -1)
+    nper = int(min(len(u), round(fs)))
+    f, p = signal.welch(u - u.mean(axis=0), fs=fs, nperseg=nper, axis=0)
+    total = float(np.sum(p))
+    return float(np.sum(p[f > f_c]) / total) if total > 0 else 0.0
+
+
 def case_metrics(result, stroke_limit_m: float, lateral_stroke_limit_m: float = 0.04) -> dict:
     """The benchmark's figures of one run (plain floats, SI but kN / kW where named):
     :data:`METRICS` for a vertical run, :data:`SPATIAL_METRICS` for a spatial one."""
@@ -349,6 +366,7 @@ def case_metrics(result, stroke_limit_m: float, lateral_stroke_limit_m: float = 
         "actuator_power_rms_kW": float(np.sqrt(np.mean(power**2))) / 1e3,
         "actuator_power_peak_kW": float(np.max(np.abs(power))) / 1e3,
         "stroke_use": float(np.max(np.abs(a["secondary_stroke"]))) / stroke_limit_m,
+        "actuator_force_share_above_40hz": force_share_above(u, fs),
     }
 
 
@@ -404,6 +422,7 @@ def spatial_case_metrics(result, stroke_limit_m: float,
         "actuator_vertical_force_peak_kN": _peak(u[:, VERTICAL_ACTUATORS]) / 1e3,
         "actuator_vertical_power_rms_kW": _rms(p_vert) / 1e3,
         "actuator_vertical_power_peak_kW": _peak(p_vert) / 1e3,
+        "actuator_force_share_above_40hz": force_share_above(u, fs),
     }
 
 
@@ -561,6 +580,8 @@ def summary(rows, names) -> dict:
             out[c]["actuator_force_peak_kN"] = float(np.max(
                 [d["actuator_force_peak_kN"] for d in absolute]))
             out[c]["stroke_use_max"] = float(np.max([d["stroke_use"] for d in absolute]))
+            out[c]["actuator_force_share_above_40hz_max"] = float(np.max(
+                [d["actuator_force_share_above_40hz"] for d in absolute]))
             continue
         for m in ("actuator_lateral_force_rms_kN", "actuator_vertical_force_rms_kN",
                   "actuator_lateral_power_rms_kW", "actuator_vertical_power_rms_kW"):
@@ -569,7 +590,8 @@ def summary(rows, names) -> dict:
                   "actuator_lateral_power_peak_kW", "actuator_vertical_power_peak_kW"):
             out[c][m] = float(np.max([d[m] for d in absolute]))
         for m in ("lateral_stroke_use", "vertical_stroke_use", "wheelset_lateral_force_use",
-                  "derailment_coefficient", "wheel_load_reduction"):
+                  "derailment_coefficient", "wheel_load_reduction",
+                  "actuator_force_share_above_40hz"):
             out[c][m + "_max"] = float(np.max([d[m] for d in absolute]))
     return out
 
@@ -583,8 +605,8 @@ def summary_markdown(rows, names) -> str:
     if _table_for(rows)[0] is SPATIAL_METRICS:
         return _spatial_summary_markdown(s, names)
     lines = ["| controller | a_w Wb (3 pts) | W_z centre | a 99.85 % | max P (worst) | "
-             "max dP/P (worst) | u RMS kN | u peak kN | stroke use max |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "max dP/P (worst) | u RMS kN | u peak kN | stroke use max | u PSD > 40 Hz max |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for c in names:
         d = s[c]
         lines.append(f"| {c} | {_pct(d['weighted_rms_Wb_3pt'])} | "
@@ -592,7 +614,8 @@ def summary_markdown(rows, names) -> str:
                      f"{_pct(d['wheel_rail_force_max_kN_worst'])} | "
                      f"{_pct(d['wheel_load_reduction_worst'])} | "
                      f"{d['actuator_force_rms_kN']:.2f} | {d['actuator_force_peak_kN']:.2f} | "
-                     f"{d['stroke_use_max']:.2f} |")
+                     f"{d['stroke_use_max']:.2f} | "
+                     f"{100 * d['actuator_force_share_above_40hz_max']:.2f} % |")
     return "\n".join(lines)
 
 
@@ -601,8 +624,8 @@ def _spatial_summary_markdown(s, names) -> str:
              "W_z centre | max Q/P (worst) | max dP/P (worst) | max H (worst) | "
              "bogie lat. acc. (worst) | u lat. RMS kN | u lat. peak kN | u vert. RMS kN | "
              "u vert. peak kN | Q/P max | H / Prud'homme max | lat. stroke use max | "
-             "vert. stroke use max |",
-             "|---" * 17 + "|"]
+             "vert. stroke use max | u PSD > 40 Hz max |",
+             "|---" * 18 + "|"]
     for c in names:
         d = s[c]
         lines.append(
@@ -617,7 +640,8 @@ def _spatial_summary_markdown(s, names) -> str:
             f"{d['actuator_vertical_force_rms_kN']:.2f} | "
             f"{d['actuator_vertical_force_peak_kN']:.2f} | "
             f"{d['derailment_coefficient_max']:.3f} | {d['wheelset_lateral_force_use_max']:.3f} | "
-            f"{d['lateral_stroke_use_max']:.2f} | {d['vertical_stroke_use_max']:.2f} |")
+            f"{d['lateral_stroke_use_max']:.2f} | {d['vertical_stroke_use_max']:.2f} | "
+            f"{100 * d['actuator_force_share_above_40hz_max']:.2f} % |")
     return "\n".join(lines)
 
 

@@ -53,17 +53,23 @@ class PolicyController:
 
     def __init__(self, path, deterministic: bool = True, name: str | None = None,
                  scenario=None):
-        try:
-            import stable_baselines3 as sb3
-        except ImportError as e:
-            raise ImportError("RL policies need stable-baselines3 and torch: "
-                              "pip install torch==2.13.0 && pip install -e '.[rl]'") from e
-
         zip_path, meta = load_policy_meta(path)
         algo = str(meta["algo"]).upper()
-        if algo not in ("SAC", "PPO", "TD3"):
-            raise ValueError(f"{zip_path}: algo = {algo!r}; allowed: SAC, PPO, TD3")
-        self.model = getattr(sb3, algo).load(zip_path, device="cpu")
+        if algo not in ("SAC", "PPO", "TD3", "ARS"):
+            raise ValueError(f"{zip_path}: algo = {algo!r}; allowed: SAC, PPO, TD3, ARS")
+        if algo == "ARS":  # a linear policy (agents/ars.py): numpy only
+            from agents.ars import LinearPolicy
+
+            self.model = LinearPolicy.load(zip_path)
+            n_obs = self.model.M.shape[1]
+        else:
+            try:
+                import stable_baselines3 as sb3
+            except ImportError as e:
+                raise ImportError("RL policies need stable-baselines3 and torch: "
+                                  "pip install torch==2.13.0 && pip install -e '.[rl]'") from e
+            self.model = getattr(sb3, algo).load(zip_path, device="cpu")
+            n_obs = self.model.observation_space.shape[0]
         env_kw = {k: v for k, v in meta["env"].items()}
         self.config = cfg = EnvConfig.from_kwargs(**env_kw)
         if cfg.privileged_obs or cfg.preview_m > 0 or cfg.obs_delay_steps:
@@ -97,13 +103,14 @@ class PolicyController:
         self.curve_preview = CurvePreview(self._curve_ahead,
                                           run_sc.speed_m_per_s * run_sc.duration_s + 50.0)
         self.curve_preview.set_curve(0, run_sc.curve)
-        n_obs = self.model.observation_space.shape[0]
         self.base_skyhook = float(cfg.base_skyhook_Ns_per_m)
         # a residual policy on a classical controller: the same controller, for this run
         self._base = (None if cfg.base_controller is None
                       else make_base_controller(cfg.base_controller, run_sc.replace(**{
                           "control.control_rate_hz": self.control_rate_hz})))
-        dim = self.obs_layout.dim + 2 * len(self._curve_ahead)
+        self.observe_base = bool(cfg.observe_base_command)
+        dim = (self.obs_layout.dim + 2 * len(self._curve_ahead)
+               + (len(self.active) if self.observe_base else 0))
         if n_obs != dim:
             raise ValueError(f"{zip_path}: the policy takes {n_obs} observations, its env "
                              f"config gives {dim}")
@@ -121,8 +128,9 @@ class PolicyController:
         self.last_action = np.zeros(len(self._skyhook_velocity))
         self._t_last = None
 
-    def observation(self, m) -> np.ndarray:
-        """The env observation for measurement ``m`` (advances the velocity estimator)."""
+    def observation(self, m, base_command=None) -> np.ndarray:
+        """The env observation for measurement ``m`` (advances the velocity estimator);
+        ``base_command`` (N, enabled actuators) for a policy that observes its base's."""
         t = float(m["t"])
         rows = np.asarray(m["channels"], float)[None, :]
         if self._t_last is not None:
@@ -137,19 +145,25 @@ class PolicyController:
         if len(self._curve_ahead):
             obs = np.concatenate([obs, self.curve_preview.rows([0], [float(m["x_lead"])])],
                                  axis=1)
+        if self.observe_base:
+            obs = np.concatenate([obs, np.asarray(base_command, float)[None, :]
+                                  / self.force_limit], axis=1)
         return finalise_observation(obs)[0]
 
     def __call__(self, m) -> np.ndarray:
-        action, _ = self.model.predict(self.observation(m), deterministic=self.deterministic)
+        # the base's command first (one call per step, from this measurement)
+        base = (None if self._base is None
+                else np.asarray(self._base(m), float).reshape(-1)[self.active])
+        action, _ = self.model.predict(self.observation(m, base),
+                                       deterministic=self.deterministic)
         a = np.asarray(action, float).reshape(-1)
         if self.base_skyhook > 0 or self._base is not None:  # a residual policy
             a = self.config.residual_scale * a
             if self.base_skyhook > 0:  # the env's built-in skyhook plus it
                 a = a - self.base_skyhook * self.v_est[self._skyhook_velocity] / \
                     self.force_limit
-            if self._base is not None:  # a classical controller plus it
-                a = a + np.asarray(self._base(m), float).reshape(-1)[self.active] / \
-                    self.force_limit
+            if base is not None:  # a classical controller plus it
+                a = a + base / self.force_limit
         a = np.clip(a, -1.0, 1.0)
         self.last_action = a
         forces = np.zeros(self.n_model_actuators)

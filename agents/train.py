@@ -34,7 +34,7 @@ import yaml
 
 from vtgym.config import load_yaml
 
-ALGOS = ("SAC", "PPO", "TD3")
+ALGOS = ("SAC", "PPO", "TD3", "ARS")  # ARS: agents/ars.py (linear policy, random search)
 
 
 def _make_vec_env(num_envs: int, seed: int, **env_kwargs):
@@ -56,6 +56,8 @@ def learning_starts(algo: str, algo_kwargs: dict) -> int:
     config's ``algo_kwargs.learning_starts`` or the algorithm's own default."""
     if "learning_starts" in algo_kwargs:
         return int(algo_kwargs["learning_starts"])
+    if algo == "ARS":
+        return 0
     import stable_baselines3 as sb3
 
     param = inspect.signature(getattr(sb3, algo).__init__).parameters.get("learning_starts")
@@ -78,13 +80,20 @@ def check_training_length(algo: str, steps: int, algo_kwargs: dict) -> None:
             f"algo_kwargs.learning_starts")
 
 
-def evaluate(model, env_kwargs: dict, seeds, speeds) -> float:
-    """Mean per-step reward of the deterministic policy over (seed, speed) episodes."""
+def evaluate(model, env_kwargs: dict, seeds, speeds, spectra=None) -> float:
+    """Mean per-step reward of the deterministic policy over (seed, speed[, spectrum])
+    episodes (``spectra``: each episode's irregularity spectrum; None: the env's draw)."""
     env = _make_eval_env(**{k: v for k, v in env_kwargs.items() if k != "speed_range_kmh"},
                          speed_kmh=max(speeds))
     rewards = []
-    for seed, v in zip(seeds, speeds, strict=True):
-        obs, _ = env.reset(seed=int(seed), options={"speed_kmh": float(v)})
+    spectra = [None] * len(seeds) if spectra is None else list(spectra)
+    if len(spectra) != len(seeds):
+        raise ValueError(f"eval.spectrum has {len(spectra)} entries for {len(seeds)} seeds")
+    for seed, v, spectrum in zip(seeds, speeds, spectra, strict=True):
+        options = {"speed_kmh": float(v)}
+        if spectrum is not None:
+            options["spectrum"] = str(spectrum)
+        obs, _ = env.reset(seed=int(seed), options=options)
         done = False
         total, n = 0.0, 0
         while not done:
@@ -162,10 +171,6 @@ def write_learning_curve(rows, out: Path, title: str = "") -> None:
 
 def train(config: dict, total_timesteps: int | None = None, out_dir: str | None = None,
           config_path: str | None = None):
-    import stable_baselines3 as sb3
-    import torch
-    from stable_baselines3.common.callbacks import BaseCallback
-
     cfg = dict(config)
     algo = str(cfg["algo"]).upper()
     seed = int(cfg.get("seed", 0))
@@ -173,6 +178,14 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     check_training_length(algo, steps, cfg.get("algo_kwargs", {}))
     out = Path(out_dir or cfg.get("out_dir", "runs/" + algo.lower()))
     out.mkdir(parents=True, exist_ok=True)
+    if algo == "ARS":
+        from agents.ars import train_ars
+
+        return train_ars(cfg, steps, out, config_path, evaluate, write_learning_curve)
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
     env_kwargs = dict(cfg.get("env", {}))
     torch.manual_seed(seed)
     # one thread by default: the env batch is small, and extra threads only contend
@@ -188,6 +201,7 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     ev = cfg.get("eval", {})
     seeds = ev.get("seeds", [900001])
     speeds = ev.get("speed_kmh", [300.0] * len(seeds))
+    spectra = ev.get("spectrum")
     every = int(ev.get("every_steps", 50000))
     ckpt = int(cfg.get("checkpoint_every_steps", 10**9))
 
@@ -220,7 +234,7 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
             self._track_episodes()
             if n >= self.next_eval:
                 self.next_eval += every
-                score = evaluate(self.model, env_kwargs, seeds, speeds)
+                score = evaluate(self.model, env_kwargs, seeds, speeds, spectra)
                 self.history.append((n, score))
                 train_mean = float(np.mean(self._episodes)) if self._episodes else np.nan
                 self._episodes = []
@@ -254,7 +268,7 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     wall = time.time() - t0
     model.save(out / "final_model")
     if not cb.history:  # no validation ran during training: validate the final model
-        score = evaluate(model, env_kwargs, seeds, speeds)
+        score = evaluate(model, env_kwargs, seeds, speeds, spectra)
         cb.history.append((int(model.num_timesteps), score))
         cb.curve.append((int(model.num_timesteps), time.time() - cb.t0, score,
                          float(np.mean(cb._episodes)) if cb._episodes else np.nan))

@@ -346,3 +346,18 @@ def test_shipped_spatial_suite():
     missing = sorted(set(s.controllers) - set(specs))
     if missing:
         pytest.skip(f"controllers not yet in controllers.yaml: {', '.join(missing)}")
+
+
+def test_force_share_above_40hz_is_the_variance_share_of_the_fast_tone():
+    """5 Hz tone of amplitude 1 plus a 60 Hz tone of 0.5: 0.125 / (0.5 + 0.125) = 20 % of
+    the variance lies above 40 Hz (both tones on Welch bins: 1 s segments); none for a
+    5 Hz tone alone; 0 for zero forces (passive)."""
+    from vtgym.agents.benchmark import force_share_above
+
+    fs = 1000.0
+    t = np.arange(0, 10.0, 1 / fs)
+    u = np.column_stack([np.sin(2 * np.pi * 5 * t) + 0.5 * np.sin(2 * np.pi * 60 * t),
+                         np.sin(2 * np.pi * 5 * t) + 0.5 * np.sin(2 * np.pi * 60 * t)])
+    assert force_share_above(u, fs) == pytest.approx(0.2, rel=1e-3)
+    assert force_share_above(np.sin(2 * np.pi * 5 * t), fs) < 1e-4
+    assert force_share_above(np.zeros((100, 2)), fs) == 0.0

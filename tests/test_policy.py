@@ -107,3 +107,44 @@ def test_spatial_policy_in_simulate_equals_the_policy_in_the_env():
     n = int(round(0.005 / np.median(np.diff(r.arrays["t"]))))
     sim = r.arrays["actuator_force"][n - 1::n][:len(forces)]
     assert np.max(np.abs(np.array(forces) - sim)) < 1e-3  # N, on forces of kN
+
+
+def test_residual_policy_observing_its_base_in_simulate_equals_the_env(tmp_path):
+    """observe_base_command: the observation ends with the base controller's command for
+    the coming step (force / limit), and the stored residual policy rebuilds it in
+    vtgym.simulate exactly (same base called once per step, same forces)."""
+    import stable_baselines3 as sb3
+    import torch
+
+    kw = dict(scenario="default", speed_kmh=300.0, control_dt_s=0.005, episode_s=0.5,
+              velocity_estimates=True, actuator="lag", base_controller="lqg",
+              residual_scale=0.2, observe_base_command=True)
+    env = VerticalActiveSuspensionEnv(**kw)
+    names = env.unwrapped.core.observation_names()
+    assert names[-2:] == ["base_command_front", "base_command_rear"]
+    model = sb3.TD3("MlpPolicy", env, seed=3, device="cpu",
+                    policy_kwargs={"net_arch": [16]})
+    with torch.no_grad():  # a residual that visibly depends on the base's command
+        model.actor.mu[0].weight.mul_(5.0)
+    model.save(tmp_path / "res.zip")
+    (tmp_path / "res.yaml").write_text(yaml.safe_dump({"algo": "TD3", "env": kw}))
+    policy = PolicyController(tmp_path / "res.zip")
+
+    obs, _ = env.reset(seed=0, options={"profile_seed": 7})
+    forces, bases, residuals, done = [], [], [], False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        bases.append(obs[-2:] * env.unwrapped.core.force_limit)
+        residuals.append(action)
+        obs, _, term, trunc, info = env.step(action)
+        forces.append(np.asarray(info["actuator_force"]).reshape(2))
+        done = term or trunc
+    assert np.max(np.abs(bases)) > 500.0  # the LQG's command is observed
+    assert np.std(np.asarray(residuals)) > 0.01  # and the residual is not constant
+    sc = env.unwrapped.core.scenario.replace(**{"control.control_rate_hz": 200.0})
+    r = vtgym.simulate(sc, controller=LaggedActuator(policy, 1e4, 200.0), seed=7)
+    n = int(round(0.005 / np.median(np.diff(r.arrays["t"]))))
+    sim = r.actuator_force[n - 1::n][:len(forces)]
+    assert np.max(np.abs(np.array(forces) - sim)) < 1e-3
+    with pytest.raises(vtgym.ConfigError, match="observe_base_command needs a base"):
+        VerticalActiveSuspensionEnv(observe_base_command=True)

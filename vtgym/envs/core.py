@@ -115,6 +115,10 @@ class EnvConfig:
     # in configs/agents/controllers.yaml or a spec mapping, built for the env's scenario)
     base_controller: object = None
     residual_scale: float = 1.0  # residual control: the action's share of the force limit
+    # residual control: append the base controller's current command (force / limit) to the
+    # observation, so the residual can shape the base's command (e.g. back off where it
+    # saturates) without reconstructing it from the sensors
+    observe_base_command: bool = False
     preview_m: float = 0.0  # append the rail profile ahead of the leading wheel
     preview_points: int = 10
     curve_preview_m: tuple = (0.0, 100.0, 200.0)  # curvature and cant ahead (spatial)
@@ -171,6 +175,8 @@ class EnvConfig:
         need(self.base_controller is None or isinstance(self.base_controller, (str, dict)),
              f"base_controller = {self.base_controller!r} must be a controller name "
              "(configs/agents/controllers.yaml) or a spec mapping with 'type'")
+        need(not self.observe_base_command or self.base_controller is not None,
+             "observe_base_command needs a base_controller (the command it observes)")
         need(self.obs_noise >= 0, f"obs_noise = {self.obs_noise} must be >= 0")
         need(int(self.obs_delay_steps) == self.obs_delay_steps and self.obs_delay_steps >= 0,
              "obs_delay_steps must be a whole number >= 0")
@@ -422,7 +428,8 @@ class SuspensionCore:
         self.curve_preview = CurvePreview(self._curve_ahead, model.distance_m, self.n_envs)
         self.obs_dim = (self.sensor_dim + 2 * len(self._curve_ahead)
                         + (2 * n_vehicle if cfg.privileged_obs else 0)
-                        + (cfg.preview_points if cfg.preview_m > 0 else 0))
+                        + (cfg.preview_points if cfg.preview_m > 0 else 0)
+                        + (self.n_actuators if cfg.observe_base_command else 0))
         # velocity estimates: v' = a - v / tau, sampled at the control rate
         self.velocity = LeakyIntegrator(cfg.velocity_highpass_hz, self.control_dt,
                                         n=len(self.obs_layout.velocity_idx), n_envs=self.n_envs)
@@ -459,6 +466,8 @@ class SuspensionCore:
         self._u_full = np.zeros((self.n_envs, model.n_actuators))
         self._base = (None if cfg.base_controller is None else
                       [make_base_controller(cfg.base_controller, sc) for _ in range(self.n_envs)])
+        # the base's command for the coming step, from the latest measurement (N)
+        self._base_cmd = np.zeros((self.n_envs, self.n_actuators))
 
     def _scales_for(self, spectrum) -> np.ndarray:
         """weight / reference of every term for a run on ``spectrum``: the task's settings,
@@ -509,6 +518,8 @@ class SuspensionCore:
         if self.cfg.preview_m > 0:
             ahead = np.linspace(0.0, self.cfg.preview_m, self.cfg.preview_points)
             parts.append(m.profile_ahead(envs, ahead) * 1e3)  # mm, up +
+        if self.cfg.observe_base_command:
+            parts.append(self._base_cmd[envs] / self.force_limit)
         return np.concatenate(parts, axis=1) if len(parts) > 1 else sensors
 
     def _observe(self, envs) -> np.ndarray:
@@ -603,10 +614,11 @@ class SuspensionCore:
         self.velocity.reset(envs)
         self.u[envs] = 0.0
         self._u_full[envs] = 0.0
+        self.last_action[envs] = 0.0
         if self._base is not None:
             for b in envs:
                 self._base[b].reset()
-        self.last_action[envs] = 0.0
+            self._update_base_command(envs)
         self.steps[envs] = 0
         self.airborne_s[envs] = 0.0
         self.climb_s[envs] = 0.0
@@ -644,7 +656,7 @@ class SuspensionCore:
     # ------------------------------------------------------------------ state
     _STATE_CORE = ("u", "last_action", "P0", "H_lim", "steps", "airborne_s", "climb_s",
                    "history", "wstate", "wstate_l", "_static_X", "v_est", "_contact",
-                   "_term_scale")
+                   "_term_scale", "_base_cmd")
 
     def get_state(self, b: int) -> dict:
         """Everything that determines run b's future (for planners): a dict of copies."""
@@ -675,15 +687,14 @@ class SuspensionCore:
                 f"({self.actuator_names[j]} actuator): a diverged policy? Actions must "
                 f"be finite, in [-1, 1]")
 
-    def _base_command(self) -> np.ndarray:
-        """(n_envs, n_enabled) forces the base controller commands from each run's
-        measurement (the one ``vtgym.simulate`` gives a controller)."""
-        out = np.empty((self.n_envs, self.n_actuators))
-        for b in range(self.n_envs):
+    def _update_base_command(self, envs) -> None:
+        """The base controller's command (N) for runs ``envs`` from each run's latest
+        measurement (the one ``vtgym.simulate`` gives a controller), for the coming step;
+        each base is called once per control step, as in ``simulate``."""
+        for b in envs:
             m = self.model.measurement(b)
             m["last_action"] = self._u_full[b].copy()
-            out[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
-        return out
+            self._base_cmd[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
 
     def step(self, action: np.ndarray):
         cfg = self.cfg
@@ -696,7 +707,7 @@ class SuspensionCore:
                 a = a - cfg.base_skyhook_Ns_per_m * self.v_est[:, self._skyhook_velocity] / \
                     self.force_limit
             if self._base is not None:  # a classical controller
-                a = a + self._base_command() / self.force_limit
+                a = a + self._base_cmd / self.force_limit
         np.clip(a, -1.0, 1.0, out=self.last_action)
         self.actuator.step(self.last_action * self.force_limit, self.u)
         self._u_full[:, self.active] = self.u
@@ -710,6 +721,8 @@ class SuspensionCore:
         if self.cfg.velocity_estimates or self.cfg.base_skyhook_Ns_per_m > 0:
             # sampled once per control step, as a digital controller would
             self.velocity.update(self.rec[:, -1, self.obs_layout.velocity_idx])
+        if self._base is not None:
+            self._update_base_command(self._all)
         reward = out[:, 0]
         finite = out[:, 2] > 0
         terminated = ((~finite) | (self.airborne_s > cfg.max_airborne_s)
@@ -747,6 +760,8 @@ class SuspensionCore:
             names += [f"{n}_vel" for n in self.model.vehicle_dof_names]
         if self.cfg.preview_m > 0:
             names += [f"preview_{i}" for i in range(self.cfg.preview_points)]
+        if self.cfg.observe_base_command:
+            names += [f"base_command_{n}" for n in self.actuator_names]
         return names
 
 

@@ -1,0 +1,252 @@
+"""Augmented Random Search (Mania, Guy & Recht 2018, "Simple random search provides a
+competitive approach to reinforcement learning", ARS V2-t) for vtgym's suspension tasks.
+
+A linear policy ``action = clip(M (obs - mean) / std, -1, 1)`` on the env's observation
+(normalised by running statistics of the states visited). Each iteration perturbs ``M`` in
+``n_directions`` random directions, both signs, and runs all ``2 n_directions`` policies at
+once on the native vector env (one batched kernel call per control step), every one of them
+on the same profiles, speeds and spectra (common random numbers: the difference of a
+pair's returns is then the perturbation's effect, not the profile's); the ``top_directions``
+best pairs step ``M`` along their return differences, scaled by the returns' spread.
+
+Why it suits the suspension task: the classical optima are linear feedback laws (skyhook,
+LQG's state feedback on filtered estimates), a linear residual on a classical base starts at
+exactly the base (``M = 0``) and the return differences are measured on identical track,
+where a Q-function learnt from one noisy per-step ride reward never became accurate enough
+to improve on a tuned base (see the README's learning section).
+
+Stored policy: ``<out>/best_model.zip`` (an ``.npz`` archive: ``M``, ``obs_mean``,
+``obs_std``) with ``best_model.yaml`` (``algo: ARS``, the env kwargs, the training config,
+the validation history), as the SB3 policies; :class:`LinearPolicy` loads it.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ARS_DEFAULTS = {
+    "n_directions": 8,         # random directions per iteration (2x as many rollouts)
+    "top_directions": 4,       # the best pairs used in the update
+    "step_size": 0.02,         # alpha
+    "noise_std": 0.03,         # nu: perturbation of M, in action units per normalised obs
+    "episode_s": 5.0,          # length of a training rollout
+    "rollouts_per_iteration": 2,  # profiles per iteration (each seen by every policy)
+    "termination_penalty": 1.0,  # reward per step lost to an early termination (passive ~1)
+}
+
+
+class LinearPolicy:
+    """``predict(obs) -> (action, None)`` of a stored ARS policy (SB3's call signature)."""
+
+    def __init__(self, M, obs_mean, obs_std):
+        self.M = np.asarray(M, float)
+        self.obs_mean = np.asarray(obs_mean, float)
+        self.obs_std = np.asarray(obs_std, float)
+
+    @classmethod
+    def load(cls, path) -> "LinearPolicy":
+        with np.load(path) as z:
+            return cls(z["M"], z["obs_mean"], z["obs_std"])
+
+    def save(self, path) -> None:
+        with open(path, "wb") as f:  # an .npz archive under the policy's .zip name
+            np.savez(f, M=self.M, obs_mean=self.obs_mean, obs_std=self.obs_std)
+
+    def predict(self, obs, deterministic: bool = True):
+        x = (np.asarray(obs, float) - self.obs_mean) / self.obs_std
+        a = np.clip(x @ self.M.T, -1.0, 1.0)
+        return a.astype(np.float32), None
+
+
+class RunningStats:
+    """Mean and variance of the observations visited (Welford, batched)."""
+
+    def __init__(self, dim: int):
+        self.n = 0
+        self.mean = np.zeros(dim)
+        self.m2 = np.zeros(dim)
+
+    def update(self, x: np.ndarray) -> None:
+        x = np.asarray(x, float).reshape(-1, self.mean.shape[0])
+        n_b = x.shape[0]
+        mean_b = x.mean(axis=0)
+        m2_b = ((x - mean_b) ** 2).sum(axis=0)
+        n = self.n + n_b
+        delta = mean_b - self.mean
+        self.mean = self.mean + delta * n_b / n
+        self.m2 = self.m2 + m2_b + delta**2 * self.n * n_b / n
+        self.n = n
+
+    @property
+    def std(self) -> np.ndarray:
+        # constant observations (e.g. the speed within one profile) keep unit scale
+        var = self.m2 / max(self.n - 1, 1)
+        return np.where(var > 1e-12, np.sqrt(var), 1.0)
+
+
+def check_ars_settings(ars: dict) -> dict:
+    """The config's ``ars:`` block over the defaults; clear errors naming the key."""
+    unknown = set(ars) - set(ARS_DEFAULTS)
+    if unknown:
+        raise ValueError(f"ars: unknown key(s) {sorted(unknown)}; allowed: "
+                         f"{', '.join(ARS_DEFAULTS)}")
+    s = {**ARS_DEFAULTS, **ars}
+    if not (int(s["n_directions"]) == s["n_directions"] and s["n_directions"] >= 1):
+        raise ValueError(f"ars.n_directions = {s['n_directions']} must be a whole number >= 1")
+    if not (1 <= s["top_directions"] <= s["n_directions"]):
+        raise ValueError(f"ars.top_directions = {s['top_directions']} must be in "
+                         f"[1, n_directions = {s['n_directions']}]")
+    for key in ("step_size", "noise_std", "episode_s"):
+        if not float(s[key]) > 0:
+            raise ValueError(f"ars.{key} = {s[key]} must be > 0")
+    if not (int(s["rollouts_per_iteration"]) == s["rollouts_per_iteration"]
+            and s["rollouts_per_iteration"] >= 1):
+        raise ValueError(f"ars.rollouts_per_iteration = {s['rollouts_per_iteration']} must "
+                         "be a whole number >= 1")
+    return s
+
+
+def ars_update(M, delta, r_plus, r_minus, top: int, step_size: float) -> np.ndarray:
+    """ARS's step: the ``top`` directions with the best max(r+, r-) move ``M`` along
+    (r+ - r-) delta, divided by the standard deviation of their 2 top returns."""
+    order = np.argsort(-np.maximum(r_plus, r_minus))[:top]
+    sigma_r = np.std(np.concatenate([r_plus[order], r_minus[order]]))
+    if not sigma_r > 0:
+        return M
+    step = np.einsum("k,kij->ij", r_plus[order] - r_minus[order], delta[order])
+    return M + step_size / (top * sigma_r) * step
+
+
+def rollout(core, policies_M, obs_stats, options, n_steps, penalty, collect=None):
+    """Run every policy ``policies_M[b]`` (n_envs, n_act, n_obs) on env b from the same
+    reset ``options``; returns each one's mean reward per step (terminated runs score
+    ``-penalty`` for the steps they lost). ``collect``: a list the visited observations
+    are appended to."""
+    n = core.n_envs
+    envs = np.arange(n)
+    obs = core.reset_envs(envs, options=options)
+    mean, std = obs_stats.mean, obs_stats.std
+    total = np.zeros(n)
+    alive = np.ones(n, dtype=bool)
+    for _ in range(n_steps):
+        if collect is not None:
+            collect.append(obs[alive].copy())
+        x = (obs - mean) / std
+        a = np.clip(np.einsum("bij,bj->bi", policies_M, x), -1.0, 1.0)
+        a[~alive] = 0.0
+        obs, r, term, trunc, _ = core.step(a)
+        total += np.where(alive, r, -penalty)
+        alive &= ~np.asarray(term, bool)
+        if not alive.any():
+            break
+    return total / n_steps
+
+
+def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluate,
+              write_learning_curve) -> Path:
+    """ARS on the config's env (``agents.train``'s ``algo: ARS``)."""
+    from vtgym.envs.core import EnvConfig, SuspensionCore
+
+    s = check_ars_settings(dict(cfg.get("ars") or {}))
+    seed = int(cfg.get("seed", 0))
+    rng = np.random.default_rng(seed)
+    env_kwargs = dict(cfg.get("env", {}))
+    n_dir, top = int(s["n_directions"]), int(s["top_directions"])
+    # episodes of the ARS rollout length; the env's own episode_s caps nothing here
+    train_kw = dict(env_kwargs, episode_s=max(float(s["episode_s"]),
+                                              float(env_kwargs.get("episode_s", 0.0))))
+    core = SuspensionCore(EnvConfig.from_kwargs(**train_kw), n_envs=2 * n_dir)
+    n_obs, n_act = core.obs_dim, core.n_actuators
+    n_steps = int(round(float(s["episode_s"]) / core.control_dt))
+    stats = RunningStats(n_obs)
+    M = np.zeros((n_act, n_obs))
+    ev = cfg.get("eval", {})
+    seeds = ev.get("seeds", [900001])
+    speeds = ev.get("speed_kmh", [300.0] * len(seeds))
+    spectra = ev.get("spectrum")
+    every = int(ev.get("every_steps", 50000))
+    lo, hi = (core.cfg.speed_range_kmh or (core._speed_nominal * 3.6,) * 2)
+    spectra_train = list(core.cfg.spectrum_choices or [None])
+    history, curve = [], []
+    t0 = time.time()
+    best, n_done, next_eval, it = -np.inf, 0, 0, 0
+    train_means = []
+
+    def write_meta():
+        meta = {"algo": "ARS", "seed": seed, "total_timesteps": steps,
+                "wall_time_s": time.time() - t0, "iterations": it, "env": env_kwargs,
+                "training_config": cfg, "validation": history,
+                "command": f"python -m agents.train --config "
+                           f"{config_path or '<config.yaml>'} --seed {seed}"}
+        (out / "best_model.yaml").write_text(yaml.safe_dump(json.loads(json.dumps(meta))))
+
+    def validate():
+        nonlocal best
+        policy = LinearPolicy(M, stats.mean, stats.std)
+        score = evaluate(policy, env_kwargs, seeds, speeds, spectra)
+        history.append((n_done, score))
+        tr = float(np.mean(train_means)) if train_means else np.nan
+        train_means.clear()
+        curve.append((n_done, time.time() - t0, score, tr))
+        write_learning_curve(curve, out, f"ARS, seed {seed}")
+        tag = ""
+        if score > best:
+            best = score
+            policy.save(out / "best_model.zip")
+            write_meta()  # the best policy is usable (benchmark, simulate) mid-run
+            tag = "  (best)"
+        print(f"[ARS] {n_done:9d} steps  {time.time() - t0:7.0f} s  iteration {it:4d}  "
+              f"validation reward/step {score:+.4f}{tag}", flush=True)
+
+    # the observation statistics start from rollouts of the unperturbed policy
+    seen = []
+    for _ in range(int(s["rollouts_per_iteration"])):
+        opts = _draw_options(rng, lo, hi, spectra_train)
+        rollout(core, np.zeros((2 * n_dir, n_act, n_obs)), stats, opts, n_steps,
+                s["termination_penalty"], collect=seen)
+        n_done += 2 * n_dir * n_steps
+    stats.update(np.concatenate(seen))
+    validate()
+    next_eval = n_done + every
+    while n_done < steps:
+        it += 1
+        delta = rng.standard_normal((n_dir, n_act, n_obs))
+        Ms = np.concatenate([M + s["noise_std"] * delta, M - s["noise_std"] * delta])
+        returns = np.zeros(2 * n_dir)
+        seen = []
+        for _ in range(int(s["rollouts_per_iteration"])):
+            opts = _draw_options(rng, lo, hi, spectra_train)
+            returns += rollout(core, Ms, stats, opts, n_steps, s["termination_penalty"],
+                               collect=seen)
+            n_done += 2 * n_dir * n_steps
+        returns /= int(s["rollouts_per_iteration"])
+        M = ars_update(M, delta, returns[:n_dir], returns[n_dir:], top, s["step_size"])
+        # V2: the state statistics grow with every iteration's visits (M acts on the
+        # normalised observation, so M's meaning drifts slowly, as in the paper)
+        stats.update(np.concatenate(seen))
+        train_means.append(float(returns.mean()))
+        if n_done >= next_eval or n_done >= steps:
+            next_eval += every
+            validate()
+    wall = time.time() - t0
+    LinearPolicy(M, stats.mean, stats.std).save(out / "final_model.zip")
+    write_meta()
+    print(f"[ARS] done: {n_done} steps ({it} iterations) in {wall:.0f} s; best validation "
+          f"reward/step {best:+.4f}; saved {out / 'best_model.zip'}")
+    return out / "best_model.zip"
+
+
+def _draw_options(rng, lo, hi, spectra) -> dict:
+    """One training profile: a seed at or above 2**32 (never a validation or benchmark
+    seed), a speed in the env's range, a spectrum among its choices."""
+    opts = {"profile_seed": int(rng.integers(2**32, 2**62)),
+            "speed_kmh": float(rng.uniform(lo, hi))}
+    sp = spectra[int(rng.integers(len(spectra)))]
+    if sp is not None:
+        opts["spectrum"] = str(sp)
+    return opts

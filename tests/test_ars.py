@@ -1,0 +1,101 @@
+"""agents/ars.py: the random-search update climbs a known objective, the running
+statistics are exact, and a short ARS run on the vertical env stores a policy that
+vtgym.simulate runs exactly as the env does."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+import yaml
+
+from vtgym.agents.ars import (LinearPolicy, RunningStats, ars_update, check_ars_settings,
+                              rollout)
+
+
+def test_ars_update_climbs_a_concave_objective_to_its_optimum():
+    """J(M) = -|M - M*|^2 from paired +- evaluations: ARS reaches M* (a 2 x 5 matrix)."""
+    rng = np.random.default_rng(0)
+    target = rng.standard_normal((2, 5))
+
+    def J(M):
+        return -np.sum((M - target) ** 2, axis=(-2, -1))
+
+    M = np.zeros((2, 5))
+    start = -J(M)
+    for _ in range(300):
+        delta = rng.standard_normal((8, 2, 5))
+        M = ars_update(M, delta, J(M + 0.05 * delta), J(M - 0.05 * delta), 4, 0.05)
+    assert -J(M) < 1e-2 * start  # to the noise floor of the normalised step
+
+
+def test_running_stats_match_numpy_over_batches():
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((500, 3)) * [1.0, 10.0, 0.0] + [5.0, -2.0, 7.0]
+    s = RunningStats(3)
+    for chunk in np.array_split(x, 7):
+        s.update(chunk)
+    assert np.allclose(s.mean, x.mean(axis=0))
+    assert np.allclose(s.std[:2], x[:, :2].std(axis=0, ddof=1))
+    assert s.std[2] == 1.0  # a constant observation keeps unit scale
+
+
+def test_ars_settings_are_checked_by_name():
+    with pytest.raises(ValueError, match="ars: unknown key"):
+        check_ars_settings({"n_dirs": 3})
+    with pytest.raises(ValueError, match=r"ars.top_directions = 9 must be in \[1, "):
+        check_ars_settings({"n_directions": 8, "top_directions": 9})
+    with pytest.raises(ValueError, match="ars.noise_std = 0"):
+        check_ars_settings({"noise_std": 0})
+
+
+def test_paired_rollouts_share_the_profile():
+    """Common random numbers: every policy of a rollout sees the same track, so equal
+    policies score exactly equal returns, and a different one differs."""
+    from vtgym.envs.core import EnvConfig, SuspensionCore
+
+    core = SuspensionCore(EnvConfig.from_kwargs(control_dt_s=0.005, episode_s=0.3,
+                                                velocity_estimates=True), n_envs=3)
+    stats = RunningStats(core.obs_dim)
+    Ms = np.zeros((3, core.n_actuators, core.obs_dim))
+    Ms[2, :, core.observation_names().index("carbody_vel_est_front")] = -0.5
+    r = rollout(core, Ms, stats, {"profile_seed": 2**33, "speed_kmh": 250.0}, 60, 1.0)
+    assert r[0] == r[1] and r[2] != r[0]
+
+
+def test_short_ars_run_stores_a_policy_that_simulate_runs_as_the_env(tmp_path):
+    import vtgym
+    from vtgym.agents import LaggedActuator
+    from vtgym.agents.policy import PolicyController
+    from vtgym.agents.train import train
+    from vtgym.envs import VerticalActiveSuspensionEnv
+
+    env_kw = dict(scenario="default", speed_range_kmh=[250.0, 300.0], control_dt_s=0.005,
+                  episode_s=0.5, velocity_estimates=True, actuator="lag",
+                  base_skyhook_Ns_per_m=3.2e6, residual_scale=0.5, w_wheel_load=0.0)
+    cfg = {"algo": "ARS", "seed": 0, "total_timesteps": 2400, "env": env_kw,
+           "ars": {"n_directions": 2, "top_directions": 1, "episode_s": 0.25,
+                   "noise_std": 0.3, "step_size": 0.3},
+           "eval": {"seeds": [900001], "speed_kmh": [300.0], "every_steps": 1000}}
+    train(cfg, out_dir=str(tmp_path))
+    meta = yaml.safe_load((tmp_path / "best_model.yaml").read_text())
+    assert meta["algo"] == "ARS" and len(meta["validation"]) >= 2
+    with open(tmp_path / "learning_curve.csv") as f:
+        assert len(list(csv.DictReader(f))) == len(meta["validation"])
+    final = LinearPolicy.load(tmp_path / "final_model.zip")
+    assert np.abs(final.M).max() > 0  # it moved
+    policy = PolicyController(tmp_path / "best_model.zip")
+    kw = {k: v for k, v in env_kw.items() if k != "speed_range_kmh"}
+    env = VerticalActiveSuspensionEnv(**kw, speed_kmh=300.0)
+    obs, _ = env.reset(seed=0, options={"profile_seed": 11})
+    forces, done = [], False
+    while not done:
+        obs, _, term, trunc, info = env.step(policy.model.predict(obs)[0])
+        forces.append(np.asarray(info["actuator_force"]).reshape(2))
+        done = term or trunc
+    sc = env.unwrapped.core.scenario.replace(**{"control.control_rate_hz": 200.0})
+    r = vtgym.simulate(sc, controller=LaggedActuator(policy, 1e4, 200.0), seed=11)
+    n = int(round(0.005 / np.median(np.diff(r.arrays["t"]))))
+    sim = r.actuator_force[n - 1::n][:len(forces)]
+    assert np.max(np.abs(np.array(forces) - sim)) < 5.0  # N (the estimator's t = 0 sample)
