@@ -649,9 +649,16 @@ class NumericsConfig(_Config):
     preroll_s: float = _param(0.2, rng=(0.0, 10.0, True),
                               doc="flat-track run-in before t = 0 (moving-load steady state)")
     output_decimation: int = _param(1, rng=(1.0, 1e6, True))
+    # the pad <-> rail-mode products: "folded" by the supports' mirror symmetry (the first
+    # radix-2 stages of the real DFT they are; track.PadModeFolding), or "dense" (the plain
+    # matrix products: the reference the folded form is tested against)
+    pad_projection: str = "folded"
 
     def validate(self, prefix: str = "numerics") -> None:
         super().validate(prefix)
+        if self.pad_projection not in ("folded", "dense"):
+            raise ConfigError(f"{prefix}.pad_projection = {self.pad_projection!r}; allowed: "
+                              "'folded', 'dense'")
         if self.track_window not in ("ring", "fixed"):
             raise ConfigError(
                 f"{prefix}.track_window = {self.track_window!r}; allowed: 'ring', 'fixed'"

@@ -363,3 +363,101 @@ def residual_flexibility_table(cfg, tr: TrackSystem, points_per_bay: int = 32,
     s = s0 + period * np.linspace(0.0, 1.0, n_bays * points_per_bay + 1)
     r = point_flexibility(fine, s) - point_flexibility(tr, s)
     return np.maximum(r, 0.0)
+
+
+# --------------------------------------------------------------------------- pad <-> mode
+@dataclass(frozen=True)
+class PadModeFolding:
+    """The pad <-> rail-mode projections with the symmetry of uniformly spaced supports.
+
+    The supports sit at s_p = (p + 1/2) L / N, so the rail's mode shapes at the pads are
+    cos/sin (ring) or sin (span) harmonics sampled on a symmetric grid. On the ring the
+    reflection p -> N-1-p (theta -> 2 pi - theta) keeps every cosine and flips every sine, and
+    p -> N/2-1-p (theta -> pi - theta) multiplies harmonic j by +-(-1)^j; on the span
+    p -> N-1-p multiplies sin mode j by (-1)^(j+1). These are the first radix-2 stages of a
+    real discrete Fourier transform: a group of ``K`` mirror-image pads shares one row of
+    ``block`` up to the signs of ``K`` mode classes, so each projection costs N M / K
+    multiply-adds instead of N M (K = 4 on a ring with N divisible by 4, 2 on a span or a
+    ring with N even, 1 otherwise: the dense product). What remains is a dense DFT on the
+    odd part of N, which no FFT makes cheaper at these sizes (the default ring's 68 = 4 x 17
+    supports): the dense form vectorises, a radix-17 butterfly does not. Whatever the pads'
+    individual stiffness, damping or defects: only their positions enter.
+
+    ``rows[g, m]``: the pad of image m of group g; ``sign[m, c]``: the sign of class c there;
+    ``perm[i]``: the mode index of class-ordered column i; class c spans columns
+    ``class_ptr[c]:class_ptr[c + 1]``; ``block`` (G, M): the mode shapes at image 0.
+    """
+
+    rows: np.ndarray
+    sign: np.ndarray
+    perm: np.ndarray
+    class_ptr: np.ndarray
+    block: np.ndarray
+
+    @property
+    def level(self) -> int:
+        return int(self.sign.shape[0]).bit_length() - 1
+
+    def dense(self) -> np.ndarray:
+        """The full (N, M) pad mode-shape matrix it stands for."""
+        G, Kc = self.rows.shape
+        out = np.zeros((G * Kc, self.perm.shape[0]))
+        for c in range(Kc):
+            cols = self.perm[self.class_ptr[c]:self.class_ptr[c + 1]]
+            blk = self.block[:, self.class_ptr[c]:self.class_ptr[c + 1]]
+            for m in range(Kc):
+                out[np.ix_(self.rows[:, m], cols)] = self.sign[m, c] * blk
+        return out
+
+
+def _dense_folding(phi) -> PadModeFolding:
+    n, m = phi.shape
+    return PadModeFolding(np.arange(n, dtype=np.int64)[:, None], np.ones((1, 1)),
+                          np.arange(m, dtype=np.int64), np.array([0, m], np.int64),
+                          np.ascontiguousarray(phi))
+
+
+def fold_pad_modes(phi, basis: int, max_level: int = 2) -> PadModeFolding:
+    """The deepest valid :class:`PadModeFolding` of the (N, M) pad mode-shape matrix
+    ``phi`` (level <= ``max_level``; 0 = dense). Each candidate is checked against ``phi``
+    itself and a lower level taken if it does not reproduce it (e.g. supports that are not
+    on the symmetric grid)."""
+    phi = np.asarray(phi, float)
+    n, m = phi.shape
+    if basis == RAIL_BASIS_RING:
+        # mode 0: the constant (cos, j = 0); 1 + 2k: cos j = k + 1; 2 + 2k: sin j = k + 1
+        idx = np.arange(m)
+        is_sin = (idx % 2 == 0) & (idx > 0)
+        j = (idx + 1) // 2
+    else:
+        is_sin = np.ones(m, dtype=bool)
+        j = np.arange(1, m + 1)
+    candidates = []
+    if basis == RAIL_BASIS_RING and n % 4 == 0 and n > 0:
+        q, h = n // 4, n // 2
+        p = np.arange(q)
+        rows = np.stack([p, n - 1 - p, h - 1 - p, h + p], axis=1)
+        # classes: cos even j, cos odd j, sin even j, sin odd j; images at theta,
+        # 2 pi - theta, pi - theta, pi + theta
+        cls = 2 * is_sin + (j % 2)
+        sign = np.array([[1, 1, 1, 1], [1, 1, -1, -1], [1, -1, -1, 1], [1, -1, 1, -1]], float)
+        candidates.append((2, rows, cls, sign))
+    if n % 2 == 0 and n > 0:
+        p = np.arange(n // 2)
+        rows = np.stack([p, n - 1 - p], axis=1)
+        if basis == RAIL_BASIS_RING:
+            cls = is_sin.astype(int)  # cos symmetric, sin antisymmetric
+        else:
+            cls = (j % 2 == 0).astype(int)  # sin j: (-1)^(j + 1)
+        candidates.append((1, rows, cls, np.array([[1, 1], [1, -1]], float)))
+    for level, rows, cls, sign in candidates:
+        if level > max_level:
+            continue
+        perm = np.argsort(cls, kind="stable").astype(np.int64)
+        ptr = np.searchsorted(cls[perm], np.arange(sign.shape[1] + 1)).astype(np.int64)
+        fold = PadModeFolding(rows.astype(np.int64), sign, perm, ptr,
+                              np.ascontiguousarray(phi[rows[:, 0]][:, perm]))
+        scale = max(float(np.max(np.abs(phi))), 1e-300)
+        if np.max(np.abs(fold.dense() - phi)) <= 1e-9 * scale:
+            return fold
+    return _dense_folding(phi)

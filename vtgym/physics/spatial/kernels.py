@@ -43,6 +43,7 @@ from ...contact.geometry import (
 )
 from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
+from ..folding import modes_from_pads, new_fold_scratch, pads_from_modes
 from ..integrator import zhai_step
 from ..vertical.kernels import _contact_force, _wheel_position
 from .track import basis_values
@@ -179,6 +180,9 @@ TrackArrays = namedtuple("TrackArrays", [
     "residual", "period",  # vertical residual flexibility over one structural period
     "support_spacing", "span",  # m; leading to trailing wheelset
     "elem_owner", "elem_kind",  # support under each element (-1: none); kind (track.py)
+    # the pad <-> mode products folded by the supports' symmetry (track.PadModeFolding)
+    "fold_rows", "fold_sign", "fold_perm", "fold_ptr", "fold_block",
+    "fold_scale",  # (6,) each modal family's normalisation (family_norm, both rails)
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "support_first",  # absolute support number of support_table's first row
@@ -589,7 +593,7 @@ def _support_row(p, x_lead, trk, exc):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _track_forces(X, V, A, trk, exc, x_lead):
+def _track_forces(X, V, A, trk, exc, x_lead, ws):
     """Rail bending and torsion, fastener springs (rail <-> supports), substructure; the
     run's support defects scale the fasteners (pad factors, vertical and lateral alike) and
     the ballast, subgrade and lateral ballast elements (foundation factors; a hanging
@@ -605,54 +609,41 @@ def _track_forces(X, V, A, trk, exc, x_lead):
             base = r0 + (r * 3 + f) * nm
             for k in range(nm):
                 A[base + k] -= w2[f, k] * X[base + k]
-    pb = trk.pad_basis
-    n_pads = pb.shape[0]
-    # each pad's modal projections per (rail, family), then the springs, then back
-    proj = np.empty((2, 3))
-    vproj = np.empty((2, 3))
-    gen = np.empty((2, 3))
+    n_pads = trk.pad_basis.shape[0]
+    # all pads' rail motion per (rail, family) by the folded products, the springs, and
+    # their forces back onto the rail modes (family index r * 3 + f)
+    pads_from_modes(X, V, r0, trk.fold_rows, trk.fold_sign, trk.fold_perm, trk.fold_ptr,
+                    trk.fold_block, ws)
     norm = trk.family_norm
     coef = trk.spring_coef
     ptr, idx, sc = trk.spring_sub_ptr, trk.spring_sub_idx, trk.spring_sub_coef
     n_per_pad = trk.spring_k.shape[0] // n_pads
     sup = exc.support_table
+    z, zd, fp = ws.z, ws.zd, ws.f
     for p in range(n_pads):
         row = _support_row(p, x_lead, trk, exc)
         k_fac = sup[row, 0] if row >= 0 else 1.0
         c_fac = sup[row, 1] if row >= 0 else 1.0
-        for r in range(2):
-            for f in range(3):
-                base = r0 + (r * 3 + f) * nm
-                acc = 0.0
-                accv = 0.0
-                for k in range(nm):
-                    acc += pb[p, k] * X[base + k]
-                    accv += pb[p, k] * V[base + k]
-                proj[r, f] = norm[f] * acc
-                vproj[r, f] = norm[f] * accv
-                gen[r, f] = 0.0
+        for fam in range(6):
+            fp[fam, p] = 0.0
         for j in range(n_per_pad):
             e = p * n_per_pad + j
             r = trk.spring_rail[e]
             d = 0.0
             dv = 0.0
             for f in range(3):
-                d += coef[e, f] * proj[r, f]
-                dv += coef[e, f] * vproj[r, f]
+                d += coef[e, f] * norm[f] * z[r * 3 + f, p]
+                dv += coef[e, f] * norm[f] * zd[r * 3 + f, p]
             for m in range(ptr[e], ptr[e + 1]):
                 d -= sc[m] * X[s0 + idx[m]]
                 dv -= sc[m] * V[s0 + idx[m]]
             force = k_fac * trk.spring_k[e] * d + c_fac * trk.spring_c[e] * dv
             for f in range(3):
-                gen[r, f] -= force * coef[e, f] * norm[f]
+                fp[r * 3 + f, p] -= force * coef[e, f]
             for m in range(ptr[e], ptr[e + 1]):
                 A[s0 + idx[m]] += force * sc[m]
-        for r in range(2):
-            for f in range(3):
-                g = gen[r, f]
-                base = r0 + (r * 3 + f) * nm
-                for k in range(nm):
-                    A[base + k] += g * pb[p, k]
+    modes_from_pads(A, r0, trk.fold_scale, trk.fold_rows, trk.fold_sign, trk.fold_perm,
+                    trk.fold_ptr, trk.fold_block, ws)
     ep, ei, ec = trk.elem_ptr, trk.elem_idx, trk.elem_coef
     for e in range(trk.elem_k.shape[0]):
         d = 0.0
@@ -683,9 +674,10 @@ def _track_forces(X, V, A, trk, exc, x_lead):
 
 @njit(cache=True, fastmath=FASTMATH)
 def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_state,
-                  wheel_basis, scratch, frames, damper_force):
+                  wheel_basis, scratch, frames, damper_force, ws):
     """Accelerations A of one run at (X, V); per-wheel (P, Q) into ``out_wheel``.
-    ``frames``: (4, N_BODIES, ...) scratch, see :func:`new_frames`."""
+    ``frames``: (4, N_BODIES, ...) scratch, see :func:`new_frames`; ``ws``: the run's
+    :data:`vtgym.physics.folding.FoldScratch` (6 families)."""
     for i in range(X.shape[0]):
         A[i] = 0.0
     x_centre = x_lead - veh.body_x[WHEELSET1]
@@ -698,7 +690,7 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
     _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
                     scratch)
     _rail_reactions(A, trk, rail_state, wheel_basis)
-    _track_forces(X, V, A, trk, exc, x_lead)
+    _track_forces(X, V, A, trk, exc, x_lead, ws)
     for i in range(N_VEHICLE_DOF):
         A[i] /= veh.mass[i]
     s0 = N_VEHICLE_DOF + 6 * trk.mode_omega2.shape[1]  # rail modes: unit modal mass
@@ -804,6 +796,8 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
     wheel_basis = np.zeros((N_WHEELSETS, trk.mode_omega2.shape[1]))
     scratch = np.zeros((2, 3, N_FIELDS))
     frames = new_frames()
+    ws = new_fold_scratch(6, trk.mode_omega2.shape[1], trk.pad_basis.shape[0],
+                          trk.fold_sign.shape[1])
     Xb, Vb, Ab, Apb = state.X[b], state.V[b], state.A[b], state.Aprev[b]
     ub = state.actuator_force[b]
     dfb = state.damper_force[b]
@@ -817,14 +811,14 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
         t[b] += dt
         x_lead[b] += speed[b] * dt
         accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
-                      out_wheel, rail_state, wheel_basis, scratch, frames, dfb)
+                      out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
         update_yaw_dampers(Vb, veh, dfb, dt)
         if decimation > 0 and (n + 1) % decimation == 0:
             record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, veh, out_wheel, rail_state,
                             state.stroke_ref[b], P0, rec[b, (n + 1) // decimation - 1])
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
-                      out_wheel, rail_state, wheel_basis, scratch, frames, dfb)
+                      out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
     record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, veh, out_wheel, rail_state,
                     state.stroke_ref[b], P0, state.last[b])
 

@@ -28,6 +28,8 @@ from ..base import (
     CoupledModel,
     Sensor,
 )
+from ..folding import fold_scratch
+from ..track import fold_pad_modes
 from . import kernels as K
 from .vehicle import (
     CARBODY,
@@ -221,6 +223,10 @@ class SpatialModel(CoupledModel):
         res = tr.residual_flexibility
         residual = np.ascontiguousarray(res[0, 0]) if res.shape[2] else np.zeros(0)
         sub_mass = tr.sub_mass if not rigid else np.zeros(0)
+        # the pad <-> mode products folded by the supports' symmetry (numerics.pad_projection)
+        self.pad_folding = fo = fold_pad_modes(
+            tr.pad_basis if not rigid else np.zeros((0, 0)), int(tr.basis) if not rigid else 0,
+            2 if scenario.numerics.pad_projection == "folded" else 0)
         self._track_arrays = K.TrackArrays(
             int(tr.basis) if not rigid else 0, int(tr.n_harmonics) if not rigid else 0,
             float(tr.length_m) if not rigid else 1.0, float(self.s_offset),
@@ -242,7 +248,10 @@ class SpatialModel(CoupledModel):
             float(tr.rail_head_above_shear_centre_m) if not rigid else 0.0,
             residual, float(period), float(tr.support_spacing_m) if not rigid else 1.0, span,
             np.ascontiguousarray(tr.elem_owner) if not rigid else np.zeros(0, np.int64),
-            np.ascontiguousarray(tr.elem_kind) if not rigid else np.zeros(0, np.int64))
+            np.ascontiguousarray(tr.elem_kind) if not rigid else np.zeros(0, np.int64),
+            fo.rows, fo.sign, fo.perm, fo.class_ptr, fo.block,
+            np.tile(np.asarray(tr.family_norm if not rigid else np.ones(3), float), 2))
+        self._fold_scratch = fold_scratch(6, nm, fo.rows.size, fo.sign.shape[1])
         self.n_dof = N_VEHICLE_DOF + 6 * nm + sub_mass.size
         self.dof_names = (list(DOF_NAMES)
                           + [f"rail{r}_{fam}_mode_{k}" for r in ("left", "right")
@@ -637,7 +646,7 @@ class SpatialModel(CoupledModel):
                         self._contacts[self.contact_variant[env]],
                         self._track_arrays, self._run_excitation(env), self.P0[env],
                         self._out_wheel, self._rail_state, self._wheel_basis, self._scratch,
-                        self._frames, self.damper_force[env])
+                        self._frames, self.damper_force[env], self._fold_scratch)
         if out_P is not None:
             out_P[...] = self._out_wheel[..., 0]
         return out

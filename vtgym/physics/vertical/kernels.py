@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..base import Channel, ChannelLayout
+from ..folding import modes_from_pads, new_fold_scratch, pads_from_modes
 from ..integrator import zhai_step
 
 VEHICLE_DOF_NAMES = ("carbody_z", "carbody_pitch", "bogie1_z", "bogie1_pitch", "bogie2_z",
@@ -89,6 +90,8 @@ CH_PAD_FORCE_LEAD = CHANNELS.offset("pad_force_lead")
 CH_SUPPORT_DISP_LEAD = CHANNELS.offset("support_disp_lead")
 CH_CARBODY_PITCH_ACC = CHANNELS.offset("carbody_pitch_acc")
 
+_MINUS_ONE = np.array([-1.0])  # the pad forces act on the rail with the opposite sign
+
 # --- kernel argument structures
 TrackGeometry = namedtuple("TrackGeometry", [
     "wheel_offsets",  # (4,) m behind the leading wheel
@@ -111,6 +114,8 @@ TrackArrays = namedtuple("TrackArrays", [
     "elem_owner",  # support each element belongs to (-1: none)
     "elem_kind",  # 0 shear/other, 1 ballast under a sleeper (gap applies), 2 subgrade/mortar
     "residual_flexibility",  # table over one structural period, m/N
+    # the pad <-> mode projections folded by the supports' symmetry (track.PadModeFolding)
+    "fold_rows", "fold_sign", "fold_perm", "fold_ptr", "fold_block",
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "profile_down",  # (n_grid,) rail irregularity, m, DOWN positive
@@ -325,10 +330,10 @@ def _pad_ends(p_i, X, V, phi, psp, psi, psc):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _track_forces(X, V, A, trk, exc, sup_row):
+def _track_forces(X, V, A, trk, exc, sup_row, ws):
     """Rail bending, pads (rail <-> substructure) and substructure elements into A."""
     # the arrays as locals: LLVM then keeps their pointers and extents out of the loops
-    w2, pad_k, pad_c, phi = trk.mode_omega2, trk.pad_k, trk.pad_c, trk.pad_phi
+    w2, pad_k, pad_c = trk.mode_omega2, trk.pad_k, trk.pad_c
     psp, psi, psc = trk.pad_sub_ptr, trk.pad_sub_idx, trk.pad_sub_coef
     ei, ej, ek, ec = trk.elem_i, trk.elem_j, trk.elem_k, trk.elem_c
     eo, ekind = trk.elem_owner, trk.elem_kind
@@ -340,19 +345,29 @@ def _track_forces(X, V, A, trk, exc, sup_row):
     for k in range(nm):
         A[r0 + k] -= w2[k] * X[r0 + k]
     n_sup = sup_tab.shape[0]
+    n_pads = pad_k.shape[0]
+    if n_pads > 0:
+        pads_from_modes(X, V, r0, trk.fold_rows, trk.fold_sign, trk.fold_perm,
+                        trk.fold_ptr, trk.fold_block, ws)
     # pads: rail <-> substructure
-    for p_i in range(pad_k.shape[0]):
-        zr, vr, ws, vs = _pad_ends(p_i, X, V, phi, psp, psi, psc)
+    for p_i in range(n_pads):
+        w_s = 0.0
+        v_s = 0.0
+        for e in range(psp[p_i], psp[p_i + 1]):
+            w_s += psc[e] * X[s0 + psi[e]]
+            v_s += psc[e] * V[s0 + psi[e]]
         kf = pad_k[p_i]
         cf = pad_c[p_i]
         if n_sup > 0 and sup_row[p_i] >= 0:
             kf *= sup_tab[sup_row[p_i], 0]
             cf *= sup_tab[sup_row[p_i], 1]
-        f = kf * (zr - ws) + cf * (vr - vs)  # compression positive
-        for k in range(nm):
-            A[r0 + k] -= f * phi[p_i, k]
+        f = kf * (ws.z[0, p_i] - w_s) + cf * (ws.zd[0, p_i] - v_s)  # compression positive
+        ws.f[0, p_i] = f
         for e in range(psp[p_i], psp[p_i + 1]):
             A[s0 + psi[e]] += psc[e] * f
+    if n_pads > 0:
+        modes_from_pads(A, r0, _MINUS_ONE, trk.fold_rows, trk.fold_sign, trk.fold_perm,
+                        trk.fold_ptr, trk.fold_block, ws)
     # substructure elements (sleeper-ballast, subgrade, shear; slab modes on mortar)
     for e in range(ei.shape[0]):
         i = s0 + ei[e]
@@ -403,14 +418,14 @@ def _divide_by_mass(A, veh, trk):
 # they allocate nothing, and the parts they inline would otherwise incref/decref every
 # array of the named argument tuples on each call (about 10 % of the step).
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row):
+def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws):
     """Generalised forces -> accelerations A for one run.
 
     X, V, A: (n_dof,) state and output; u_up: (2,) actuator forces, positive pushing the car
     body UP; ``geo``, ``trk``: :data:`TrackGeometry`, :data:`TrackArrays`; ``exc``: this
     run's :data:`RunExcitation`; Yw: (4, n_modes) scratch for the rail mode shapes under the
     wheels (left filled on return); P: (4,) wheel-rail forces (output); sup_row: (n_pads,)
-    scratch, each pad's support-table row.
+    scratch, each pad's support-table row; ws: this run's :data:`vtgym.physics.folding.FoldScratch`.
     """
     for i in range(X.shape[0]):
         A[i] = 0.0
@@ -418,7 +433,7 @@ def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row):
     _contact_forces(X, A, x_lead, veh, geo, trk, exc, Yw, P)
     if exc.support_table.shape[0] > 0:
         _support_rows(x_lead, geo, trk, exc, sup_row)
-    _track_forces(X, V, A, trk, exc, sup_row)
+    _track_forces(X, V, A, trk, exc, sup_row, ws)
     _divide_by_mass(A, veh, trk)
 
 
@@ -486,6 +501,7 @@ def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
     Yw = np.zeros((N_WHEELS, nm))
     P = np.zeros(N_WHEELS)
     sup_row = np.full(trk.pad_k.shape[0], -1, dtype=np.int64)
+    ws = new_fold_scratch(1, nm, trk.pad_k.shape[0], trk.fold_sign.shape[1])
     Xb = state.X[b]
     Vb = state.V[b]
     Ab = state.A[b]
@@ -500,13 +516,13 @@ def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
         first[b] = False
         t[b] += dt
         x_lead[b] += state.speed[b] * dt
-        accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row)
+        accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
         if decimation > 0 and (n + 1) % decimation == 0:
             record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, vb, geo, trk, state.stroke_ref[b],
                             Yw, P, rec[b, (n + 1) // decimation - 1])
     # the scratch (mode shapes, contact forces) is current unless no step was taken
     if n_steps == 0:
-        accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row)
+        accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
     record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, vb, geo, trk, state.stroke_ref[b], Yw, P,
                     state.last[b])
 

@@ -30,8 +30,10 @@ from ..track import (
     RAIL_BASIS_SPAN,
     TrackSystem,
     build_track,
+    fold_pad_modes,
     residual_flexibility_table,
 )
+from ..folding import fold_scratch
 from . import kernels as K
 from .kernels import VEHICLE_DOF_NAMES
 
@@ -201,11 +203,16 @@ class VerticalModel(CoupledModel):
             self.wheel_offsets, float(self.s_offset), float(tr.length_m), int(tr.basis),
             int(tr.n_harmonics), float(tr.rail_mass_per_m), float(self.support_spacing_m),
             float(self.span_m), float(tr.period_m))
+        # the pad <-> mode products folded by the supports' symmetry (numerics.pad_projection)
+        self.pad_folding = fold_pad_modes(
+            tr.pad_phi, tr.basis, 2 if scenario.numerics.pad_projection == "folded" else 0)
+        fo = self.pad_folding
         self._track_arrays = K.TrackArrays(
             tr.mode_omega2, tr.pad_k, tr.pad_c, tr.pad_phi, tr.pad_sub_ptr, tr.pad_sub_idx,
             tr.pad_sub_coef, 1.0 / tr.sub_mass if tr.n_sub else tr.sub_mass, tr.elem_i,
             tr.elem_j, tr.elem_k, tr.elem_c, tr.elem_owner, tr.elem_kind,
-            self.residual_flexibility)
+            self.residual_flexibility, fo.rows, fo.sign, fo.perm, fo.class_ptr, fo.block)
+        self._scratch_pads = fold_scratch(1, tr.n_modes, tr.n_pads, fo.sign.shape[1])
         self.stability = None
         if check_stability:
             self.stability = self.check_time_step(self.dt)
@@ -346,7 +353,8 @@ class VerticalModel(CoupledModel):
         u = np.zeros(self.n_actuators) if u is None else np.asarray(u, float)
         K.accelerations(np.ascontiguousarray(X, float), np.ascontiguousarray(V, float), out,
                         float(x_lead), u, self.veh[env], self._geometry, self._track_arrays,
-                        self._run_excitation(env), self._scratch_Y, P, self._scratch_sup)
+                        self._run_excitation(env), self._scratch_Y, P, self._scratch_sup,
+                        self._scratch_pads)
         return out
 
     def _wheel_positions_on_track(self, x_lead):

@@ -1,0 +1,78 @@
+"""The folded pad <-> rail-mode products (vtgym.physics.track.PadModeFolding): exact
+reconstruction of the mode-shape matrix, the right fold depth for each grid, and the
+folded kernels against the dense ones (numerics.pad_projection = dense) on the channels."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vtgym
+from vtgym.physics.track import (RAIL_BASIS_RING, RAIL_BASIS_SPAN, fold_pad_modes,
+                                 rail_mode_shapes)
+
+
+@pytest.mark.parametrize("basis, n_pads, n_harmonics, level", [
+    (RAIL_BASIS_RING, 68, 34, 2),   # the default ring: 68 = 4 x 17 sleepers
+    (RAIL_BASIS_RING, 70, 35, 1),   # even, not divisible by 4
+    (RAIL_BASIS_RING, 69, 35, 0),   # odd: no mirror pairs, the dense product
+    (RAIL_BASIS_RING, 64, 40, 2),   # more harmonics than N / 2 (aliased): still exact
+    (RAIL_BASIS_SPAN, 68, 68, 1),   # the fixed track: sin modes, one reflection
+    (RAIL_BASIS_SPAN, 67, 67, 0),
+])
+def test_folding_reproduces_the_mode_shapes_at_the_pads(basis, n_pads, n_harmonics, level):
+    spacing = 0.6
+    x = (np.arange(n_pads) + 0.5) * spacing
+    phi = rail_mode_shapes(x, basis, n_harmonics, n_pads * spacing, 60.0)
+    fold = fold_pad_modes(phi, basis)
+    assert fold.level == level
+    assert fold.block.shape == (n_pads // 2**level, phi.shape[1])
+    assert np.max(np.abs(fold.dense() - phi)) < 1e-12 * np.max(np.abs(phi))
+    # the product it stands for, both ways
+    rng = np.random.default_rng(0)
+    q = rng.standard_normal(phi.shape[1])
+    z = np.zeros(n_pads)
+    for c in range(fold.sign.shape[1]):
+        cols = slice(fold.class_ptr[c], fold.class_ptr[c + 1])
+        acc = fold.block[:, cols] @ q[fold.perm[cols]]
+        for m in range(fold.sign.shape[0]):
+            z[fold.rows[:, m]] += fold.sign[m, c] * acc
+    assert np.allclose(z, phi @ q, rtol=0, atol=1e-12 * np.abs(phi @ q).max())
+
+
+def test_supports_off_the_symmetric_grid_fall_back_to_the_dense_product():
+    x = (np.arange(68) + 0.5) * 0.6
+    x[5] += 0.01  # one support displaced
+    phi = rail_mode_shapes(x, RAIL_BASIS_RING, 34, 40.8, 60.0)
+    assert fold_pad_modes(phi, RAIL_BASIS_RING).level == 0
+
+
+def _channels_agree(scenario, duration, overrides=None, tol=1e-9):
+    runs = [vtgym.simulate(scenario, seed=3, duration=duration,
+                           overrides={**(overrides or {}), "numerics.pad_projection": p})
+            for p in ("dense", "folded")]
+    a, b = (r.arrays for r in runs)
+    worst = {}
+    for k in a:
+        x, y = np.asarray(a[k], float), np.asarray(b[k], float)
+        if x.size and np.max(np.abs(x)) > 0:
+            worst[k] = float(np.max(np.abs(x - y)) / np.max(np.abs(x)))
+    assert max(worst.values()) < tol, worst
+    return runs
+
+
+@pytest.mark.parametrize("scenario, overrides", [
+    ("default", None),                                   # ballasted ring, K = 4
+    ("default", {"track": "slab"}),                      # CRTS II slab ring
+    ("default", {"numerics.track_window": "fixed"}),     # simply supported span, K = 2
+])
+def test_vertical_folded_kernel_equals_the_dense_one(scenario, overrides):
+    """Same channels to 1e-9 relative (the products only reassociate: measured about
+    1e-12 on the default ring over 0.5 s)."""
+    _channels_agree(scenario, 0.5, overrides)
+
+
+def test_spatial_folded_kernel_equals_the_dense_one():
+    """Six modal families (two rails x vertical, lateral, torsion) through the same fold:
+    the channels to 1e-9 relative (measured about 1e-11 over 1 s)."""
+    _channels_agree("spatial", 0.3)
