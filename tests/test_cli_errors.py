@@ -444,3 +444,9 @@ def test_final_model_is_validated_when_no_validation_ran(monkeypatch, tmp_path):
     meta = yaml.safe_load((tmp_path / "best_model.yaml").read_text())
     assert path.exists() and len(meta["validation"]) == 1
     assert np.isfinite(meta["validation"][0][1])
+
+
+def test_record_hz_errors_name_the_option(capsys):
+    _fails(["simulate", "--record-hz", "-5", "--quiet"], capsys, "--record-hz", "> 0")
+    _fails(["simulate", "--record-hz", "3000", "--duration", "0.01", "--quiet"], capsys,
+           "--record-hz = 3000 must divide the physics rate 10000 Hz", "2000")

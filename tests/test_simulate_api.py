@@ -254,3 +254,20 @@ def test_divergence_is_reported_not_returned_as_nan():
     unstable = vtgym.VerticalModel(sc, check_stability=False)
     with pytest.raises(vtgym.SimulationDivergedError, match="non-finite"):
         vtgym.simulate(sc, model=unstable)
+
+
+def test_record_hz_keeps_every_nth_sample_of_the_same_run():
+    """record_hz = 2000 at dt = 1e-4: the physics is untouched, the channels are every
+    fifth sample of the full-rate run (the same numbers), a fifth of the memory."""
+    full = vtgym.simulate("default", duration=0.2, seed=4)
+    low = vtgym.simulate("default", duration=0.2, seed=4, record_hz=2000.0)
+    assert low.metadata["sample_rate_hz"] == pytest.approx(2000.0)
+    n = len(low.arrays["t"])
+    assert n == len(full.arrays["t"]) // 5
+    for k in ("t", "carbody_acc", "wheel_rail_force", "secondary_stroke"):
+        assert np.array_equal(low.arrays[k], full.arrays[k][4::5][:n])
+    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 3000 must divide the physics "
+                                                r"rate 10000 Hz"):
+        vtgym.simulate("default", duration=0.01, record_hz=3000.0)
+    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 20000.0 must be in \(0, 10000\]"):
+        vtgym.simulate("default", duration=0.01, record_hz=20000.0)

@@ -134,6 +134,7 @@ def _cmd_simulate(args) -> int:
         plot = _output_path("--plot", args.plot, PLOT_SUFFIXES) if args.plot else None
         _positive("--duration", args.duration)
         _positive("--speed", args.speed)
+        _positive("--record-hz", args.record_hz)
         _seed(args.seed)
         profile_file = (_input_file("--irregularity-file", args.irregularity_file)
                         if args.irregularity_file else None)
@@ -155,14 +156,17 @@ def _cmd_simulate(args) -> int:
         file_kw = _irregularity_input(scenario, overrides, profile_file)
         result = simulate(scenario, duration=args.duration, speed_kmh=args.speed,
                           overrides=overrides, seed=args.seed, progress=not args.quiet,
-                          **file_kw)
+                          record_hz=args.record_hz, **file_kw)
         if profile_file is not None:
             result.metadata["irregularity_file"] = str(profile_file)
     except ProfileTooShortError as exc:
         where = f"--irregularity-file {args.irregularity_file}: " if profile_file else ""
         return _error("simulate", f"{where}{exc}")
     except (ConfigError, SimulationDivergedError) as exc:
-        return _error("simulate", exc)
+        msg = str(exc)
+        if msg.startswith("record_hz"):  # the CLI's name for it
+            msg = "--record-hz" + msg[len("record_hz"):]
+        return _error("simulate", msg)
     print(result.format_summary())
     print()
     print(result.format_metrics())
@@ -495,6 +499,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                    help="hold the profile's last value after its end instead of refusing a "
                         "profile shorter than the run (excitation.extend_profile)")
     s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--record-hz", type=float, metavar="HZ",
+                   help="recording rate of the channels (default: every physics step); must "
+                        "divide 1/dt, e.g. 2000: a fifth of the memory, the wheel-rail "
+                        "force's peaks above ~400 Hz (impacts) then undersampled")
     s.add_argument("--out", metavar="run.npz",
                    help="save the signals to a .npz (appended to a name without suffix)")
     s.add_argument("--plot", metavar="run.png", help="save time-trace plots (.png, .pdf, .svg)")

@@ -33,6 +33,7 @@ key                        shape  meaning
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -387,10 +388,30 @@ def _resolve_scenario(scenario, overrides) -> ScenarioConfig:
     return load_scenario(scenario, overrides=overrides)
 
 
+def record_decimation(record_hz, dt: float) -> int:
+    """Physics steps per recorded sample for a recording rate ``record_hz``; a clear error
+    unless it divides the physics rate 1/dt."""
+    rate = 1.0 / dt
+    try:
+        hz = float(record_hz)
+    except (TypeError, ValueError):
+        raise ConfigError(f"record_hz = {record_hz!r} must be a number (Hz)") from None
+    if not (math.isfinite(hz) and 0 < hz <= rate * (1 + 1e-9)):
+        raise ConfigError(f"record_hz = {record_hz!r} must be in (0, {rate:g}] Hz (the physics "
+                          f"rate 1/dt)")
+    dec = int(round(rate / hz))
+    if abs(dec * hz / rate - 1.0) > 1e-6:
+        options = ", ".join(f"{rate / d:g}" for d in (1, 2, 4, 5, 10, 20) if rate / d >= 100)
+        raise ConfigError(f"record_hz = {hz:g} must divide the physics rate {rate:g} Hz into a "
+                          f"whole number of steps (e.g. {options} Hz)")
+    return dec
+
+
 def simulate(scenario="default", duration: float | None = None, controller=None, seed: int = 0,
              *, overrides: dict | None = None, irregularity_file=None, profile=None,
              speed_kmh: float | None = None, progress: bool = False,
-             model: CoupledModel | None = None) -> SimulationResult:
+             model: CoupledModel | None = None,
+             record_hz: float | None = None) -> SimulationResult:
     """Run one scenario and return its signals.
 
     Parameters
@@ -415,6 +436,13 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         Overrides the scenario's speed.
     progress : bool
         Print progress to stderr.
+    record_hz : float, optional
+        Recording rate of the channels (default: every physics step, or the scenario's
+        ``numerics.output_decimation``); must divide the physics rate 1/dt. Memory and
+        the end-to-end time fall with it; what it loses: the wheel-rail force's peaks
+        above about a fifth of the rate (sleeper passing and P2 are resolved at 2 kHz,
+        a joint's P1 impact is not) and the weighted indices nothing below 1 kHz
+        (Wb and Sperling weightings cut off at 80 and 30 Hz).
     """
     overrides = dict(overrides or {})
     if duration is not None:
@@ -424,6 +452,8 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     cfg = _resolve_scenario(scenario, overrides)
     duration = cfg.duration_s
     dt = cfg.numerics.dt_s
+    if record_hz is not None:
+        cfg = cfg.replace(**{"numerics.output_decimation": record_decimation(record_hz, dt)})
     n_total = int(round(duration / dt))
     ctl = cfg.control
     n_ctrl = int(round(1.0 / (ctl.control_rate_hz * dt)))
@@ -433,8 +463,10 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
             f"1/dt = {1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * 50):g} Hz)")
     dec = int(cfg.numerics.output_decimation)
     if n_ctrl % dec and controller is not None:
-        raise ConfigError(f"numerics.output_decimation = {dec} must divide the "
-                          f"{n_ctrl} physics steps of a control period")
+        what = (f"record_hz = {record_hz:g}: its {dec} physics steps per sample"
+                if record_hz is not None else f"numerics.output_decimation = {dec}")
+        raise ConfigError(f"{what} must divide the {n_ctrl} physics steps of a control "
+                          f"period (control.control_rate_hz = {ctl.control_rate_hz:g})")
     if controller is not None:
         check_controller_model(controller, cfg.model)
     if model is None:
