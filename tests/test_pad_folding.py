@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 import vtgym
-from vtgym.physics.track import (RAIL_BASIS_RING, RAIL_BASIS_SPAN, fold_pad_modes,
-                                 rail_mode_shapes)
+from vtgym.physics.track import RAIL_BASIS_RING, RAIL_BASIS_SPAN, fold_pad_modes, rail_mode_shapes
 
 
 @pytest.mark.parametrize("basis, n_pads, n_harmonics, level", [
@@ -40,6 +39,25 @@ def test_folding_reproduces_the_mode_shapes_at_the_pads(basis, n_pads, n_harmoni
     assert np.allclose(z, phi @ q, rtol=0, atol=1e-12 * np.abs(phi @ q).max())
 
 
+def test_lane_layout_holds_the_four_classes_side_by_side():
+    """PadModeFolding.lanes: lane c of slot j is class c's j-th mode (index -1 and a zero
+    shape where the class is shorter); no lanes for a 1- or 2-class fold."""
+    x = (np.arange(68) + 0.5) * 0.6
+    phi = rail_mode_shapes(x, RAIL_BASIS_RING, 34, 40.8, 60.0)
+    fold = fold_pad_modes(phi, RAIL_BASIS_RING)
+    idx4, block4 = fold.lanes()
+    assert idx4.shape == (18, 4) and block4.shape == (17, 18, 4)
+    for j in range(18):
+        for c in range(4):
+            k = idx4[j, c]
+            expect = phi[fold.rows[:, 0], k] if k >= 0 else np.zeros(17)
+            assert np.array_equal(block4[:, j, c], expect)
+    assert sorted(idx4[idx4 >= 0]) == list(range(69))
+    span = fold_pad_modes(rail_mode_shapes(x, RAIL_BASIS_SPAN, 68, 40.8, 60.0),
+                          RAIL_BASIS_SPAN)
+    assert span.lanes()[1].shape[0] == 0
+
+
 def test_supports_off_the_symmetric_grid_fall_back_to_the_dense_product():
     x = (np.arange(68) + 0.5) * 0.6
     x[5] += 0.01  # one support displaced
@@ -64,7 +82,7 @@ def _channels_agree(scenario, duration, overrides=None, tol=1e-9):
 @pytest.mark.parametrize("scenario, overrides", [
     ("default", None),                                   # ballasted ring, K = 4
     ("default", {"track": "slab"}),                      # CRTS II slab ring
-    ("default", {"numerics.track_window": "fixed"}),     # simply supported span, K = 2
+    ("default", {"numerics.track_window": "fixed"}),     # span: 2 classes, dense in the kernel
 ])
 def test_vertical_folded_kernel_equals_the_dense_one(scenario, overrides):
     """Same channels to 1e-9 relative (the products only reassociate: measured about

@@ -2,17 +2,24 @@
 
 The rail's displacement at every support, and the supports' forces on the rail modes, are
 products with the (n_pads, n_modes) matrix of mode shapes at the pads. With the supports
-uniformly spaced on a ring or a span, groups of mirror-image pads share one row of that
-matrix up to the signs of a few mode classes (:class:`vtgym.physics.track.PadModeFolding`:
-the first radix-2 stages of the real DFT the products are), so each product costs
-n_pads n_modes / K multiply-adds (K = 4 on the default ring) and stays a contiguous,
-vectorisable inner loop.
+uniformly spaced on a ring whose support count is divisible by 4, each group of four
+mirror-image pads shares one row of that matrix up to the signs of four mode classes (cos
+and sin of even and odd harmonics; :class:`vtgym.physics.track.PadModeFolding`, the first
+two radix-2 stages of the real DFT the products are): a quarter of the multiply-adds. The
+classes sit side by side as four SIMD lanes (``PadModeFolding.lanes``), so a group's four
+class sums are one four-wide multiply-add per class slot, without reductions.
 
-Both functions treat ``n_fam`` modal families at once (the vertical model's one rail, the
-spatial model's two rails x vertical/lateral/torsion): family f's modal coordinates are
-``X[r0 + f * n_modes + k]``. The folding arrays travel in the models' ``TrackArrays``
-(``fold_rows``, ``fold_sign``, ``fold_perm``, ``fold_ptr``, ``fold_block``); the scratch
-is a :data:`FoldScratch` per run.
+A kernel uses these per group g of its pads:
+
+1. :func:`gather_lanes` once per step: the modal coordinates in lane order;
+2. :func:`class_sums`: the group's four class sums of displacement and rate; image m's rail
+   motion is ``sum_c sign[m, c] * sums[c]``;
+3. the pad forces of the four images (the kernel's own springs);
+4. :func:`add_class_forces`: the group's signed force sums times its shapes, into ``g4``;
+5. :func:`scatter_lanes` once per step: ``g4`` back onto the modal accelerations.
+
+A model's ``TrackArrays`` carry ``fold_rows`` (G, 4), ``fold_sign`` (4, 4), ``fold_idx4``
+(L, 4) and ``fold_block4`` (G, L, 4); G = 0 means no fold (the dense product instead).
 """
 
 from __future__ import annotations
@@ -22,89 +29,93 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-# reassociation lets LLVM vectorise the class sums (as the models' kernels)
+# reassociation lets LLVM vectorise (as the models' kernels)
 FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 FoldScratch = namedtuple("FoldScratch", [
-    "q", "qd",  # (n_fam, n_modes) modal displacements and rates in class order
-    "z", "zd",  # (n_fam, n_pads) rail displacement and rate at each pad
-    "f",  # (n_fam, n_pads) force at each pad (the sign the caller chooses)
-    "g",  # (n_fam, n_modes) its modal projection in class order
-    "acc",  # (2, n_fam, n_classes) per-group class sums
+    "q4", "v4",  # (n_fam, L, 4) modal displacements and rates in lane order
+    "g4",  # (n_fam, L, 4) modal pad forces in lane order
+    "cls",  # (3, n_fam, 4) a group's class sums: displacement, rate, force
+    "img",  # (3, n_fam) one image pad's rail displacement, rate and generalised force
 ])
 
 
-def fold_scratch(n_fam: int, n_modes: int, n_pads: int, n_classes: int) -> FoldScratch:
-    return FoldScratch(np.zeros((n_fam, n_modes)), np.zeros((n_fam, n_modes)),
-                       np.zeros((n_fam, n_pads)), np.zeros((n_fam, n_pads)),
-                       np.zeros((n_fam, n_pads)), np.zeros((n_fam, n_modes)),
-                       np.zeros((2, n_fam, n_classes)))
+def fold_scratch(n_fam: int, n_lanes_rows: int) -> FoldScratch:
+    shape = (n_fam, n_lanes_rows, 4)
+    return FoldScratch(np.zeros(shape), np.zeros(shape), np.zeros(shape),
+                       np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)))
 
 
 @njit(cache=True)
-def new_fold_scratch(n_fam, n_modes, n_pads, n_classes):
+def new_fold_scratch(n_fam, n_lanes_rows):
     """:func:`fold_scratch` inside compiled code (each run's own, in the batch kernels)."""
-    return FoldScratch(np.zeros((n_fam, n_modes)), np.zeros((n_fam, n_modes)),
-                       np.zeros((n_fam, n_pads)), np.zeros((n_fam, n_pads)),
-                       np.zeros((n_fam, n_pads)), np.zeros((n_fam, n_modes)),
-                       np.zeros((2, n_fam, n_classes)))
+    shape = (n_fam, n_lanes_rows, 4)
+    return FoldScratch(np.zeros(shape), np.zeros(shape), np.zeros(shape),
+                       np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)))
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def pads_from_modes(X, V, r0, rows, sign, perm, ptr, block, ws):
-    """Rail displacement ``ws.z[f, p]`` and rate ``ws.zd[f, p]`` of every family f at every
-    pad p from the modal coordinates (no normalisation: the mode shapes of ``block``)."""
-    q, qd, acc = ws.q, ws.qd, ws.acc
-    n_fam, nm = q.shape
-    for f in range(n_fam):
-        base = r0 + f * nm
-        for i in range(nm):
-            q[f, i] = X[base + perm[i]]
-            qd[f, i] = V[base + perm[i]]
-    n_cls = sign.shape[1]
-    for g in range(rows.shape[0]):
-        for c in range(n_cls):
-            lo, hi = ptr[c], ptr[c + 1]
-            for f in range(n_fam):
-                a = 0.0
-                b = 0.0
-                for i in range(lo, hi):
-                    a += block[g, i] * q[f, i]
-                    b += block[g, i] * qd[f, i]
-                acc[0, f, c] = a
-                acc[1, f, c] = b
-        for m in range(n_cls):
-            p = rows[g, m]
-            for f in range(n_fam):
-                z = 0.0
-                zd = 0.0
-                for c in range(n_cls):
-                    z += sign[m, c] * acc[0, f, c]
-                    zd += sign[m, c] * acc[1, f, c]
-                ws.z[f, p] = z
-                ws.zd[f, p] = zd
+def gather_lanes(X, V, base, idx4, q4, v4, g4):
+    """One family's modal coordinates X[base + k], V[base + k] in lane order (padding
+    slots 0); its force lanes g4 zeroed."""
+    for j in range(idx4.shape[0]):
+        for c in range(4):
+            k = idx4[j, c]
+            q4[j, c] = X[base + k] if k >= 0 else 0.0
+            v4[j, c] = V[base + k] if k >= 0 else 0.0
+            g4[j, c] = 0.0
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def modes_from_pads(A, r0, scale, rows, sign, perm, ptr, block, ws):
-    """Add ``scale[f]`` times the pad forces ``ws.f[f, p]`` projected on family f's rail
-    modes to A (the transpose of :func:`pads_from_modes`)."""
-    g_acc = ws.g
-    n_fam, nm = g_acc.shape
-    for f in range(n_fam):
-        for i in range(nm):
-            g_acc[f, i] = 0.0
-    n_cls = sign.shape[1]
-    for g in range(rows.shape[0]):
-        for c in range(n_cls):
-            lo, hi = ptr[c], ptr[c + 1]
-            for f in range(n_fam):
-                fc = 0.0
-                for m in range(n_cls):
-                    fc += sign[m, c] * ws.f[f, rows[g, m]]
-                for i in range(lo, hi):
-                    g_acc[f, i] += fc * block[g, i]
-    for f in range(n_fam):
-        base = r0 + f * nm
-        for i in range(nm):
-            A[base + perm[i]] += scale[f] * g_acc[f, i]
+def class_sums(block4, g, q4, v4):
+    """Group g's four class sums of displacement (a0..a3) and rate (b0..b3)."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    b3 = 0.0
+    for j in range(block4.shape[1]):
+        a0 += block4[g, j, 0] * q4[j, 0]
+        a1 += block4[g, j, 1] * q4[j, 1]
+        a2 += block4[g, j, 2] * q4[j, 2]
+        a3 += block4[g, j, 3] * q4[j, 3]
+        b0 += block4[g, j, 0] * v4[j, 0]
+        b1 += block4[g, j, 1] * v4[j, 1]
+        b2 += block4[g, j, 2] * v4[j, 2]
+        b3 += block4[g, j, 3] * v4[j, 3]
+    return a0, a1, a2, a3, b0, b1, b2, b3
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def add_class_forces(block4, g, g4, f0, f1, f2, f3):
+    """g4 += the group's class force sums f_c times its shapes."""
+    for j in range(block4.shape[1]):
+        g4[j, 0] += f0 * block4[g, j, 0]
+        g4[j, 1] += f1 * block4[g, j, 1]
+        g4[j, 2] += f2 * block4[g, j, 2]
+        g4[j, 3] += f3 * block4[g, j, 3]
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def scatter_lanes(A, base, idx4, g4, scale):
+    """A[base + k] += scale * the modal force of mode k."""
+    for j in range(idx4.shape[0]):
+        for c in range(4):
+            k = idx4[j, c]
+            if k >= 0:
+                A[base + k] += scale * g4[j, c]
+
+
+def lane_arrays(fold) -> tuple:
+    """(fold_rows, fold_sign, fold_idx4, fold_block4) of a
+    :class:`vtgym.physics.track.PadModeFolding` for a model's ``TrackArrays``; no groups
+    (the dense product) unless it is a 4-class fold."""
+    idx4, block4 = fold.lanes()
+    if block4.shape[0] == 0:
+        return (np.zeros((0, 4), np.int64), np.ones((4, 4)), idx4,
+                np.zeros((0, 0, 4)))
+    return (np.ascontiguousarray(fold.rows, dtype=np.int64), np.ascontiguousarray(fold.sign),
+            np.ascontiguousarray(idx4), np.ascontiguousarray(block4))

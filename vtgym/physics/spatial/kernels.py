@@ -43,7 +43,7 @@ from ...contact.geometry import (
 )
 from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
-from ..folding import modes_from_pads, new_fold_scratch, pads_from_modes
+from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
 from ..vertical.kernels import _contact_force, _wheel_position
 from .track import basis_values
@@ -181,8 +181,7 @@ TrackArrays = namedtuple("TrackArrays", [
     "support_spacing", "span",  # m; leading to trailing wheelset
     "elem_owner", "elem_kind",  # support under each element (-1: none); kind (track.py)
     # the pad <-> mode products folded by the supports' symmetry (track.PadModeFolding)
-    "fold_rows", "fold_sign", "fold_perm", "fold_ptr", "fold_block",
-    "fold_scale",  # (6,) each modal family's normalisation (family_norm, both rails)
+    "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "support_first",  # absolute support number of support_table's first row
@@ -609,41 +608,87 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
             base = r0 + (r * 3 + f) * nm
             for k in range(nm):
                 A[base + k] -= w2[f, k] * X[base + k]
-    n_pads = trk.pad_basis.shape[0]
-    # all pads' rail motion per (rail, family) by the folded products, the springs, and
-    # their forces back onto the rail modes (family index r * 3 + f)
-    pads_from_modes(X, V, r0, trk.fold_rows, trk.fold_sign, trk.fold_perm, trk.fold_ptr,
-                    trk.fold_block, ws)
+    pb = trk.pad_basis
+    n_pads = pb.shape[0]
     norm = trk.family_norm
     coef = trk.spring_coef
     ptr, idx, sc = trk.spring_sub_ptr, trk.spring_sub_idx, trk.spring_sub_coef
     n_per_pad = trk.spring_k.shape[0] // n_pads
     sup = exc.support_table
-    z, zd, fp = ws.z, ws.zd, ws.f
-    for p in range(n_pads):
-        row = _support_row(p, x_lead, trk, exc)
-        k_fac = sup[row, 0] if row >= 0 else 1.0
-        c_fac = sup[row, 1] if row >= 0 else 1.0
+    rows, sign, block4 = trk.fold_rows, trk.fold_sign, trk.fold_block4
+    z, zd, gen = ws.img[0], ws.img[1], ws.img[2]
+    zc, vc, fc = ws.cls[0], ws.cls[1], ws.cls[2]
+    # folded: groups of four mirror-image pads (vtgym.physics.folding); dense: one pad each
+    folded = rows.shape[0] > 0
+    n_img = 4 if folded else 1
+    if folded:
+        for fam in range(6):  # family r * 3 + f
+            gather_lanes(X, V, r0 + fam * nm, trk.fold_idx4, ws.q4[fam], ws.v4[fam],
+                         ws.g4[fam])
+    for g in range(rows.shape[0] if folded else n_pads):
+        if folded:
+            for fam in range(6):
+                a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, ws.q4[fam],
+                                                            ws.v4[fam])
+                zc[fam, 0], zc[fam, 1], zc[fam, 2], zc[fam, 3] = a0, a1, a2, a3
+                vc[fam, 0], vc[fam, 1], vc[fam, 2], vc[fam, 3] = b0, b1, b2, b3
+                fc[fam, 0] = fc[fam, 1] = fc[fam, 2] = fc[fam, 3] = 0.0
+        for m in range(n_img):
+            p = rows[g, m] if folded else g
+            # the rails' modal motion at pad p (unnormalised), per family
+            for fam in range(6):
+                if folded:
+                    z[fam] = (sign[m, 0] * zc[fam, 0] + sign[m, 1] * zc[fam, 1]
+                              + sign[m, 2] * zc[fam, 2] + sign[m, 3] * zc[fam, 3])
+                    zd[fam] = (sign[m, 0] * vc[fam, 0] + sign[m, 1] * vc[fam, 1]
+                               + sign[m, 2] * vc[fam, 2] + sign[m, 3] * vc[fam, 3])
+                else:
+                    base = r0 + fam * nm
+                    acc = 0.0
+                    accv = 0.0
+                    for k in range(nm):
+                        acc += pb[p, k] * X[base + k]
+                        accv += pb[p, k] * V[base + k]
+                    z[fam] = acc
+                    zd[fam] = accv
+                gen[fam] = 0.0
+            # its fastener springs (the run's support defects scale them)
+            row = _support_row(p, x_lead, trk, exc)
+            k_fac = sup[row, 0] if row >= 0 else 1.0
+            c_fac = sup[row, 1] if row >= 0 else 1.0
+            for j in range(n_per_pad):
+                e = p * n_per_pad + j
+                r = trk.spring_rail[e]
+                d = 0.0
+                dv = 0.0
+                for f in range(3):
+                    d += coef[e, f] * norm[f] * z[r * 3 + f]
+                    dv += coef[e, f] * norm[f] * zd[r * 3 + f]
+                for q in range(ptr[e], ptr[e + 1]):
+                    d -= sc[q] * X[s0 + idx[q]]
+                    dv -= sc[q] * V[s0 + idx[q]]
+                force = k_fac * trk.spring_k[e] * d + c_fac * trk.spring_c[e] * dv
+                for f in range(3):
+                    gen[r * 3 + f] -= force * coef[e, f]
+                for q in range(ptr[e], ptr[e + 1]):
+                    A[s0 + idx[q]] += force * sc[q]
+            # their forces back onto the rail modes
+            for fam in range(6):
+                if folded:
+                    for c in range(4):
+                        fc[fam, c] += sign[m, c] * gen[fam]
+                else:
+                    g_f = gen[fam] * norm[fam % 3]
+                    base = r0 + fam * nm
+                    for k in range(nm):
+                        A[base + k] += g_f * pb[p, k]
+        if folded:
+            for fam in range(6):
+                add_class_forces(block4, g, ws.g4[fam], fc[fam, 0], fc[fam, 1], fc[fam, 2],
+                                 fc[fam, 3])
+    if folded:
         for fam in range(6):
-            fp[fam, p] = 0.0
-        for j in range(n_per_pad):
-            e = p * n_per_pad + j
-            r = trk.spring_rail[e]
-            d = 0.0
-            dv = 0.0
-            for f in range(3):
-                d += coef[e, f] * norm[f] * z[r * 3 + f, p]
-                dv += coef[e, f] * norm[f] * zd[r * 3 + f, p]
-            for m in range(ptr[e], ptr[e + 1]):
-                d -= sc[m] * X[s0 + idx[m]]
-                dv -= sc[m] * V[s0 + idx[m]]
-            force = k_fac * trk.spring_k[e] * d + c_fac * trk.spring_c[e] * dv
-            for f in range(3):
-                fp[r * 3 + f, p] -= force * coef[e, f]
-            for m in range(ptr[e], ptr[e + 1]):
-                A[s0 + idx[m]] += force * sc[m]
-    modes_from_pads(A, r0, trk.fold_scale, trk.fold_rows, trk.fold_sign, trk.fold_perm,
-                    trk.fold_ptr, trk.fold_block, ws)
+            scatter_lanes(A, r0 + fam * nm, trk.fold_idx4, ws.g4[fam], norm[fam % 3])
     ep, ei, ec = trk.elem_ptr, trk.elem_idx, trk.elem_coef
     for e in range(trk.elem_k.shape[0]):
         d = 0.0
@@ -796,8 +841,7 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
     wheel_basis = np.zeros((N_WHEELSETS, trk.mode_omega2.shape[1]))
     scratch = np.zeros((2, 3, N_FIELDS))
     frames = new_frames()
-    ws = new_fold_scratch(6, trk.mode_omega2.shape[1], trk.pad_basis.shape[0],
-                          trk.fold_sign.shape[1])
+    ws = new_fold_scratch(6, trk.fold_idx4.shape[0])
     Xb, Vb, Ab, Apb = state.X[b], state.V[b], state.A[b], state.Aprev[b]
     ub = state.actuator_force[b]
     dfb = state.damper_force[b]

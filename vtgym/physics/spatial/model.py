@@ -28,7 +28,7 @@ from ..base import (
     CoupledModel,
     Sensor,
 )
-from ..folding import fold_scratch
+from ..folding import fold_scratch, lane_arrays
 from ..track import fold_pad_modes
 from . import kernels as K
 from .vehicle import (
@@ -249,9 +249,8 @@ class SpatialModel(CoupledModel):
             residual, float(period), float(tr.support_spacing_m) if not rigid else 1.0, span,
             np.ascontiguousarray(tr.elem_owner) if not rigid else np.zeros(0, np.int64),
             np.ascontiguousarray(tr.elem_kind) if not rigid else np.zeros(0, np.int64),
-            fo.rows, fo.sign, fo.perm, fo.class_ptr, fo.block,
-            np.tile(np.asarray(tr.family_norm if not rigid else np.ones(3), float), 2))
-        self._fold_scratch = fold_scratch(6, nm, fo.rows.size, fo.sign.shape[1])
+            *lane_arrays(fo))
+        self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0])
         self.n_dof = N_VEHICLE_DOF + 6 * nm + sub_mass.size
         self.dof_names = (list(DOF_NAMES)
                           + [f"rail{r}_{fam}_mode_{k}" for r in ("left", "right")

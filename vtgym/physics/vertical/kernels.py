@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..base import Channel, ChannelLayout
-from ..folding import modes_from_pads, new_fold_scratch, pads_from_modes
+from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
 
 VEHICLE_DOF_NAMES = ("carbody_z", "carbody_pitch", "bogie1_z", "bogie1_pitch", "bogie2_z",
@@ -90,8 +90,6 @@ CH_PAD_FORCE_LEAD = CHANNELS.offset("pad_force_lead")
 CH_SUPPORT_DISP_LEAD = CHANNELS.offset("support_disp_lead")
 CH_CARBODY_PITCH_ACC = CHANNELS.offset("carbody_pitch_acc")
 
-_MINUS_ONE = np.array([-1.0])  # the pad forces act on the rail with the opposite sign
-
 # --- kernel argument structures
 TrackGeometry = namedtuple("TrackGeometry", [
     "wheel_offsets",  # (4,) m behind the leading wheel
@@ -115,7 +113,7 @@ TrackArrays = namedtuple("TrackArrays", [
     "elem_kind",  # 0 shear/other, 1 ballast under a sleeper (gap applies), 2 subgrade/mortar
     "residual_flexibility",  # table over one structural period, m/N
     # the pad <-> mode projections folded by the supports' symmetry (track.PadModeFolding)
-    "fold_rows", "fold_sign", "fold_perm", "fold_ptr", "fold_block",
+    "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "profile_down",  # (n_grid,) rail irregularity, m, DOWN positive
@@ -166,6 +164,48 @@ def _fill_mode_shapes(s, basis, nh, length, mrail, out):
         for k in range(nh):
             ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
             out[k] = a * sk
+
+
+@njit(cache=True, inline="always")
+def _fill_mode_shapes4(s0, s1, s2, s3, basis, nh, length, mrail, out):
+    """:func:`_fill_mode_shapes` at the four wheels at once: four independent recurrences
+    interleaved, so their multiply latencies overlap instead of adding up."""
+    if out.shape[1] == 0:
+        return
+    a = math.sqrt(2.0 / (mrail * length))
+    w = (2.0 if basis == 0 else 1.0) * math.pi / length
+    c10, s10 = math.cos(w * s0), math.sin(w * s0)
+    c11, s11 = math.cos(w * s1), math.sin(w * s1)
+    c12, s12 = math.cos(w * s2), math.sin(w * s2)
+    c13, s13 = math.cos(w * s3), math.sin(w * s3)
+    ck0, sk0, ck1, sk1, ck2, sk2, ck3, sk3 = 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0
+    if basis == 0:
+        a0 = 1.0 / math.sqrt(mrail * length)
+        for i in range(4):
+            out[i, 0] = a0
+        for k in range(nh):
+            ck0, sk0 = ck0 * c10 - sk0 * s10, sk0 * c10 + ck0 * s10
+            ck1, sk1 = ck1 * c11 - sk1 * s11, sk1 * c11 + ck1 * s11
+            ck2, sk2 = ck2 * c12 - sk2 * s12, sk2 * c12 + ck2 * s12
+            ck3, sk3 = ck3 * c13 - sk3 * s13, sk3 * c13 + ck3 * s13
+            out[0, 1 + 2 * k] = a * ck0
+            out[0, 2 + 2 * k] = a * sk0
+            out[1, 1 + 2 * k] = a * ck1
+            out[1, 2 + 2 * k] = a * sk1
+            out[2, 1 + 2 * k] = a * ck2
+            out[2, 2 + 2 * k] = a * sk2
+            out[3, 1 + 2 * k] = a * ck3
+            out[3, 2 + 2 * k] = a * sk3
+    else:
+        for k in range(nh):
+            ck0, sk0 = ck0 * c10 - sk0 * s10, sk0 * c10 + ck0 * s10
+            ck1, sk1 = ck1 * c11 - sk1 * s11, sk1 * c11 + ck1 * s11
+            ck2, sk2 = ck2 * c12 - sk2 * s12, sk2 * c12 + ck2 * s12
+            ck3, sk3 = ck3 * c13 - sk3 * s13, sk3 * c13 + ck3 * s13
+            out[0, k] = a * sk0
+            out[1, k] = a * sk1
+            out[2, k] = a * sk2
+            out[3, k] = a * sk3
 
 
 @njit(cache=True, inline="always")
@@ -278,9 +318,14 @@ def _contact_forces(X, A, x_lead, veh, geo, trk, exc, Yw, P):
     ch = veh[V_HERTZ]
     flat_tab = exc.flat_table
     n_flat = flat_tab.shape[1]
+    off, so, L, bs = geo.wheel_offsets, geo.s_offset, geo.length, geo.basis
+    _fill_mode_shapes4(_wheel_position(x_lead, off[0], so, L, bs),
+                       _wheel_position(x_lead, off[1], so, L, bs),
+                       _wheel_position(x_lead, off[2], so, L, bs),
+                       _wheel_position(x_lead, off[3], so, L, bs),
+                       bs, geo.n_harmonics, L, geo.rail_mass_per_m, Yw)
     for i in range(N_WHEELS):
-        s = _wheel_position(x_lead, geo.wheel_offsets[i], geo.s_offset, geo.length, geo.basis)
-        _fill_mode_shapes(s, geo.basis, geo.n_harmonics, geo.length, geo.rail_mass_per_m, Yw[i])
+        s = _wheel_position(x_lead, off[i], so, L, bs)
         zr = 0.0
         for k in range(nm):
             zr += Yw[i, k] * X[r0 + k]
@@ -330,10 +375,28 @@ def _pad_ends(p_i, X, V, phi, psp, psi, psc):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row):
+    """Force of pad p_i (compression +) at rail motion (zr, vr), added to the substructure
+    DOFs under it; the pad's support-defect factors applied."""
+    psp, psi, psc = trk.pad_sub_ptr, trk.pad_sub_idx, trk.pad_sub_coef
+    ws = 0.0
+    vs = 0.0
+    for e in range(psp[p_i], psp[p_i + 1]):
+        ws += psc[e] * X[s0 + psi[e]]
+        vs += psc[e] * V[s0 + psi[e]]
+    kf = trk.pad_k[p_i]
+    cf = trk.pad_c[p_i]
+    if sup_tab.shape[0] > 0 and sup_row[p_i] >= 0:
+        kf *= sup_tab[sup_row[p_i], 0]
+        cf *= sup_tab[sup_row[p_i], 1]
+    return kf * (zr - ws) + cf * (vr - vs)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _track_forces(X, V, A, trk, exc, sup_row, ws):
     """Rail bending, pads (rail <-> substructure) and substructure elements into A."""
     # the arrays as locals: LLVM then keeps their pointers and extents out of the loops
-    w2, pad_k, pad_c = trk.mode_omega2, trk.pad_k, trk.pad_c
+    w2, pad_k, phi = trk.mode_omega2, trk.pad_k, trk.pad_phi
     psp, psi, psc = trk.pad_sub_ptr, trk.pad_sub_idx, trk.pad_sub_coef
     ei, ej, ek, ec = trk.elem_i, trk.elem_j, trk.elem_k, trk.elem_c
     eo, ekind = trk.elem_owner, trk.elem_kind
@@ -345,29 +408,43 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
     for k in range(nm):
         A[r0 + k] -= w2[k] * X[r0 + k]
     n_sup = sup_tab.shape[0]
-    n_pads = pad_k.shape[0]
-    if n_pads > 0:
-        pads_from_modes(X, V, r0, trk.fold_rows, trk.fold_sign, trk.fold_perm,
-                        trk.fold_ptr, trk.fold_block, ws)
-    # pads: rail <-> substructure
-    for p_i in range(n_pads):
-        w_s = 0.0
-        v_s = 0.0
-        for e in range(psp[p_i], psp[p_i + 1]):
-            w_s += psc[e] * X[s0 + psi[e]]
-            v_s += psc[e] * V[s0 + psi[e]]
-        kf = pad_k[p_i]
-        cf = pad_c[p_i]
-        if n_sup > 0 and sup_row[p_i] >= 0:
-            kf *= sup_tab[sup_row[p_i], 0]
-            cf *= sup_tab[sup_row[p_i], 1]
-        f = kf * (ws.z[0, p_i] - w_s) + cf * (ws.zd[0, p_i] - v_s)  # compression positive
-        ws.f[0, p_i] = f
-        for e in range(psp[p_i], psp[p_i + 1]):
-            A[s0 + psi[e]] += psc[e] * f
-    if n_pads > 0:
-        modes_from_pads(A, r0, _MINUS_ONE, trk.fold_rows, trk.fold_sign, trk.fold_perm,
-                        trk.fold_ptr, trk.fold_block, ws)
+    rows, sign, block4 = trk.fold_rows, trk.fold_sign, trk.fold_block4
+    if rows.shape[0] > 0:
+        # pads in groups of four mirror images (vtgym.physics.folding)
+        q4, v4, g4 = ws.q4[0], ws.v4[0], ws.g4[0]
+        gather_lanes(X, V, r0, trk.fold_idx4, q4, v4, g4)
+        for g in range(rows.shape[0]):
+            a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, q4, v4)
+            f0 = 0.0
+            f1 = 0.0
+            f2 = 0.0
+            f3 = 0.0
+            for m in range(4):
+                zr = sign[m, 0] * a0 + sign[m, 1] * a1 + sign[m, 2] * a2 + sign[m, 3] * a3
+                vr = sign[m, 0] * b0 + sign[m, 1] * b1 + sign[m, 2] * b2 + sign[m, 3] * b3
+                p_i = rows[g, m]
+                f = _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row)
+                for e in range(psp[p_i], psp[p_i + 1]):
+                    A[s0 + psi[e]] += psc[e] * f
+                f0 += sign[m, 0] * f
+                f1 += sign[m, 1] * f
+                f2 += sign[m, 2] * f
+                f3 += sign[m, 3] * f
+            add_class_forces(block4, g, g4, f0, f1, f2, f3)
+        scatter_lanes(A, r0, trk.fold_idx4, g4, -1.0)
+    else:
+        # dense: each pad's rail motion by its mode shapes, its force back onto them
+        for p_i in range(pad_k.shape[0]):
+            zr = 0.0
+            vr = 0.0
+            for k in range(nm):
+                zr += phi[p_i, k] * X[r0 + k]
+                vr += phi[p_i, k] * V[r0 + k]
+            f = _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row)
+            for k in range(nm):
+                A[r0 + k] -= f * phi[p_i, k]
+            for e in range(psp[p_i], psp[p_i + 1]):
+                A[s0 + psi[e]] += psc[e] * f
     # substructure elements (sleeper-ballast, subgrade, shear; slab modes on mortar)
     for e in range(ei.shape[0]):
         i = s0 + ei[e]
@@ -501,7 +578,7 @@ def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
     Yw = np.zeros((N_WHEELS, nm))
     P = np.zeros(N_WHEELS)
     sup_row = np.full(trk.pad_k.shape[0], -1, dtype=np.int64)
-    ws = new_fold_scratch(1, nm, trk.pad_k.shape[0], trk.fold_sign.shape[1])
+    ws = new_fold_scratch(1, trk.fold_idx4.shape[0])
     Xb = state.X[b]
     Vb = state.V[b]
     Ab = state.A[b]

@@ -25,6 +25,8 @@ from ..base import (
     Sensor,
 )
 from ..contact import hertz_coefficient
+from ..folding import fold_scratch
+from ..folding import lane_arrays as _lane_arrays
 from ..track import (
     RAIL_BASIS_RING,
     RAIL_BASIS_SPAN,
@@ -33,7 +35,6 @@ from ..track import (
     fold_pad_modes,
     residual_flexibility_table,
 )
-from ..folding import fold_scratch
 from . import kernels as K
 from .kernels import VEHICLE_DOF_NAMES
 
@@ -211,8 +212,8 @@ class VerticalModel(CoupledModel):
             tr.mode_omega2, tr.pad_k, tr.pad_c, tr.pad_phi, tr.pad_sub_ptr, tr.pad_sub_idx,
             tr.pad_sub_coef, 1.0 / tr.sub_mass if tr.n_sub else tr.sub_mass, tr.elem_i,
             tr.elem_j, tr.elem_k, tr.elem_c, tr.elem_owner, tr.elem_kind,
-            self.residual_flexibility, fo.rows, fo.sign, fo.perm, fo.class_ptr, fo.block)
-        self._scratch_pads = fold_scratch(1, tr.n_modes, tr.n_pads, fo.sign.shape[1])
+            self.residual_flexibility, *_lane_arrays(fo))
+        self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0])
         self.stability = None
         if check_stability:
             self.stability = self.check_time_step(self.dt)
