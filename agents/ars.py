@@ -49,7 +49,7 @@ class LinearPolicy:
         self.obs_std = np.asarray(obs_std, float)
 
     @classmethod
-    def load(cls, path) -> "LinearPolicy":
+    def load(cls, path) -> LinearPolicy:
         with np.load(path) as z:
             return cls(z["M"], z["obs_mean"], z["obs_std"])
 

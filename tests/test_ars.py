@@ -5,13 +5,13 @@ vtgym.simulate runs exactly as the env does."""
 from __future__ import annotations
 
 import csv
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from vtgym.agents.ars import (LinearPolicy, RunningStats, ars_update, check_ars_settings,
-                              rollout)
+from vtgym.agents.ars import LinearPolicy, RunningStats, ars_update, check_ars_settings, rollout
 
 
 def test_ars_update_climbs_a_concave_objective_to_its_optimum():
@@ -99,3 +99,33 @@ def test_short_ars_run_stores_a_policy_that_simulate_runs_as_the_env(tmp_path):
     n = int(round(0.005 / np.median(np.diff(r.arrays["t"]))))
     sim = r.actuator_force[n - 1::n][:len(forces)]
     assert np.max(np.abs(np.array(forces) - sim)) < 5.0  # N (the estimator's t = 0 sample)
+
+
+SHIPPED_ARS = Path(__file__).resolve().parent.parent / "agents" / "pretrained" / "ars_vertical.zip"
+
+
+@pytest.mark.parametrize("spectrum, speed", [("china_hsr", 300.0), ("german_low", 350.0)])
+def test_shipped_ars_policy_beats_the_tuned_skyhook_by_10_percent(spectrum, speed):
+    """The shipped learned policy on a held-out seed (neither training, validation nor the
+    benchmark's), 6 s, both vertical_v1 spectra: Wb a_w (3 points) at least 10 % below the
+    tuned skyhook's behind the same lagged actuator, within the force and stroke limits,
+    max P not above the skyhook's + 5 %."""
+    import vtgym
+    from vtgym.agents import LaggedActuator
+    from vtgym.agents.benchmark import case_metrics
+    from vtgym.agents.policy import PolicyController
+    from vtgym.agents.registry import load_controller_specs, make_controller
+
+    over = {"duration_s": 6.0, "control.control_rate_hz": 200.0, "speed_kmh": speed,
+            "excitation.spectrum": spectrum}
+    sc = vtgym.load_scenario("default", overrides=over)
+    sky = make_controller("skyhook", load_controller_specs()["skyhook"], sc)
+    out = {}
+    for name, ctl in (("skyhook", sky), ("ars", PolicyController(SHIPPED_ARS))):
+        r = vtgym.simulate(sc, seed=77, controller=LaggedActuator(ctl, 1e4, 200.0))
+        out[name] = case_metrics(r, 0.035)
+    assert out["ars"]["weighted_rms_Wb_3pt"] < 0.9 * out["skyhook"]["weighted_rms_Wb_3pt"]
+    assert out["ars"]["wheel_rail_force_max_kN"] < 1.05 * out["skyhook"][
+        "wheel_rail_force_max_kN"]
+    assert out["ars"]["actuator_force_peak_kN"] <= 10.0 + 1e-9
+    assert out["ars"]["stroke_use"] < 1.0

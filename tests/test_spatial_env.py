@@ -239,7 +239,6 @@ def test_task_signals_agree_with_vtgym_metrics_on_the_same_run():
     profile: the Wd-weighted lateral ride (streaming biquads against a whole-record filter),
     max Q/P (the channel against Q/P from the lateral and vertical forces) and H against
     Prud'homme's limit (per wheelset static load against the mean)."""
-    import vtgym
     from vtgym.metrics import weighted_rms
 
     env = ActiveSuspensionEnv(**{**RIGID, "episode_s": 2.0, "w_ride_lateral": 1.0,

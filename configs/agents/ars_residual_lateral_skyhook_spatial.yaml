@@ -6,13 +6,14 @@
 # at zero. The reward is the spatial task's (lateral and vertical ride, Q/P, wheel
 # unloading, H against Prud'homme), so a lower lateral a_w bought with Q/P or H is paid for.
 # Trained on the default LMA pair and on the high-conicity S1002 pair of spatial_v1's
-# high_conicity_320 case (contact_choices), 250-400 km/h, tangent ballasted track.
+# high_conicity_320 case (contact_choices), 250-400 km/h, tangent rigid track (the benchmark
+# runs it on the ballasted track: the lateral dynamics are the vehicle's).
 algo: ARS
 seed: 0
 total_timesteps: 2000000
 env:                      # gym.make kwargs of vtgym/SpatialActiveSuspension-v0
   model: spatial
-  scenario: spatial       # hs_passenger (LMA/60N), ballasted, China HSR irregularity
+  scenario: spatial_rigid # hs_passenger (LMA/60N), rigid track (35 DOF: 5x the ballasted speed), China HSR
   speed_range_kmh: [250.0, 400.0]
   control_dt_s: 0.005     # 200 Hz, the benchmark's rate
   episode_s: 10.0
