@@ -58,7 +58,7 @@ class PolicyController:
         if algo not in ("SAC", "PPO", "TD3", "ARS"):
             raise ValueError(f"{zip_path}: algo = {algo!r}; allowed: SAC, PPO, TD3, ARS")
         if algo == "ARS":  # a linear policy (agents/ars.py): numpy only
-            from agents.ars import LinearPolicy
+            from .ars import LinearPolicy
 
             self.model = LinearPolicy.load(zip_path)
             n_obs = self.model.M.shape[1]

@@ -179,7 +179,7 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     out = Path(out_dir or cfg.get("out_dir", "runs/" + algo.lower()))
     out.mkdir(parents=True, exist_ok=True)
     if algo == "ARS":
-        from agents.ars import train_ars
+        from .ars import train_ars
 
         return train_ars(cfg, steps, out, config_path, evaluate, write_learning_curve)
     import stable_baselines3 as sb3
