@@ -55,20 +55,23 @@ def new_fold_scratch(n_fam, n_lanes_rows):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def gather_lanes(X, V, base, idx4, q4, v4, g4):
-    """One family's modal coordinates X[base + k], V[base + k] in lane order (padding
-    slots 0); its force lanes g4 zeroed."""
+def gather_lanes(X, V, base, idx4, ws, fam):
+    """Family ``fam``'s modal coordinates X[base + k], V[base + k] in lane order (padding
+    slots 0); its force lanes zeroed. (The scratch is indexed, never sliced: a view would
+    cost two atomic reference counts per call in the kernels' loops.)"""
+    q4, v4, g4 = ws.q4, ws.v4, ws.g4
     for j in range(idx4.shape[0]):
         for c in range(4):
             k = idx4[j, c]
-            q4[j, c] = X[base + k] if k >= 0 else 0.0
-            v4[j, c] = V[base + k] if k >= 0 else 0.0
-            g4[j, c] = 0.0
+            q4[fam, j, c] = X[base + k] if k >= 0 else 0.0
+            v4[fam, j, c] = V[base + k] if k >= 0 else 0.0
+            g4[fam, j, c] = 0.0
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def class_sums(block4, g, q4, v4):
-    """Group g's four class sums of displacement (a0..a3) and rate (b0..b3)."""
+def class_sums(block4, g, q4, v4, fam):
+    """Group g's four class sums of displacement (a0..a3) and rate (b0..b3) of family
+    ``fam`` (q4, v4: the scratch's (n_fam, L, 4) lanes)."""
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -78,35 +81,35 @@ def class_sums(block4, g, q4, v4):
     b2 = 0.0
     b3 = 0.0
     for j in range(block4.shape[1]):
-        a0 += block4[g, j, 0] * q4[j, 0]
-        a1 += block4[g, j, 1] * q4[j, 1]
-        a2 += block4[g, j, 2] * q4[j, 2]
-        a3 += block4[g, j, 3] * q4[j, 3]
-        b0 += block4[g, j, 0] * v4[j, 0]
-        b1 += block4[g, j, 1] * v4[j, 1]
-        b2 += block4[g, j, 2] * v4[j, 2]
-        b3 += block4[g, j, 3] * v4[j, 3]
+        a0 += block4[g, j, 0] * q4[fam, j, 0]
+        a1 += block4[g, j, 1] * q4[fam, j, 1]
+        a2 += block4[g, j, 2] * q4[fam, j, 2]
+        a3 += block4[g, j, 3] * q4[fam, j, 3]
+        b0 += block4[g, j, 0] * v4[fam, j, 0]
+        b1 += block4[g, j, 1] * v4[fam, j, 1]
+        b2 += block4[g, j, 2] * v4[fam, j, 2]
+        b3 += block4[g, j, 3] * v4[fam, j, 3]
     return a0, a1, a2, a3, b0, b1, b2, b3
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def add_class_forces(block4, g, g4, f0, f1, f2, f3):
-    """g4 += the group's class force sums f_c times its shapes."""
+def add_class_forces(block4, g, g4, fam, f0, f1, f2, f3):
+    """Family ``fam``'s force lanes += the group's class force sums f_c times its shapes."""
     for j in range(block4.shape[1]):
-        g4[j, 0] += f0 * block4[g, j, 0]
-        g4[j, 1] += f1 * block4[g, j, 1]
-        g4[j, 2] += f2 * block4[g, j, 2]
-        g4[j, 3] += f3 * block4[g, j, 3]
+        g4[fam, j, 0] += f0 * block4[g, j, 0]
+        g4[fam, j, 1] += f1 * block4[g, j, 1]
+        g4[fam, j, 2] += f2 * block4[g, j, 2]
+        g4[fam, j, 3] += f3 * block4[g, j, 3]
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def scatter_lanes(A, base, idx4, g4, scale):
-    """A[base + k] += scale * the modal force of mode k."""
+def scatter_lanes(A, base, idx4, g4, fam, scale):
+    """A[base + k] += scale * family ``fam``'s modal force of mode k."""
     for j in range(idx4.shape[0]):
         for c in range(4):
             k = idx4[j, c]
             if k >= 0:
-                A[base + k] += scale * g4[j, c]
+                A[base + k] += scale * g4[fam, j, c]
 
 
 def lane_arrays(fold) -> tuple:

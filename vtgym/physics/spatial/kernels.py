@@ -618,18 +618,17 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
     rows, sign, block4 = trk.fold_rows, trk.fold_sign, trk.fold_block4
     z, zd, gen = ws.img[0], ws.img[1], ws.img[2]
     zc, vc, fc = ws.cls[0], ws.cls[1], ws.cls[2]
+    q4, v4, g4 = ws.q4, ws.v4, ws.g4
     # folded: groups of four mirror-image pads (vtgym.physics.folding); dense: one pad each
     folded = rows.shape[0] > 0
     n_img = 4 if folded else 1
     if folded:
         for fam in range(6):  # family r * 3 + f
-            gather_lanes(X, V, r0 + fam * nm, trk.fold_idx4, ws.q4[fam], ws.v4[fam],
-                         ws.g4[fam])
+            gather_lanes(X, V, r0 + fam * nm, trk.fold_idx4, ws, fam)
     for g in range(rows.shape[0] if folded else n_pads):
         if folded:
             for fam in range(6):
-                a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, ws.q4[fam],
-                                                            ws.v4[fam])
+                a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, q4, v4, fam)
                 zc[fam, 0], zc[fam, 1], zc[fam, 2], zc[fam, 3] = a0, a1, a2, a3
                 vc[fam, 0], vc[fam, 1], vc[fam, 2], vc[fam, 3] = b0, b1, b2, b3
                 fc[fam, 0] = fc[fam, 1] = fc[fam, 2] = fc[fam, 3] = 0.0
@@ -684,11 +683,11 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
                         A[base + k] += g_f * pb[p, k]
         if folded:
             for fam in range(6):
-                add_class_forces(block4, g, ws.g4[fam], fc[fam, 0], fc[fam, 1], fc[fam, 2],
+                add_class_forces(block4, g, g4, fam, fc[fam, 0], fc[fam, 1], fc[fam, 2],
                                  fc[fam, 3])
     if folded:
         for fam in range(6):
-            scatter_lanes(A, r0 + fam * nm, trk.fold_idx4, ws.g4[fam], norm[fam % 3])
+            scatter_lanes(A, r0 + fam * nm, trk.fold_idx4, g4, fam, norm[fam % 3])
     ep, ei, ec = trk.elem_ptr, trk.elem_idx, trk.elem_coef
     for e in range(trk.elem_k.shape[0]):
         d = 0.0

@@ -411,10 +411,10 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
     rows, sign, block4 = trk.fold_rows, trk.fold_sign, trk.fold_block4
     if rows.shape[0] > 0:
         # pads in groups of four mirror images (vtgym.physics.folding)
-        q4, v4, g4 = ws.q4[0], ws.v4[0], ws.g4[0]
-        gather_lanes(X, V, r0, trk.fold_idx4, q4, v4, g4)
+        q4, v4, g4 = ws.q4, ws.v4, ws.g4
+        gather_lanes(X, V, r0, trk.fold_idx4, ws, 0)
         for g in range(rows.shape[0]):
-            a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, q4, v4)
+            a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, q4, v4, 0)
             f0 = 0.0
             f1 = 0.0
             f2 = 0.0
@@ -430,8 +430,8 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
                 f1 += sign[m, 1] * f
                 f2 += sign[m, 2] * f
                 f3 += sign[m, 3] * f
-            add_class_forces(block4, g, g4, f0, f1, f2, f3)
-        scatter_lanes(A, r0, trk.fold_idx4, g4, -1.0)
+            add_class_forces(block4, g, g4, 0, f0, f1, f2, f3)
+        scatter_lanes(A, r0, trk.fold_idx4, g4, 0, -1.0)
     else:
         # dense: each pad's rail motion by its mode shapes, its force back onto them
         for p_i in range(pad_k.shape[0]):

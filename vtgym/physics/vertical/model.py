@@ -331,8 +331,9 @@ class VerticalModel(CoupledModel):
                 raise ConfigError(f"vehicle.{name} = {value} must be >= 0")
             i, factor = self.RANDOMISABLE[name]
             row[i] = value * factor
-        self.veh[env] = row
-        self.invalidate_statics()  # the chord Jacobian belongs to other parameters
+        if not np.array_equal(self.veh[env], row):
+            self.veh[env] = row
+            self.invalidate_statics()  # the chord Jacobian belongs to other parameters
 
     def nominal_wheel_loads(self, env: int = 0) -> np.ndarray:
         """Static wheel loads (N) of run ``env``: the half vehicle is statically
