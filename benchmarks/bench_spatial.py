@@ -109,9 +109,13 @@ def step_arithmetic(m) -> dict:
     if nm:
         tr = m.track
         n_pads, n_springs, n_elem = tr.n_pads, tr.n_springs, len(tr.elem_k)
-        # per pad, rail and family: X and V projections (4 flop/mode), the scatter (2)
-        terms["track: pad projections, scatter"] = (n_pads * 6 * nm * 6,
-                                                    8 * n_pads * (nm + 12 * nm))
+        # per pad, rail and family: X and V projections (4 flop/mode), the scatter (2);
+        # a quarter with the 4-class folded lanes (vtgym.physics.folding; older commits:
+        # the dense products)
+        fold = getattr(m, "pad_folding", None)
+        k = 4 if fold is not None and fold.sign.shape[1] == 4 else 1
+        terms["track: pad projections, scatter"] = (n_pads * 6 * nm * 6 // k,
+                                                    8 * n_pads * (nm + 12 * nm) // k)
         terms["track: springs, elements, modes"] = (
             n_springs * 20 + n_elem * 12 + 6 * nm * 2,
             8 * (n_springs * 8 + n_elem * 8 + 6 * nm * 2))

@@ -46,15 +46,21 @@ def step_arithmetic(model) -> tuple[float, float]:
     nm, npd = tr.n_modes, tr.n_pads
     nnz = 3 * len(tr.elem_k)
     coef = len(tr.pad_sub_coef)
+    # the folded products (vtgym.physics.folding) cost a quarter when the kernel uses the
+    # 4-class lanes (older commits: no folding, the dense products)
+    fold = getattr(model, "pad_folding", None)
+    lanes = fold is not None and fold.sign.shape[1] == 4
+    pad_flops = npd * nm * 6 // 4 if lanes else npd * nm * 6
     flops = (
-        npd * nm * 6            # pads: rail disp + vel (2 dots) and the modal projection (axpy)
+        pad_flops               # pads: rail disp + vel (2 dots) and the modal projection (axpy)
         + coef * 8              # pad <-> substructure gathers/scatters
         + nnz * 2               # substructure stiffness and damping (CSR)
         + 4 * nm * 10           # wheels: mode shapes by recurrence, rail deflection, projection
         + model.n_dof * 12      # Zhai update (X, V) and the division by the mass
         + 200                   # vehicle elements, Hertz with residual flexibility
     )
-    bytes_touched = 8 * (npd * nm + 6 * model.n_dof + 2 * nnz + 4 * nm) + 8 * nnz
+    bytes_touched = 8 * ((npd * nm) // (4 if lanes else 1) + 6 * model.n_dof + 2 * nnz
+                         + 4 * nm) + 8 * nnz
     return flops, bytes_touched
 
 
