@@ -349,3 +349,15 @@ def test_references_by_spectrum_rescale_that_spectrums_terms_only():
     with pytest.raises(vtgym.ConfigError, match="derailment_reference has no reward term"):
         VerticalActiveSuspensionEnv(references_by_spectrum={"german_low": {
             "derailment_reference": 1.0}})
+
+
+def test_a_number_given_as_text_is_refused_by_name():
+    """PyYAML reads 1.0e6 (no sign in the exponent) as a string: the env names the option
+    instead of failing inside a comparison."""
+    import vtgym
+
+    with pytest.raises(vtgym.ConfigError, match=r"base_skyhook_Ns_per_m = '1.0e6' must be a "
+                                                r"number, not str"):
+        VerticalActiveSuspensionEnv(base_skyhook_Ns_per_m="1.0e6")
+    with pytest.raises(vtgym.ConfigError, match="control_dt_s = True must be a number"):
+        VerticalActiveSuspensionEnv(control_dt_s=True)

@@ -248,6 +248,15 @@ class EnvConfig:
                   "curve_preview_m", "actuators", "curve_radius_range_m", "contact_choices"):
             if kw.get(k) is not None:
                 kw[k] = (tuple(kw[k]) if not isinstance(kw[k], str) else (kw[k],))
+        # numbers must be numbers (a YAML "1.0e6" read by plain PyYAML is a string): name
+        # the option rather than fail later inside a comparison
+        for f in fields(cls):
+            v = kw.get(f.name)
+            if v is None or f.type not in ("float", "int", "float | None", "int | None"):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ConfigError(f"{f.name} = {v!r} must be a number, not "
+                                  f"{type(v).__name__}")
         cfg = cls(**kw)
         cfg.validate()
         return cfg
