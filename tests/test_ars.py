@@ -52,7 +52,9 @@ def test_ars_settings_are_checked_by_name():
 
 def test_paired_rollouts_share_the_profile():
     """Common random numbers: every policy of a rollout sees the same track, so equal
-    policies score exactly equal returns, and a different one differs."""
+    policies score equal returns (to 1e-9: each run's static start is solved to 1e-9 of the
+    wheel load, by chord iterations that reuse the previous run's Jacobian) and a different
+    one differs by far more."""
     from vtgym.envs.core import EnvConfig, SuspensionCore
 
     core = SuspensionCore(EnvConfig.from_kwargs(control_dt_s=0.005, episode_s=0.3,
@@ -61,7 +63,8 @@ def test_paired_rollouts_share_the_profile():
     Ms = np.zeros((3, core.n_actuators, core.obs_dim))
     Ms[2, :, core.observation_names().index("carbody_vel_est_front")] = -0.5
     r = rollout(core, Ms, stats, {"profile_seed": 2**33, "speed_kmh": 250.0}, 60, 1.0)
-    assert r[0] == r[1] and r[2] != r[0]
+    assert r[1] == pytest.approx(r[0], rel=1e-9, abs=0)
+    assert abs(r[2] - r[0]) > 1e-3 * abs(r[0])
 
 
 def test_short_ars_run_stores_a_policy_that_simulate_runs_as_the_env(tmp_path):
