@@ -116,3 +116,39 @@ def test_perfect_track_forces_are_constant_from_the_start():
     assert first < 1.1 * last
     assert last < 0.03 * P.mean()
     assert np.max(np.abs(el.carbody_acc)) < 2e-3  # vs ~0.1 m/s^2 on a real track
+
+
+def test_chord_step_with_the_contact_correction_is_the_newton_step():
+    """The static solve's chord step, the stored Jacobian corrected for the Hertz springs'
+    stiffness at the current state (rank-4 Woodbury), equals the Newton step with the
+    exact Jacobian there (to the finite-difference Jacobian's accuracy); so a later solve
+    on another profile converges in a few iterations, not ~15 at a 4x linear rate."""
+    import scipy.linalg
+
+    import vtgym
+    from vtgym.envs import VerticalActiveSuspensionEnv
+
+    m = vtgym.VerticalModel(vtgym.load_scenario("default"))
+    X0 = m.static_equilibrium(0.0)  # stores the chord Jacobian and its contact stiffness
+    rng = np.random.default_rng(0)
+    X = X0.copy()
+    wheels = slice(6, 10)
+    X[wheels] += 2e-5 * rng.standard_normal(4)  # other compressions: other Hertz stiffness
+    F = m.forces(X, np.zeros(m.n_dof), 0.0)
+    free = m.static_dofs
+    step = m._chord_step(m._static_lu, -F[free], X, 0.0, 0, free)
+    J = m.jacobian(X, np.zeros(m.n_dof), 0.0)
+    newton = scipy.linalg.solve(J[np.ix_(free, free)], -F[free])
+    plain = scipy.linalg.lu_solve(m._static_lu, -F[free])
+    err = np.abs(step - newton).max() / np.abs(newton).max()
+    assert err < 1e-4
+    assert np.abs(plain - newton).max() / np.abs(newton).max() > 10 * err  # it matters
+
+    env = VerticalActiveSuspensionEnv()
+    env.reset(seed=0)
+    model = env.unwrapped.core.model
+    calls = []
+    forces = model.forces
+    model.forces = lambda *a, **k: calls.append(1) or forces(*a, **k)
+    env.reset(seed=1)  # three static solves (start, and +-h for the start velocity)
+    assert len(calls) <= 24

@@ -251,9 +251,11 @@ class CoupledModel:
                 J = self.jacobian(X, zero_v, x_lead, env)
                 lu = scipy.linalg.lu_factor(J[np.ix_(free, free)])
                 self._static_jacobian, self._static_lu = J, lu
+                c = self.static_contact_update(X, x_lead, env)
+                self._static_contact_kc = None if c is None else c[1]
             last_res = np.abs(F[free]).max()
             dX = np.zeros(self.n_dof)
-            dX[free] = scipy.linalg.lu_solve(lu, -F[free])
+            dX[free] = self._chord_step(lu, -F[free], X, x_lead, env, free)
             d_now = self.contact_compressions(X, x_lead, env)
             d_new = self.contact_compressions(X + dX, x_lead, env)
             lam = 1.0
@@ -267,6 +269,29 @@ class CoupledModel:
                                f"{np.abs(F).max():g} N); is a wheel off the rail at the start?")
         return X
 
+    def static_contact_update(self, X, x_lead: float, env: int = 0):
+        """(U (n_dof, k), kc (k,)): the contact springs' share of dF/dX at X is
+        -sum_i kc_i u_i u_i^T (u_i = U[:, i], a spring's compression per DOF), or None
+        (the chord iterations then use the stored Jacobian as it is)."""
+        return None
+
+    def _chord_step(self, lu, rhs, X, x_lead, env, free):
+        """A chord-Newton step: the stored Jacobian (LU of its free block), corrected for
+        the contact springs' stiffness at X by a rank-k Woodbury update when the model
+        gives it (the Hertz springs stiffen with the load: without the correction the
+        chord iterations converge only linearly, ~4x per iteration on the vertical model)."""
+        kc_J = getattr(self, "_static_contact_kc", None)
+        c = None if kc_J is None else self.static_contact_update(X, x_lead, env)
+        if c is None:
+            return scipy.linalg.lu_solve(lu, rhs)
+        U, kc = c
+        d = kc_J - kc  # J(X) ~ J + U diag(d) U^T: the stored J carries -kc_J u u^T
+        Uf = U[free]
+        y = scipy.linalg.lu_solve(lu, rhs)
+        Z = scipy.linalg.lu_solve(lu, Uf)
+        small = np.eye(len(d)) + d[:, None] * (Uf.T @ Z)
+        return y - Z @ np.linalg.solve(small, d * (Uf.T @ y))
+
     @property
     def static_dofs(self) -> np.ndarray:
         """The DOFs the static solve moves (default: all; a model leaves out those without
@@ -277,6 +302,7 @@ class CoupledModel:
         """Forget the chord Jacobian (after a parameter change)."""
         self._static_jacobian = None
         self._static_lu = None
+        self._static_contact_kc = None
 
     def jacobian(self, X, V, x_lead, env: int = 0, wrt: str = "x") -> np.ndarray:
         """dF/dX (or dF/dV) by central differences; exact for the linear elements."""

@@ -384,6 +384,28 @@ class VerticalModel(CoupledModel):
         wheels = slice(K.WHEELSET_Z, K.WHEELSET_Z + K.N_WHEELS)
         return X[wheels] - zr - self.irregularity_under_wheels(x_lead, env)
 
+    def static_contact_update(self, X, x_lead: float, env: int = 0):
+        """(U, kc) of the four Hertz springs at X (see CoupledModel): u_i is wheel i's
+        compression per DOF (+1 on its bounce, minus the rail mode shapes under it), kc_i
+        = dP/d delta of the spring in series with the residual rail flexibility r:
+        delta = G P^(2/3) + r P, so kc = 1 / ((2/3) G P^(-1/3) + r); 0 off the rail."""
+        s = self._wheel_positions_on_track(x_lead)
+        U = np.zeros((self.n_dof, K.N_WHEELS))
+        for i in range(K.N_WHEELS):
+            U[K.WHEELSET_Z + i, i] = 1.0
+        if self.n_modes:
+            U[self.rail_slice] = -self.track.mode_shapes(s).T
+        delta = self.contact_compressions(X, x_lead, env)
+        r = self.residual_flexibility_at(s)
+        ch = float(self.veh[env][K.V_HERTZ])
+        G = ch ** (-2.0 / 3.0)
+        kc = np.zeros(K.N_WHEELS)
+        for i in range(K.N_WHEELS):
+            p = K._contact_force(float(delta[i]), ch, float(r[i]))
+            if p > 0:
+                kc[i] = 1.0 / (2.0 / 3.0 * G * p ** (-1.0 / 3.0) + float(r[i]))
+        return U, kc
+
     def _static_guess(self, x_lead: float, env: int):
         """Every wheel on the (irregular) rail top, pressed in by its static Hertz
         compression, the suspensions at their static deflections."""
