@@ -4,7 +4,8 @@
 # Why observe the base: on the rough German spectrum at 300-350 km/h the 3.2 MN s/m skyhook
 # saturates the 10 kN actuator (bang-bang forces; LQG is 40 % better there); a residual that
 # sees the command can back off where it saturates, instead of reconstructing the command
-# from the sensors. The rest as td3_residual_skyhook_vertical_norm.yaml: the residual
+# from the sensors. Result (README, learning section): it drifted below its base,
+# -0.070 -> -0.084 ... -0.092 per step. The rest as td3_residual_skyhook_vertical_norm.yaml: the residual
 # (+-3 kN, residual_scale 0.3) starts at zero, explores with 10 % of its range, a slow actor
 # (policy_delay 16), the ride-only reward, each spectrum's reward normalised by its own
 # passive ride (references_by_spectrum), then by the running return std.
