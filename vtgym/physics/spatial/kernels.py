@@ -213,7 +213,7 @@ def _interp(table, row, x, x0, dx):
     return table[row, i] * (1.0 - f) + table[row, i + 1] * f
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def frame_pose(x_centre, veh, exc, pose, pose_rate, speed):
     """Each body's track-following frame relative to the car body's (at the vehicle centre):
     pose[b] = (lateral, cant, heading) offsets, the frame's lateral position and heading
@@ -239,7 +239,7 @@ def frame_pose(x_centre, veh, exc, pose, pose_rate, speed):
         pose_rate[b, 2] = speed * (kb - k_c)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _suspension(X, V, A, veh, pose, pose_rate, qf, vf):
     """Linear suspension on the DOF plus the frames' offsets: A -= K (q + q_f) + C (v + v_f)
     (``qf``, ``vf``: (35,) scratch)."""
@@ -271,7 +271,7 @@ def _yaw_damper_law(v, c, f_sat):
     return f
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def update_yaw_dampers(V, veh, damper_force, dt):
     """Maxwell yaw dampers (series stiffness k_s, damper law F(v_d)): advance their forces
     by one step, f' = k_s (v_e - v_d(f)), v_d the damper velocity at force f (the law's
@@ -295,7 +295,7 @@ def update_yaw_dampers(V, veh, damper_force, dt):
         damper_force[e] = f + dt * ks * (v - w / c)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _nonlinear_elements(X, V, A, veh, u, damper_force):
     """Yaw dampers (saturating force-velocity; with a series stiffness their forces are a
     state, ``damper_force``), lateral bump stops, actuators."""
@@ -338,7 +338,7 @@ def _nonlinear_elements(X, V, A, veh, u, damper_force):
                 A[j] += row[j] * ua
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _body_loads(A, veh, exc, x_centre, speed):
     """Gravity in each body's frame, the frame's centripetal acceleration and angular
     accelerations (curves), as generalised forces."""
@@ -370,7 +370,7 @@ def _residual(s, period, table):
     return table[i] * (1.0 - f) + table[i + 1] * f
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
                     scratch):
     """Contact forces of the eight wheels on the wheelsets (and their reactions on the
@@ -523,7 +523,7 @@ def _modal_at(X, V, base, nm, basis):
     return acc, accv
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _rails_under_wheels(X, V, x_lead, veh, trk, exc, rail_state, wheel_basis):
     """Each wheel's rail under it (track frame, z down): rail_state[i, s] = (lateral and
     vertical displacement of the rail top, roll, their rates, -, -, -, elastic vertical
@@ -558,7 +558,7 @@ def _rails_under_wheels(X, V, x_lead, veh, trk, exc, rail_state, wheel_basis):
             rs[9] = zq
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _rail_reactions(A, trk, rail_state, wheel_basis):
     """The wheels' forces on the rails (rail_state[..., 6:9]: lateral, vertical force and
     moment about the rail top) as generalised forces on the rail modes."""
@@ -591,7 +591,7 @@ def _support_row(p, x_lead, trk, exc):
     return row if 0 <= row < n_sup else -1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _track_forces(X, V, A, trk, exc, x_lead, ws):
     """Rail bending and torsion, fastener springs (rail <-> supports), substructure; the
     run's support defects scale the fasteners (pad factors, vertical and lateral alike) and
@@ -716,7 +716,11 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
             A[s0 + ei[m]] -= ec[m] * force
 
 
-@njit(cache=True, fastmath=FASTMATH)
+# The force routine and its parts run without reference counting (numba's _nrt=False, as
+# the vertical model's): they allocate nothing, and each call would otherwise incref and
+# decref every array of the named argument tuples (measured: 23.6 -> 21.3 us per step on
+# the ballasted spatial scenario).
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_state,
                   wheel_basis, scratch, frames, damper_force, ws):
     """Accelerations A of one run at (X, V); per-wheel (P, Q) into ``out_wheel``.
@@ -742,7 +746,7 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
         A[s0 + i] *= trk.sub_inv_mass[i]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def record_channels(X, V, A, t, x_lead, u, veh, out_wheel, rail_state, stroke_ref, P0, out):
     out[CH_T] = t
     out[CH_X_LEAD] = x_lead
