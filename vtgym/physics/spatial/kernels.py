@@ -45,7 +45,7 @@ from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
-from ..vertical.kernels import _contact_force, _wheel_position
+from ..vertical.kernels import _contact_force, _foundation_defect, _wheel_position
 from .track import basis_values
 from .vehicle import CARBODY, N_BODY_DOF, N_VEHICLE_DOF, PITCH, ROLL, WHEELSET1, YAW, Y, Z
 
@@ -701,16 +701,8 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
         if sup.shape[0] > 0 and owner >= 0 and trk.elem_kind[e] != 0:
             row = _support_row(owner, x_lead, trk, exc)
             if row >= 0:
-                k_e *= sup[row, 2]
-                c_e *= sup[row, 3]
-                gap = sup[row, 4]
-                if trk.elem_kind[e] == 1 and gap > 0.0:
-                    # hanging sleeper: the ballast acts only once the gap has closed
-                    if d > gap:
-                        d -= gap
-                    else:
-                        d = 0.0
-                        dv = 0.0
+                k_e, c_e, d, dv = _foundation_defect(k_e, c_e, d, dv, trk.elem_kind[e], sup,
+                                                     row)
         force = k_e * d + c_e * dv
         for m in range(ep[e], ep[e + 1]):
             A[s0 + ei[m]] -= ec[m] * force

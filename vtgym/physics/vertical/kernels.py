@@ -374,6 +374,24 @@ def _pad_ends(p_i, X, V, phi, psp, psi, psc):
     return zr, vr, ws, vs
 
 
+@njit(cache=True, inline="always")
+def _foundation_defect(k_e, c_e, d, dv, kind, sup_tab, row):
+    """A substructure element under a defective support (support-table row ``row``): its
+    stiffness and damping scaled by the foundation factors and, for the ballast under a
+    hanging sleeper (kind 1), the gap: it acts only once the gap has closed. Returns
+    (k, c, compression, its rate). Shared by the vertical and spatial kernels."""
+    k_e *= sup_tab[row, 2]
+    c_e *= sup_tab[row, 3]
+    gap = sup_tab[row, 4]
+    if kind == 1 and gap > 0.0:
+        if d > gap:
+            d -= gap
+        else:
+            d = 0.0
+            dv = 0.0
+    return k_e, c_e, d, dv
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row):
     """Force of pad p_i (compression +) at rail motion (zr, vr), added to the substructure
@@ -459,16 +477,7 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
         if n_sup > 0 and eo[e] >= 0 and ekind[e] != 0:
             row = sup_row[eo[e]]
             if row >= 0:
-                k_e *= sup_tab[row, 2]
-                c_e *= sup_tab[row, 3]
-                gap = sup_tab[row, 4]
-                if ekind[e] == 1 and gap > 0.0:
-                    # hanging sleeper: the ballast acts only once the gap has closed
-                    if d > gap:
-                        d -= gap
-                    else:
-                        d = 0.0
-                        dv = 0.0
+                k_e, c_e, d, dv = _foundation_defect(k_e, c_e, d, dv, ekind[e], sup_tab, row)
         f = k_e * d + c_e * dv
         A[i] -= f
         if j >= 0:
