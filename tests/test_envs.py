@@ -361,3 +361,33 @@ def test_a_number_given_as_text_is_refused_by_name():
         VerticalActiveSuspensionEnv(base_skyhook_Ns_per_m="1.0e6")
     with pytest.raises(vtgym.ConfigError, match="control_dt_s = True must be a number"):
         VerticalActiveSuspensionEnv(control_dt_s=True)
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"velocity_estimates": True,
+                                         "base_skyhook_Ns_per_m": 3.0e4}])
+def test_compiled_step_observation_equals_the_python_assembly(kwargs):
+    """The compiled step (vtgym/envs/step_kernels.py) makes a sensors-only observation
+    itself; it must be the one the reset path assembles in Python from the same state,
+    bit for bit, and actions outside [-1, 1] (saturating) must not change that."""
+    env = VerticalActiveSuspensionVectorEnv(num_envs=3, **SHORT, **kwargs)
+    core = env.core
+    assert core._sensors_only
+    env.reset(seed=2)
+    rng = np.random.default_rng(0)
+    for _ in range(25):
+        obs, *_ = env.step(rng.uniform(-2.0, 2.0, (3, core.n_actuators)))
+        assert np.array_equal(obs, core._observe(range(3)))
+    assert np.all(np.abs(core.last_action) <= 1.0)
+    # the model's force on every actuator is the actuator law's, the disabled ones at 0
+    assert np.array_equal(core.model.actuator_force[:, core.active], core.u)
+
+
+def test_a_non_finite_action_is_refused_by_index_before_it_reaches_the_physics():
+    env = VerticalActiveSuspensionVectorEnv(num_envs=2, **SHORT)
+    env.reset(seed=0)
+    t0 = env.core.model.t.copy()
+    a = np.zeros((2, env.core.n_actuators))
+    a[1, 0] = np.nan
+    with pytest.raises(ValueError, match="env 1, action index 0"):
+        env.step(a)
+    assert np.array_equal(env.core.model.t, t0)

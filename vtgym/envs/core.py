@@ -21,12 +21,12 @@ from ..control import (
     CurvePreview,
     LeakyIntegrator,
     ObservationLayout,
-    assemble_observations,
     finalise_observation,
 )
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
 from ..runtime import compile_notice
+from .step_kernels import after_physics, apply_actions, first_non_finite
 from .tasks import (
     F_AIR,
     F_AXLE,
@@ -40,7 +40,6 @@ from .tasks import (
     nadal_limit,
     prudhomme_limit_N,
     task_for_model,
-    task_step,
 )
 
 __all__ = ["EnvConfig", "SuspensionCore", "VerticalSuspensionCore", "OBS_BOUND",
@@ -374,7 +373,7 @@ class SuspensionCore:
         self._check_randomisation(model_cls)
         v_max = sc.speed_m_per_s
         if model is None:
-            compile_notice("environment", *model_cls.KERNELS, task_step, assemble_observations)
+            compile_notice("environment", *model_cls.KERNELS, apply_actions, after_physics)
             model = make_model(sc, n_envs=self.n_envs,
                                distance_m=v_max * cfg.episode_s + 2 * v_max * cfg.control_dt_s
                                + cfg.preview_m + 5.0)
@@ -472,11 +471,21 @@ class SuspensionCore:
         self.run_spectrum = [sc.excitation.spectrum] * self.n_envs  # each run's, drawn
         self._curve_set = np.zeros(self.n_envs, dtype=bool)
         self._contact = np.zeros(self.n_envs, dtype=np.int64)
-        self._u_full = np.zeros((self.n_envs, model.n_actuators))
         self._base = (None if cfg.base_controller is None else
                       [make_base_controller(cfg.base_controller, sc) for _ in range(self.n_envs)])
         # the base's command for the coming step, from the latest measurement (N)
         self._base_cmd = np.zeros((self.n_envs, self.n_actuators))
+        # the compiled step's settings and buffers (vtgym/envs/step_kernels.py)
+        self._residual = cfg.base_skyhook_Ns_per_m > 0 or self._base is not None
+        self._update_velocity = bool(cfg.velocity_estimates or cfg.base_skyhook_Ns_per_m > 0)
+        self._active = np.asarray(self.active, dtype=np.int64)
+        self._actuator_alpha = self.actuator.alpha
+        self._actuator_max_du = self.actuator.max_du
+        self._raw = np.zeros((self.n_envs, self.obs_dim))
+        self._obs32 = np.zeros((self.n_envs, self.obs_dim), dtype=np.float32)
+        # the observation is the sensors alone: the compiled call finishes it
+        self._sensors_only = bool(self.obs_dim == self.sensor_dim and cfg.obs_noise == 0
+                                  and self.history.shape[1] == 1)
 
     def _scales_for(self, spectrum) -> np.ndarray:
         """weight / reference of every term for a run on ``spectrum``: the task's settings,
@@ -513,11 +522,20 @@ class SuspensionCore:
 
     # ------------------------------------------------------------------ observations
     def _raw_obs(self, envs) -> np.ndarray:
+        """Unclipped float64 observations of runs ``envs`` (sensors, then the extras)."""
         envs = np.asarray(envs, dtype=np.int64)
         m = self.model
-        sensors = self.obs_layout.assemble(m.last[envs], m.speed[envs], self.last_action[envs],
-                                           self.v_est[envs])
-        parts = [sensors]
+        raw = np.empty((len(envs), self.obs_dim))
+        raw[:, :self.sensor_dim] = self.obs_layout.assemble(
+            m.last[envs], m.speed[envs], self.last_action[envs], self.v_est[envs])
+        self._observe_extras(envs, raw)
+        return raw
+
+    def _observe_extras(self, envs, raw) -> None:
+        """The observation's parts after the sensors, into ``raw[:, sensor_dim:]``."""
+        m = self.model
+        col = self.sensor_dim
+        parts = []
         if len(self._curve_ahead):
             parts.append(self.curve_preview.rows(envs, m.x_lead[envs]))
         if self.cfg.privileged_obs:
@@ -529,10 +547,12 @@ class SuspensionCore:
             parts.append(m.profile_ahead(envs, ahead) * 1e3)  # mm, up +
         if self.cfg.observe_base_command:
             parts.append(self._base_cmd[envs] / self.force_limit)
-        return np.concatenate(parts, axis=1) if len(parts) > 1 else sensors
+        for part in parts:
+            raw[:, col:col + part.shape[1]] = part
+            col += part.shape[1]
 
-    def _observe(self, envs) -> np.ndarray:
-        raw = self._raw_obs(envs)
+    def _finish_observation(self, envs, raw) -> np.ndarray:
+        """Noise, delay line, clip and float32 of the raw observations of runs ``envs``."""
         n_noisy = self.obs_layout.n_sensors
         if self.cfg.obs_noise > 0:
             for r, b in enumerate(envs):
@@ -548,6 +568,9 @@ class SuspensionCore:
             self.history[envs] = h
             out = h[:, 0]
         return finalise_observation(out)
+
+    def _observe(self, envs) -> np.ndarray:
+        return self._finish_observation(envs, self._raw_obs(envs))
 
     # ------------------------------------------------------------------ reset
     RESET_OPTIONS = ("speed_kmh", "profile_seed", "spectrum", "spectrum_class", "vehicle",
@@ -622,7 +645,6 @@ class SuspensionCore:
         self.wstate_l[envs] = 0.0
         self.velocity.reset(envs)
         self.u[envs] = 0.0
-        self._u_full[envs] = 0.0
         self.last_action[envs] = 0.0
         if self._base is not None:
             for b in envs:
@@ -702,34 +724,28 @@ class SuspensionCore:
         each base is called once per control step, as in ``simulate``."""
         for b in envs:
             m = self.model.measurement(b)
-            m["last_action"] = self._u_full[b].copy()
+            m["last_action"] = self.model.actuator_force[b].copy()
             self._base_cmd[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
 
     def step(self, action: np.ndarray):
         cfg = self.cfg
         a = np.asarray(action, dtype=np.float64).reshape(self.n_envs, self.n_actuators)
-        self._check_actions(a)
-        if cfg.base_skyhook_Ns_per_m > 0 or self._base is not None:
-            # residual control: the base's command plus the action, scaled
-            a = cfg.residual_scale * a
-            if cfg.base_skyhook_Ns_per_m > 0:  # the built-in skyhook
-                a = a - cfg.base_skyhook_Ns_per_m * self.v_est[:, self._skyhook_velocity] / \
-                    self.force_limit
-            if self._base is not None:  # a classical controller
-                a = a + self._base_cmd / self.force_limit
-        np.clip(a, -1.0, 1.0, out=self.last_action)
-        self.actuator.step(self.last_action * self.force_limit, self.u)
-        self._u_full[:, self.active] = self.u
-        self.model.actuator_force[:] = self._u_full
+        if first_non_finite(a) >= 0:
+            self._check_actions(a)
+        apply_actions(a, self._residual, cfg.residual_scale, cfg.base_skyhook_Ns_per_m,
+                      self.v_est, self._skyhook_velocity, self._base_cmd, self.force_limit,
+                      self.last_action, self.u, self._actuator_alpha, self._actuator_max_du,
+                      self._active, self.model.actuator_force)
         self.model.step(self.n_sub, 1, self.rec)
-        sig, out = self._signals, self._out
-        task_step(self.rec, self._ch, self.sos_v, self.sos_l, self.wstate, self.wstate_l,
-                  self.P0, self.H_lim, self._stroke_limit, self.u, self.force_limit,
-                  self.model.X, self._term_signal, self._term_scale, self._limits,
-                  self.airborne_s, self.climb_s, self.steps, sig, self._terms, out)
-        if self.cfg.velocity_estimates or self.cfg.base_skyhook_Ns_per_m > 0:
-            # sampled once per control step, as a digital controller would
-            self.velocity.update(self.rec[:, -1, self.obs_layout.velocity_idx])
+        sig, out, m, ol, vel = self._signals, self._out, self.model, self.obs_layout, self.velocity
+        after_physics(self.rec, self._ch, self.sos_v, self.sos_l, self.wstate, self.wstate_l,
+                      self.P0, self.H_lim, self._stroke_limit, self.u, self.force_limit, m.X,
+                      self._term_signal, self._term_scale, self._limits, self.airborne_s,
+                      self.climb_s, self.steps, sig, self._terms, out,
+                      self._update_velocity, vel.state, ol.velocity_idx, vel.decay, vel.gain,
+                      len(ol.velocity_names), m.last, ol.sensor_idx, ol.sensor_scale, m.speed,
+                      self.last_action, ol.velocity_scale, self._raw, self._sensors_only,
+                      self._obs32)
         if self._base is not None:
             self._update_base_command(self._all)
         reward = out[:, 0]
@@ -739,7 +755,12 @@ class SuspensionCore:
         if cfg.terminate_on_bump_stop:
             terminated |= sig[:, F_BUMP] > 0
         truncated = (self.steps >= self.episode_steps) & ~terminated
-        obs = self._observe(self._all)
+        if self._sensors_only:  # the compiled call has made the observation
+            self.history[:, 0] = self._raw
+            obs = self._obs32.copy()
+        else:
+            self._observe_extras(self._all, self._raw)
+            obs = self._finish_observation(self._all, self._raw)
         last = self.model.last
         info = {k: self._terms[:, j].copy() for j, k in enumerate(self.term_keys)}
         info.update({

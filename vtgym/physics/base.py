@@ -387,6 +387,8 @@ class CoupledModel:
     def _pick_kernel(kernels, n_runs: int):
         """The parallel batch kernel, or the serial one for fewer runs than threads (no
         parallel-region launch) and in a forked child of an OpenMP process (vtgym.runtime)."""
+        if n_runs < 2:  # a single run: serial whatever the threads (and no query for them)
+            return kernels.run_batch_serial
         import numba
 
         from ..runtime import parallel_allowed

@@ -1,0 +1,95 @@
+"""The env's work around the physics kernel in a control step, as two compiled calls per
+step for the whole batch (instead of a dozen numpy and numba calls):
+
+* :func:`apply_actions`: residual base command, clip, actuator law, and the enabled
+  actuators' forces into the model's actuator-force array;
+* :func:`after_physics`: reward terms and flags (:func:`vtgym.envs.tasks.task_step`), the
+  velocity estimators' update, the sensor observations
+  (:func:`vtgym.control.assemble_observations`) and, where the observation has no further
+  parts (noise, delay, previews, ...), its clipped float32 form.
+
+Each is the same arithmetic as the functions it calls, in the same order; the env keeps the
+Python path for what needs Python (a classical base controller, observation noise from the
+runs' generators, the delay line).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ..control import OBS_BOUND, actuator_step, assemble_observations, leaky_integrate
+from .tasks import task_step
+
+__all__ = ["apply_actions", "after_physics", "first_non_finite"]
+
+
+@njit(cache=True)
+def first_non_finite(a):
+    """Flat index of the first non-finite entry of the 2-D ``a``, or -1."""
+    n_cols = a.shape[1]
+    for b in range(a.shape[0]):
+        for j in range(n_cols):
+            if not math.isfinite(a[b, j]):
+                return b * n_cols + j
+    return -1
+
+
+@njit(cache=True)
+def apply_actions(action, residual, residual_scale, skyhook_Ns_per_m, v_est, skyhook_velocity,
+                  base_cmd, force_limit, last_action, force, alpha, max_du, active,
+                  model_force):
+    """The actions (n_envs, n_act, in [-1, 1] nominally) to actuator forces.
+
+    Residual control (``residual``): a = residual_scale a - c v / F_max
+    (``skyhook_Ns_per_m`` > 0: the built-in skyhook on the estimates ``v_est[:,
+    skyhook_velocity]``) + base_cmd / F_max (``base_cmd``: zeros without a base); then
+    ``last_action`` = clip(a, -1, 1), the actuator law moves ``force`` toward
+    ``last_action F_max``, and ``model_force[:, active] = force``, 0 elsewhere.
+    """
+    n_env, n_act = action.shape
+    for b in range(n_env):
+        for j in range(n_act):
+            a = action[b, j]
+            if residual:
+                a = residual_scale * a
+                if skyhook_Ns_per_m > 0.0:
+                    a = a - skyhook_Ns_per_m * v_est[b, skyhook_velocity[j]] / force_limit
+                a = a + base_cmd[b, j] / force_limit
+            last_action[b, j] = min(1.0, max(-1.0, a))
+    command = last_action * force_limit
+    actuator_step(command, force, force_limit, alpha, max_du)
+    for b in range(n_env):
+        model_force[b, :] = 0.0  # the disabled actuators stay passive
+        for j in range(n_act):
+            model_force[b, active[j]] = force[b, j]
+
+
+@njit(cache=True)
+def after_physics(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, force,
+                  force_limit, X, term_signal, term_scale, limits, airborne_s, climb_s, steps,
+                  signals, terms, out,
+                  update_velocity, v_state, velocity_idx, v_decay, v_gain, n_v_obs,
+                  last, sensor_idx, sensor_scale, speed, last_action, v_scale, raw,
+                  finalise, obs):
+    """Score the control step just run (``rec``: its samples), update the velocity
+    estimators from its last sample (``update_velocity``), and write each run's sensor
+    observations (from ``last``, the final channels) into ``raw[:, :sensor_dim]``; with
+    ``finalise``, also ``obs`` = clip(raw, +-OBS_BOUND) as float32, NaN as 0
+    (:func:`vtgym.control.finalise_observation`)."""
+    task_step(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, force,
+              force_limit, X, term_signal, term_scale, limits, airborne_s, climb_s, steps,
+              signals, terms, out)
+    if update_velocity:
+        leaky_integrate(v_state, rec[:, rec.shape[1] - 1][:, velocity_idx], v_decay, v_gain)
+    assemble_observations(last, sensor_idx, sensor_scale, speed, last_action,
+                          v_state[:, :n_v_obs], v_scale, raw)
+    if finalise:
+        for b in range(raw.shape[0]):
+            for j in range(raw.shape[1]):
+                x = raw[b, j]
+                if math.isnan(x):
+                    obs[b, j] = 0.0
+                else:
+                    obs[b, j] = min(OBS_BOUND, max(-OBS_BOUND, x))
