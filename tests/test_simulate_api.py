@@ -271,3 +271,67 @@ def test_record_hz_keeps_every_nth_sample_of_the_same_run():
         vtgym.simulate("default", duration=0.01, record_hz=3000.0)
     with pytest.raises(vtgym.ConfigError, match=r"record_hz = 20000.0 must be in \(0, 10000\]"):
         vtgym.simulate("default", duration=0.01, record_hz=20000.0)
+
+
+def test_indices_on_the_fly_match_the_physics_rate_record(tmp_path):
+    """Recorded at 200 Hz, a run's indices come from the on-the-fly data
+    (vtgym.streaming_indices): the force indices are the physics-rate extremes exactly (the
+    kept samples hold them), the ride indices (from the 1 kHz anti-aliased accelerations)
+    within 0.1 % of the 10 kHz record's (the 2 m statistic within 1 %); the 200 Hz record
+    itself would miss the force peaks. The data survive save/load; a controlled run
+    (chunks of one control period) keeps the samples the kernel's own decimation keeps."""
+    full = vtgym.simulate("default", duration=8.0, seed=3)
+    low = vtgym.simulate("default", duration=8.0, seed=3, record_hz=200.0)
+    mf, ml = full.metrics(), low.metrics()
+    assert set(mf) == set(ml)
+    for name in ("wheel_load_reduction", "wheel_rail_force_max", "wheel_rail_force_min"):
+        assert ml[name].value == mf[name].value, name
+    for name in ("sperling_vertical", "sperling_vertical_ends", "weighted_rms_Wb",
+                 "weighted_rms_Wk"):
+        assert ml[name].value == pytest.approx(mf[name].value, rel=1e-3), name
+    # the 2 m peak statistic: its zero-phase band-pass has end transients that depend on the
+    # last samples (at 8 s: 0.4 %; at 12 s: 0.01 %)
+    for name in ("carbody_acc_9985", "carbody_acc_peak"):
+        assert ml[name].value == pytest.approx(mf[name].value, rel=1e-2), name
+    # the decimated record alone underestimates the peak force
+    assert low.arrays["wheel_rail_force"].max() < mf["wheel_rail_force_max"].value - 100.0
+    assert low.summary()["wheel_rail_force_max_N"] == full.summary()["wheel_rail_force_max_N"]
+    back = vtgym.SimulationResult.load(low.save(tmp_path / "low.npz"))
+    assert back.metrics()["wheel_rail_force_max"].value == mf["wheel_rail_force_max"].value
+    # with a controller: the record is the full-rate run's every 50th sample
+    ctl_full = vtgym.simulate("default", duration=0.3, seed=1, controller=_Sky())
+    ctl_low = vtgym.simulate("default", duration=0.3, seed=1, controller=_Sky(),
+                             record_hz=200.0)
+    n = len(ctl_low.arrays["t"])
+    assert n == 60
+    assert np.array_equal(ctl_low.arrays["carbody_acc"], ctl_full.arrays["carbody_acc"][49::50])
+    assert ctl_low.summary()["wheel_rail_force_max_N"] == ctl_full.summary()[
+        "wheel_rail_force_max_N"]
+
+
+class _Sky:
+    """A skyhook on the car-body velocity estimates (the measurement's own)."""
+
+    def __call__(self, m):
+        return -2.0e4 * np.asarray(m["carbody_vel"], float)
+
+
+@pytest.mark.parametrize("window_m", [150.0, 230.0, 330.0])
+def test_a_moving_profile_window_runs_the_same_as_the_whole_profile(window_m):
+    """profile_window_m holds 150 m of a 500 m run's profile, moved on as the run goes: the
+    held values are the whole profile's bit for bit (every term is a function of absolute
+    position), and the run agrees to rounding (the kernel's origin moves with the window,
+    so its interpolation fraction rounds differently: ~1e-13 of the channels)."""
+    cfg = vtgym.load_scenario("default", duration_s=6.0)
+    full_model = vtgym.VerticalModel(cfg)
+    full = vtgym.simulate(cfg, seed=5, model=full_model)
+    m = vtgym.VerticalModel(cfg, profile_window_m=window_m)
+    win = vtgym.simulate(cfg, seed=5, model=m)
+    assert m.n_grid < 0.7 * m.n_grid_run and m.grid_i0 > m.n_grid_run // 3  # it moved
+    assert m.grid_i0 + m.n_grid == m.n_grid_run  # and reached the run's end
+    assert np.array_equal(m.z0[0], full_model.z0[0, m.grid_i0:m.grid_i0 + m.n_grid])
+    for k in ("carbody_acc", "wheel_rail_force", "rail_disp", "secondary_stroke"):
+        a, b = full.arrays[k], win.arrays[k]
+        assert np.abs(a - b).max() <= 1e-11 * np.abs(a).max(), k
+    with pytest.raises(vtgym.ConfigError, match="profile_window_m = 20.0 must be at least"):
+        vtgym.VerticalModel(cfg, profile_window_m=20.0)

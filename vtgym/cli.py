@@ -501,8 +501,11 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--record-hz", type=float, metavar="HZ",
                    help="recording rate of the channels (default: every physics step); must "
-                        "divide 1/dt, e.g. 2000: a fifth of the memory, the wheel-rail "
-                        "force's peaks above ~400 Hz (impacts) then undersampled")
+                        "divide 1/dt, e.g. 200 for an hour's run in under 1 GB. Below the "
+                        "physics rate the indices are computed on the fly (force extremes "
+                        "at the physics rate, ride from 1 kHz accelerations); the record "
+                        "itself then misses what lies above half its rate (impact peaks "
+                        "above record_hz / 2)")
     s.add_argument("--out", metavar="run.npz",
                    help="save the signals to a .npz (appended to a name without suffix)")
     s.add_argument("--plot", metavar="run.png", help="save time-trace plots (.png, .pdf, .svg)")

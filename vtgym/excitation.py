@@ -165,7 +165,7 @@ class ProfileTooShortError(ConfigError):
     """A measured profile ends before the run does (and ``extend_profile`` is not set)."""
 
 
-def _check_profile_length(excitation: ExcitationConfig, px: np.ndarray,
+def check_profile_length(excitation: ExcitationConfig, px: np.ndarray,
                           grid_x: np.ndarray) -> None:
     need = float(grid_x[-1])
     # one grid step of slack: the grid's last point rounds the run's end up
@@ -211,7 +211,7 @@ def build_profile(excitation: ExcitationConfig, grid_x: np.ndarray, wheel_radius
             raise ConfigError(f"profile distance must increase strictly (index {i})")
         if not (np.all(np.isfinite(px)) and np.all(np.isfinite(pz))):
             raise ConfigError("profile holds NaN or infinite values")
-        _check_profile_length(excitation, px, grid_x)
+        check_profile_length(excitation, px, grid_x)
         z += np.interp(grid_x, px, pz, left=0.0, right=pz[-1]) * ramp_in(
             grid_x, excitation.ramp_length_m)
     for d in excitation.defects:
@@ -534,7 +534,7 @@ def build_rail_geometry(exc_cfg: ExcitationConfig, grid_x, wheel_radius_m: float
         profile = read_geometry_csv(exc_cfg.profile_file)
     if profile is not None:
         px, measured = _measured_rails(profile)
-        _check_profile_length(exc_cfg, px, grid_x)
+        check_profile_length(exc_cfg, px, grid_x)
         if ramp is None:
             ramp = ramp_in(grid_x, exc_cfg.ramp_length_m)
         for k in RAIL_GEOMETRY_KEYS:

@@ -419,22 +419,33 @@ def _mean_speed_kmh(t, x_lead) -> float | None:
     return float(3.6 * (x[-1] - x[0]) / (t[-1] - t[0]))
 
 
+def _force_selection(t, skip_s, force_t):
+    """The rows of the force arrays after ``skip_s``: on ``t``, or on their own sample
+    times ``force_t`` (vtgym.streaming_indices: the samples at the force extremes)."""
+    t = np.asarray(t, float)
+    if force_t is None:
+        return t >= t[0] + skip_s
+    return np.asarray(force_t, float) >= t[0] + skip_s
+
+
 def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
                  skip_s: float = 0.0, carbody_acc_ends=None,
-                 speed_kmh: float | None = None) -> dict:
+                 speed_kmh: float | None = None, force_t=None) -> dict:
     """The vertical indices of one run, as ``{name: Metric}``.
 
     ``carbody_acc``: the car-body acceleration the indices are computed on (centre);
     ``carbody_acc_ends``: optional (n, 2) above the bogies, whose worst Sperling is added.
     ``skip_s``: leading time left out (a start transient; vtgym's runs have none).
     ``speed_kmh``: the run's speed, which selects speed-dependent limits (default: the
-    mean speed of ``x_lead`` over ``t``).
+    mean speed of ``x_lead`` over ``t``). ``force_t``: the times of the rows of
+    ``wheel_rail_force`` where they are not ``t`` (the force indices are extremes of
+    single samples: any set of samples that holds the extremes gives them exactly).
     """
     t = np.asarray(t, float)
     sel = t >= t[0] + skip_s
     fs = 1.0 / float(np.median(np.diff(t)))
     acc = np.asarray(carbody_acc, float)[sel]
-    P = np.asarray(wheel_rail_force, float)[sel]
+    P = np.asarray(wheel_rail_force, float)[_force_selection(t, skip_s, force_t)]
     out = {}
     dur = acc.size / fs
     if dur >= 5.0:
@@ -544,7 +555,8 @@ def lateral_ride_metrics(t, carbody_lateral_acc, x_lead, skip_s: float = 0.0) ->
 def evaluate_spatial_run(t, carbody_acc, carbody_lateral_acc, wheel_rail_force,
                          lateral_wheel_rail_force, static_wheel_force, x_lead,
                          skip_s: float = 0.0, carbody_acc_ends=None,
-                         speed_kmh: float | None = None, bogie_lateral_acc=None) -> dict:
+                         speed_kmh: float | None = None, bogie_lateral_acc=None,
+                         force_t=None) -> dict:
     """The indices of a spatial run, ``{name: Metric}``: the vertical ones of
     :func:`evaluate_run` (on the vertical car-body acceleration and the eight wheels'
     vertical forces), the lateral ride (:func:`lateral_ride_metrics`), the EN 12299 mean
@@ -555,18 +567,20 @@ def evaluate_spatial_run(t, carbody_acc, carbody_lateral_acc, wheel_rail_force,
 
     ``wheel_rail_force`` and ``lateral_wheel_rail_force``: (n, n_wheelsets, 2), side 0
     left, 1 right; the lateral force towards the right rail + (the model's convention);
-    ``static_wheel_force``: (n_wheelsets, 2) or a scalar.
+    ``static_wheel_force``: (n_wheelsets, 2) or a scalar; ``force_t``: as in
+    :func:`evaluate_run`, for both force arrays.
     """
     vert = evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
                         skip_s=skip_s, carbody_acc_ends=carbody_acc_ends,
-                        speed_kmh=speed_kmh)
+                        speed_kmh=speed_kmh, force_t=force_t)
     vert.pop("nmv_vertical_only", None)
     lat = lateral_ride_metrics(t, carbody_lateral_acc, x_lead, skip_s=skip_s)
     t = np.asarray(t, float)
     sel = t >= t[0] + skip_s
     fs = 1.0 / float(np.median(np.diff(t)))
-    P = np.asarray(wheel_rail_force, float)[sel]
-    Q = np.asarray(lateral_wheel_rail_force, float)[sel]
+    sel_f = _force_selection(t, skip_s, force_t)
+    P = np.asarray(wheel_rail_force, float)[sel_f]
+    Q = np.asarray(lateral_wheel_rail_force, float)[sel_f]
     if P.ndim != 3 or P.shape[-1] != 2 or Q.shape != P.shape:
         raise ValueError(f"wheel_rail_force {P.shape} and lateral_wheel_rail_force {Q.shape} "
                          f"must both be (n, n_wheelsets, 2)")

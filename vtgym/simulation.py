@@ -45,9 +45,15 @@ from .config import ConfigError, ScenarioConfig, load_scenario
 from .excitation import read_profile_csv
 from .physics import CoupledModel, make_model, model_class
 from .runtime import compile_notice
+from .streaming_indices import RIDE_HZ, StreamingIndices
 
 __all__ = ["simulate", "SimulationResult", "SimulationDivergedError", "configure_excitation",
            "format_metrics_table", "result_arrays", "check_controller_model"]
+
+
+# runs longer than this hold their rail profile as a window of PROFILE_WINDOW_M
+LONG_RUN_M = 20_000.0
+PROFILE_WINDOW_M = 2_000.0
 
 
 class SimulationDivergedError(RuntimeError):
@@ -55,8 +61,9 @@ class SimulationDivergedError(RuntimeError):
 
 
 def result_arrays(model: CoupledModel, rows: np.ndarray) -> dict:
-    """The saved channels of a model's recorded rows ``(n, size)``: ``{name: (n, *shape)}``."""
-    return {ch.name: model.channels.extract(rows, ch.name).copy() for ch in model.channels
+    """The saved channels of a model's recorded rows ``(n, size)``: ``{name: (n, *shape)}``,
+    views into ``rows`` (no second copy of a long run's record)."""
+    return {ch.name: model.channels.extract(rows, ch.name) for ch in model.channels
             if ch.saved}
 
 
@@ -82,6 +89,9 @@ class SimulationResult:
     arrays: dict
     static_wheel_force: np.ndarray
     metadata: dict = field(default_factory=dict)
+    # a run recorded below the physics rate: what its indices are computed from
+    # (vtgym.streaming_indices: ride_* at 1 kHz, peak_* the samples at the force extremes)
+    indices: dict | None = None
 
     def __getattr__(self, name):
         arrays = self.__dict__.get("arrays", {})
@@ -106,7 +116,9 @@ class SimulationResult:
 
     def summary(self) -> dict:
         a = self.arrays
-        P = a["wheel_rail_force"]
+        # the physics-rate extremes where the record is decimated (they hold max and min)
+        P = a["wheel_rail_force"] if self.indices is None else self.indices[
+            "peak_wheel_rail_force"]
         P0 = self.static_wheel_force
         acc = a["carbody_acc"]
         out = {
@@ -125,6 +137,11 @@ class SimulationResult:
             if P.size else 0.0,
         }
         if is_spatial_arrays(a):
+            if self.indices is not None:
+                i = self.indices
+                a = dict(a, wheel_rail_force=P,
+                         lateral_wheel_rail_force=i["peak_lateral_wheel_rail_force"],
+                         axle_lateral_force=i["peak_axle_lateral_force"])
             out.update(_spatial_summary(a, P0))
         out.update({k: self.metadata[k] for k in ("wall_time_s", "real_time_factor")
                     if k in self.metadata})
@@ -135,6 +152,13 @@ class SimulationResult:
         from .metrics import evaluate_run
 
         a = self.arrays
+        force_t = None
+        if self.indices is not None:  # recorded below the physics rate: the on-the-fly data
+            i = self.indices
+            a = {k[len("ride_"):]: v for k, v in i.items() if k.startswith("ride_")}
+            a.update({k[len("peak_"):]: v for k, v in i.items()
+                      if k.startswith("peak_") and k != "peak_t"})
+            force_t = i["peak_t"]
         ends = np.column_stack([a["carbody_acc_front"], a["carbody_acc_rear"]])
         if is_spatial_arrays(a):
             from .metrics import evaluate_spatial_run
@@ -143,10 +167,11 @@ class SimulationResult:
                 a["t"], a["carbody_acc"], a["carbody_lateral_acc"], a["wheel_rail_force"],
                 a["lateral_wheel_rail_force"], self.static_wheel_force, a["x_lead"],
                 skip_s=skip_s, carbody_acc_ends=ends, speed_kmh=self.metadata.get("speed_kmh"),
-                bogie_lateral_acc=a.get("bogie_lateral_acc"))
+                bogie_lateral_acc=a.get("bogie_lateral_acc"), force_t=force_t)
         return evaluate_run(a["t"], a["carbody_acc"], a["wheel_rail_force"],
                             self.static_wheel_force, a["x_lead"], skip_s=skip_s,
-                            carbody_acc_ends=ends, speed_kmh=self.metadata.get("speed_kmh"))
+                            carbody_acc_ends=ends, speed_kmh=self.metadata.get("speed_kmh"),
+                            force_t=force_t)
 
     def format_metrics(self, skip_s: float = 0.0) -> str:
         return format_metrics_table(self.metrics(skip_s))
@@ -193,7 +218,9 @@ class SimulationResult:
     def save(self, path) -> Path:
         """Save to ``.npz`` (the arrays, ``static_wheel_force`` and a ``metadata`` JSON)."""
         path = Path(path)
-        np.savez_compressed(path, **self.arrays, static_wheel_force=self.static_wheel_force,
+        extra = {f"indices__{k}": v for k, v in (self.indices or {}).items()}
+        np.savez_compressed(path, **self.arrays, **extra,
+                            static_wheel_force=self.static_wheel_force,
                             metadata=np.array(json.dumps(self.metadata, default=float)))
         return path
 
@@ -201,9 +228,12 @@ class SimulationResult:
     def load(cls, path) -> SimulationResult:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files if k not in ("metadata",
-                                                                  "static_wheel_force")}
+                                                                  "static_wheel_force")
+                      and not k.startswith("indices__")}
+            indices = {k[len("indices__"):]: data[k] for k in data.files
+                       if k.startswith("indices__")}
             return cls(arrays=arrays, static_wheel_force=data["static_wheel_force"],
-                       metadata=json.loads(str(data["metadata"])))
+                       metadata=json.loads(str(data["metadata"])), indices=indices or None)
 
     def plot(self, path=None, show: bool = False):
         """Car-body acceleration, wheel-rail forces, rail deflection and strokes vs time."""
@@ -274,7 +304,7 @@ def _spatial_summary(a: dict, P0) -> dict:
         "lateral_wheel_rail_force_max_abs_N": float(np.max(np.abs(Q))) if n else 0.0,
         # |Q| / P of each wheel, as the Q/P index of ``metrics()`` (inf for a lifted wheel)
         "derailment_coefficient_max": float(derailment_coefficient(
-            np.abs(Q).reshape(n, -1), P.reshape(n, -1)).max()) if n else 0.0,
+            np.abs(Q).reshape(len(Q), -1), P.reshape(len(P), -1)).max()) if n else 0.0,
         "wheelset_lateral_force_max_abs_N": float(np.max(np.abs(a["axle_lateral_force"])))
         if n else 0.0,
         "static_axle_load_N": axle_load,
@@ -438,11 +468,15 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         Print progress to stderr.
     record_hz : float, optional
         Recording rate of the channels (default: every physics step, or the scenario's
-        ``numerics.output_decimation``); must divide the physics rate 1/dt. Memory and
-        the end-to-end time fall with it; what it loses: the wheel-rail force's peaks
-        above about a fifth of the rate (sleeper passing and P2 are resolved at 2 kHz,
-        a joint's P1 impact is not) and the weighted indices nothing below 1 kHz
-        (Wb and Sperling weightings cut off at 80 and 30 Hz).
+        ``numerics.output_decimation``); must divide the physics rate 1/dt. Memory falls
+        with it (an hour at 200 Hz fits in 1 GB). Below the physics rate the indices
+        (``metrics()``, the force extremes of ``summary()``) are computed on the fly
+        (:mod:`vtgym.streaming_indices`): the force indices exactly at the physics rate,
+        the ride indices from the accelerations anti-aliased to 1 kHz (within 0.1 %; the
+        2 m statistics, whose band-pass has end transients, within 1 %), so they lose
+        nothing; the record itself keeps every n-th sample as it is (no filter), so its
+        plots miss what lies above record_hz / 2 (a joint's P1 impact at 2 kHz; P2 and
+        sleeper passing need >= 1 kHz; car-body ride content lies below 100 Hz).
     """
     overrides = dict(overrides or {})
     if duration is not None:
@@ -462,16 +496,17 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
             f"control.control_rate_hz = {ctl.control_rate_hz:g} Hz must divide the physics rate "
             f"1/dt = {1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * 50):g} Hz)")
     dec = int(cfg.numerics.output_decimation)
-    if n_ctrl % dec and controller is not None:
-        what = (f"record_hz = {record_hz:g}: its {dec} physics steps per sample"
-                if record_hz is not None else f"numerics.output_decimation = {dec}")
-        raise ConfigError(f"{what} must divide the {n_ctrl} physics steps of a control "
-                          f"period (control.control_rate_hz = {ctl.control_rate_hz:g})")
     if controller is not None:
         check_controller_model(controller, cfg.model)
     if model is None:
-        compile_notice(f"{cfg.model} model", *model_class(cfg.model).KERNELS)
-        model = make_model(cfg, n_envs=1)
+        cls = model_class(cfg.model)
+        compile_notice(f"{cfg.model} model", *cls.KERNELS)
+        # a long run holds its rail profile as a moving window (constant memory)
+        window = (getattr(cls, "supports_profile_window", False)
+                  and cfg.speed_m_per_s * duration > LONG_RUN_M)
+        model = make_model(cfg, n_envs=1, distance_m=cfg.speed_m_per_s * duration,
+                           **({"profile_window_m": PROFILE_WINDOW_M} if window else {}))
+    advance_window = getattr(model, "advance_profile_window", None)
     if profile is None and irregularity_file is not None:
         profile = read_profile_csv(irregularity_file)
     model.set_excitation(cfg, seed, profile, random=irregularity_file is None and profile is None)
@@ -486,6 +521,25 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     wall0 = time.perf_counter()
     # without a controller, run in chunks only to report progress and check divergence
     chunk = n_ctrl if controller is not None else max(dec, (int(0.05 / dt) // dec) * dec)
+    # below the physics rate, the indices are computed on the fly from physics-rate rows
+    # (vtgym.streaming_indices) gathered over about 0.05 s, then decimated into the record
+    stream = StreamingIndices(model.channels, dt, n_total) if dec > 1 else None
+    # the buffer: whole chunks and whole samples of the record (flushed when full)
+    unit = math.lcm(chunk, dec)
+    buf = (np.zeros((1, unit * max(1, int(round(0.05 / dt)) // unit), model.channels.size))
+           if stream is not None else None)
+    n_buf = 0
+    n_kept = 0
+
+    def flush():
+        nonlocal n_buf, n_kept
+        rows = buf[0, :n_buf]
+        stream.add(rows)
+        kept = rows[dec - 1::dec]  # the kernel's own decimation: steps n with (n+1) % dec == 0
+        rec[0, n_kept:n_kept + len(kept)] = kept
+        n_kept += len(kept)
+        n_buf = 0
+
     done = 0
     next_report = 0.1
     limit = ctl.actuator_force_limit_N
@@ -499,13 +553,17 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
             if not np.all(np.isfinite(u)):
                 raise ValueError(f"controller returned non-finite forces {u}")
             model.actuator_force[0] = np.clip(u, -limit, limit)
-        start = done // dec
-        n_slots = (done + n) // dec - start
-        if dec == 1 or done % dec == 0:
-            model.step(n, dec, rec[:, start:start + n_slots])
-        else:  # pragma: no cover - guarded by the divisibility check above
-            raise AssertionError("chunks must start on a recorded sample")
+        if stream is not None:
+            model.step(n, 1, buf[:, n_buf:n_buf + n])
+            n_buf += n
+            if n_buf + chunk > buf.shape[1] or done + n == n_total:
+                flush()
+        else:
+            start = done // dec
+            model.step(n, dec, rec[:, start:start + (done + n) // dec - start])
         done += n
+        if advance_window is not None:
+            advance_window()
         if not np.all(np.isfinite(model.X[0])):
             raise SimulationDivergedError(
                 f"state became non-finite at t = {model.t[0]:.5f} s; check numerics.dt_s "
@@ -536,4 +594,8 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         "conventions": "SI; accelerations and displacements positive up; contact forces "
                        "positive in compression; actuator force positive pushing the car body up",
     }
-    return SimulationResult(arrays=arrays, static_wheel_force=static_P, metadata=metadata)
+    if stream is not None:
+        metadata["indices"] = (f"on the fly: ride from the accelerations at "
+                               f"{RIDE_HZ:g} Hz, safety from the physics-rate force extremes")
+    return SimulationResult(arrays=arrays, static_wheel_force=static_P, metadata=metadata,
+                            indices=None if stream is None else stream.arrays())

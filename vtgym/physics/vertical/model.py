@@ -39,6 +39,8 @@ from . import kernels as K
 from .kernels import VEHICLE_DOF_NAMES
 
 # privileged state in the user's signs: heights up +, pitch nose up + (Zhai's beta already is)
+# grid points per piece of the profile's generation (8 MB of float64 each)
+PROFILE_CHUNK = 1 << 20
 PRIVILEGED_SIGN = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
 
 
@@ -55,9 +57,16 @@ class VerticalModel(CoupledModel):
         ``numerics.track_window = "fixed"``, the modelled track. Default: speed * duration.
     check_stability : bool
         Refuse a time step above the stability limit of the linearised model.
+    profile_window_m : float, optional
+        Hold the rail profile for only this much track (from the rear wheel on), built
+        ahead as the runs go (:meth:`advance_profile_window`): a long run's profile then
+        takes constant memory (an hour at 300 km/h: 2.4 MB instead of 229 MB). The values
+        at every grid point are the whole profile's, bit for bit. Default: the whole run.
     """
 
     name = "vertical"
+    # the runs' profile can be held as a moving window (simulate uses it for long runs)
+    supports_profile_window = True
     channels = K.CHANNELS
     actuators = (
         Actuator("front", "secondary, car body - front bogie; N, pushing the car body up",
@@ -107,7 +116,7 @@ class VerticalModel(CoupledModel):
     privileged_sign = PRIVILEGED_SIGN
 
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
-                 check_stability: bool = True):
+                 check_stability: bool = True, profile_window_m: float | None = None):
         if n_envs < 1:
             raise ConfigError(f"n_envs = {n_envs} must be >= 1")
         self.scenario = scenario
@@ -176,10 +185,22 @@ class VerticalModel(CoupledModel):
         # --- excitation grid (flat until set)
         self.grid_dx = float(scenario.excitation.grid_step_m)
         preroll_m = scenario.speed_m_per_s * num.preroll_s
-        self.grid_x0 = -span - preroll_m - 1.0
-        n_grid = int(math.ceil((self.distance_m + 2.0 - self.grid_x0) / self.grid_dx)) + 2
-        self.grid_x = self.grid_x0 + self.grid_dx * np.arange(n_grid)
+        # the whole run's grid: x_j = grid_origin + grid_dx j, j < n_grid_run; the model
+        # holds points grid_i0 .. grid_i0 + n_grid - 1 of it (all of them without a window)
+        self.grid_origin = -span - preroll_m - 1.0
+        self.n_grid_run = int(math.ceil((self.distance_m + 2.0 - self.grid_origin)
+                                        / self.grid_dx)) + 2
+        n_grid = self.n_grid_run
+        if profile_window_m is not None:
+            if not (math.isfinite(profile_window_m) and profile_window_m >= 4 * span + 10.0):
+                raise ConfigError(f"profile_window_m = {profile_window_m} must be at least "
+                                  f"4 vehicle spans + 10 m = {4 * span + 10.0:g} m")
+            n_grid = min(n_grid, int(math.ceil(profile_window_m / self.grid_dx)) + 2)
+        self.n_grid = n_grid
+        self.grid_i0 = 0
+        self.grid_x0 = self.grid_origin  # the first held point (the kernel's origin)
         self.z0 = np.zeros((self.n_envs, n_grid))  # internal: down positive
+        self._profile_source = None  # what set_excitation built the profile from
         # --- batch state
         self.X = np.zeros((self.n_envs, self.n_dof))
         self.V = np.zeros_like(self.X)
@@ -234,19 +255,44 @@ class VerticalModel(CoupledModel):
         """Load a scenario's excitation: rail profile (random from ``seed``, measured,
         defects), wheel flats and support defects; ``env``: one run of the batch (None:
         all)."""
-        from ...excitation import build_profile, support_table, wheel_flat_tables
+        from ...excitation import (
+            check_profile_length,
+            read_profile_csv,
+            support_table,
+            wheel_flat_tables,
+        )
 
         exc = cfg.excitation
-        elevation = build_profile(exc, self.grid_x, cfg.vehicle.wheel_radius_m, profile,
-                                  seed=seed, random=random)
+        if profile is None and exc.profile_file:
+            profile = read_profile_csv(exc.profile_file)  # once, not per chunk
+        if env is None:  # a new profile starts the window at the run's start
+            self.grid_i0, self.grid_x0 = 0, self.grid_origin
+        elif self.grid_i0 != 0:
+            raise ValueError("set_excitation(env=...) with a moved profile window: set all "
+                             "runs' excitation (env=None) instead")
+        if profile is not None:  # refused before any chunk is built: the whole run's grid
+            ends = self.grid_origin + self.grid_dx * np.array([0, 1, self.n_grid_run - 1])
+            check_profile_length(exc, np.asarray(profile[0], float), ends)
+        # in chunks: every term is a function of the absolute position (the random profile
+        # too, vtgym.irregularity), so the values are bit-identical to one call, and an
+        # hour-long run's grid needs no temporaries of its size
+        source = (exc, cfg.vehicle.wheel_radius_m, profile, seed, random)
+        elevation = self._build_profile(source, self.grid_i0, self.n_grid)
         flats = wheel_flat_tables(exc, cfg.vehicle.wheel_radius_m)
-        sup = support_table(exc, self.support_spacing_m, self.grid_x[0] - self.track.length_m,
-                            self.grid_x[-1] + self.track.length_m, self.track.kind)
+        # the support table spans the whole run (small: 5 numbers per support)
+        x_first = self.grid_origin
+        x_last = self.grid_origin + self.grid_dx * (self.n_grid_run - 1)
+        sup = support_table(exc, self.support_spacing_m, x_first - self.track.length_m,
+                            x_last + self.track.length_m, self.track.kind)
         if env is None:
+            self._profile_source = [source] * self.n_envs
             self.set_profiles(elevation)
             self.set_wheel_flats(flats)
             self.set_support_defects(*(sup if sup is not None else (0, None)))
         else:
+            if self._profile_source is None:
+                self._profile_source = [None] * self.n_envs
+            self._profile_source[env] = source
             self.z0[env] = -elevation
             if flats is not None:
                 self.flat_tab[env] = flats
@@ -271,9 +317,75 @@ class VerticalModel(CoupledModel):
         (len(envs), len(distances_m))."""
         out = np.empty((len(envs), len(distances_m)))
         for r, b in enumerate(envs):
-            out[r] = -np.interp(self.x_lead[b] + np.asarray(distances_m), self.grid_x,
-                                self.z0[b])
+            out[r] = -self._on_grid(self.x_lead[b] + np.asarray(distances_m), b)
         return out
+
+    @property
+    def grid_x(self) -> np.ndarray:
+        """The held excitation grid's positions (m), computed when asked (not stored: an
+        hour-long run's grid is ~30 M points)."""
+        return self.grid_origin + self.grid_dx * np.arange(self.grid_i0,
+                                                           self.grid_i0 + self.n_grid)
+
+    @staticmethod
+    def _build_profile_on(source, x) -> np.ndarray:
+        from ...excitation import build_profile
+
+        exc, wheel_radius, profile, seed, random = source
+        return build_profile(exc, x, wheel_radius, profile, seed=seed, random=random)
+
+    def _build_profile(self, source, i0: int, n: int) -> np.ndarray:
+        """Elevation (up) at run-grid points i0 .. i0 + n - 1, in chunks: every term is a
+        function of the absolute position (the random profile too, vtgym.irregularity),
+        so the values are bit-identical to one call, with no temporaries of a long run's
+        size."""
+        out = np.empty(n)
+        for a in range(0, n, PROFILE_CHUNK):
+            j = np.arange(i0 + a, i0 + min(n, a + PROFILE_CHUNK))
+            out[a:a + j.size] = self._build_profile_on(source,
+                                                       self.grid_origin + self.grid_dx * j)
+        return out
+
+    def advance_profile_window(self) -> bool:
+        """Move a windowed profile on (``profile_window_m``) so it starts a vehicle span
+        behind the rear wheel of the rearmost run: the held part is kept, the new part
+        ahead is built from the same source (bit-identical to the whole profile). Returns
+        whether it moved; a whole-run grid never does."""
+        if self.n_grid == self.n_grid_run or self._profile_source is None:
+            return False
+        rear = float(np.min(self.x_lead)) - 2.0 * self.span_m
+        i0 = min(int(math.floor((rear - self.grid_origin) / self.grid_dx)),
+                 self.n_grid_run - self.n_grid)
+        # move once the window's trailing half is passed (each move builds half a window),
+        # or, at the run's end (where i0 stops), once the leading wheel nears its end
+        window_end = self.grid_origin + self.grid_dx * (self.grid_i0 + self.n_grid - 1)
+        near_end = window_end - float(np.max(self.x_lead)) < 0.25 * self.grid_dx * self.n_grid
+        if i0 <= self.grid_i0 or (i0 - self.grid_i0 < self.n_grid // 2 and not near_end):
+            return False
+        shift = i0 - self.grid_i0
+        keep = self.n_grid - shift
+        self.z0[:, :keep] = self.z0[:, shift:]
+        for b, source in enumerate(self._profile_source):
+            self.z0[b, keep:] = -self._build_profile(source, i0 + keep, shift)
+        self.grid_i0 = i0
+        self.grid_x0 = self.grid_origin + self.grid_dx * i0
+        return True
+
+    def _on_grid(self, x, env: int) -> np.ndarray:
+        """``np.interp(x, grid_x, z0[env])`` to the last bit, without building ``grid_x``:
+        the same bracketing points (grid_x0 + grid_dx j, as ``grid_x`` holds them), the
+        same slope formula, the ends held."""
+        x = np.atleast_1d(np.asarray(x, float))
+        n, x0, dx, i0 = self.n_grid, self.grid_origin, self.grid_dx, self.grid_i0
+        j = np.clip(np.floor((x - x0) / dx).astype(np.int64) - i0, 0, n - 2)
+        j -= (x < x0 + dx * (i0 + j)) & (j > 0)  # the division's rounding: bracket exactly
+        j += (x >= x0 + dx * (i0 + j + 1)) & (j < n - 2)
+        xj, xj1 = x0 + dx * (i0 + j), x0 + dx * (i0 + j + 1)
+        z = self.z0[env]
+        slope = (z[j + 1] - z[j]) / (xj1 - xj)
+        out = np.where(x == xj, z[j], slope * (x - xj) + z[j])
+        out = np.where(x <= x0 + dx * i0, z[0], out)
+        return np.where(x >= x0 + dx * (i0 + n - 1), z[n - 1], out)
 
     def set_wheel_flats(self, tables: np.ndarray | None, circumference_m: float | None = None):
         """Wheel-fixed defects: ``tables[b, i, j]`` is the wheel-centre drop (m, >= 0) of
@@ -368,7 +480,7 @@ class VerticalModel(CoupledModel):
     def irregularity_under_wheels(self, x_lead: float, env: int = 0) -> np.ndarray:
         """Internal (down-positive) rail irregularity plus wheel-flat drop at the wheels."""
         xw = x_lead - self.wheel_offsets
-        z = np.interp(xw, self.grid_x, self.z0[env])
+        z = self._on_grid(xw, env)
         ft = self.flat_tab[env]
         if ft.shape[1]:
             u = (x_lead / self.flat_circ) % 1.0
