@@ -391,3 +391,38 @@ def test_a_non_finite_action_is_refused_by_index_before_it_reaches_the_physics()
     with pytest.raises(ValueError, match="env 1, action index 0"):
         env.step(a)
     assert np.array_equal(env.core.model.t, t0)
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"base_controller": "skyhook"}])
+def test_next_step_autoreset_follows_the_single_env_across_episodes(kwargs):
+    """autoreset_mode="next_step" (Gymnasium's default, RLlib's expectation): the step that
+    ends an episode returns its last observation; the next one resets that run, ignores
+    its action and returns the reset observation, reward 0, no flags. Every run then
+    follows the single env (seeded seed + i, reset with its own generator) through several
+    episodes: same observations and rewards, to the static start's tolerance (a batch's
+    chord Newton shares one Jacobian over its runs: ~1e-9 relative at other speeds)."""
+    n, kw = 3, {"episode_s": 0.03, "speed_range_kmh": (200.0, 300.0), **kwargs}
+    venv = VerticalActiveSuspensionVectorEnv(num_envs=n, autoreset_mode="next_step", **kw)
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    obs_v, _ = venv.reset(seed=7)
+    singles = [VerticalActiveSuspensionEnv(**kw) for _ in range(n)]
+    obs_s = [e.reset(seed=7 + i)[0] for i, e in enumerate(singles)]
+    rng = np.random.default_rng(1)
+    done = [False] * n
+    n_resets = 0
+    for _ in range(50):  # 15 steps an episode: three episodes and their resets
+        a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        ov, rv, tv, trv, _ = venv.step(a)
+        for i, e in enumerate(singles):
+            if done[i]:
+                os_, rs, ts, trs = e.reset()[0], 0.0, False, False
+                n_resets += 1
+            else:
+                os_, rs, ts, trs, _ = e.step(a[i])
+            assert np.allclose(ov[i], os_, rtol=1e-7, atol=1e-7)
+            assert rv[i] == pytest.approx(rs, rel=1e-7, abs=1e-12)
+            assert (tv[i], trv[i]) == (ts, trs)
+            done[i] = ts or trs
+    assert n_resets >= 2 * n
+    with pytest.raises(ValueError, match="autoreset_mode = 'sometimes'"):
+        VerticalActiveSuspensionVectorEnv(num_envs=1, autoreset_mode="sometimes")

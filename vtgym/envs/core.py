@@ -9,6 +9,7 @@ actuators, sensors) | interface (``suspension.py``: gymnasium envs; ``sb3.py``).
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field, fields
 
@@ -695,6 +696,8 @@ class SuspensionCore:
         st.update({f"core.{k}": np.copy(getattr(self, k)[b]) for k in self._STATE_CORE})
         st["core.curve"] = self._curves[b]
         st["rng"] = self.rngs[b].bit_generator.state
+        if self._base is not None:  # a classical base controller's own state (observers)
+            st["core.base_controller"] = copy.deepcopy(self._base[b])
         return st
 
     def set_state(self, b: int, state: dict) -> None:
@@ -707,6 +710,8 @@ class SuspensionCore:
             self.curve_preview.set_curve(b, self._curves[b])
             self._curve_set[b] = True
         self.rngs[b].bit_generator.state = state["rng"]
+        if self._base is not None:
+            self._base[b] = copy.deepcopy(state["core.base_controller"])
 
     # ------------------------------------------------------------------ step
     def _check_actions(self, a: np.ndarray) -> None:

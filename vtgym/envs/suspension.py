@@ -121,19 +121,42 @@ class ActiveSuspensionEnv(gym.Env):
             self._renderer = None
 
 
+_AUTORESET_MODES = {"same_step": AutoresetMode.SAME_STEP, "samestep": AutoresetMode.SAME_STEP,
+                    "next_step": AutoresetMode.NEXT_STEP, "nextstep": AutoresetMode.NEXT_STEP,
+                    AutoresetMode.SAME_STEP: AutoresetMode.SAME_STEP,
+                    AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP}
+
+
 class ActiveSuspensionVectorEnv(VectorEnv):
     """Native batched version: one compiled kernel advances all runs (threads over runs).
 
-    Autoreset: same step (``metadata["autoreset_mode"]``): a run that ends is reset inside
-    the step that ended it; its last observation and info are in ``info["final_obs"]`` and
-    ``info["final_info"]`` (masks ``_final_obs``, ``_final_info``). Env i of a batch reset
-    with ``seed=s`` follows the single env reset with ``seed=s + i``.
+    Autoreset (``autoreset_mode``, declared in ``metadata["autoreset_mode"]``):
+
+    * ``"same_step"`` (default): a run that ends is reset inside the step that ended it;
+      its last observation and info are in ``info["final_obs"]`` and ``info["final_info"]``
+      (masks ``_final_obs``, ``_final_info``).
+    * ``"next_step"`` (Gymnasium's default; RLlib expects it): the step that ends a run
+      returns its last observation; the next step resets it, ignores its action and returns
+      the reset observation with reward 0 and neither flag (the batch kernel advances all
+      runs, so a run being reset is stepped from a snapshot and put back).
+
+    Env i of a batch reset with ``seed=s`` follows the single env reset with ``seed=s + i``,
+    across its autoresets too.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25,
                 "autoreset_mode": AutoresetMode.SAME_STEP}
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **kwargs):
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP, **kwargs):
+        mode = _AUTORESET_MODES.get(autoreset_mode if isinstance(autoreset_mode, AutoresetMode)
+                                    else str(autoreset_mode).lower())
+        if mode is None:
+            raise ValueError(f"autoreset_mode = {autoreset_mode!r}; allowed: 'same_step', "
+                             f"'next_step' (or gymnasium.vector.AutoresetMode.SAME_STEP / "
+                             f"NEXT_STEP)")
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.autoreset_mode = mode
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.num_envs = int(num_envs)
         self.core = SuspensionCore(self.config, n_envs=self.num_envs)
@@ -143,6 +166,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         self.observation_names = self.core.observation_names()
         self.render_mode = render_mode
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        self._reset_next = np.zeros(self.num_envs, dtype=bool)  # next_step: ended last step
 
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         if seed is not None:
@@ -150,9 +174,12 @@ class ActiveSuspensionVectorEnv(VectorEnv):
                 seed + i for i in range(self.num_envs)]
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         obs = self.core.reset_envs(range(self.num_envs), self._rngs, options)
+        self._reset_next[:] = False
         return obs, {}
 
     def step(self, actions):
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            return self._step_next_step(actions)
         obs, reward, term, trunc, info = self.core.step(np.asarray(actions))
         done = term | trunc
         if done.any():
@@ -168,6 +195,25 @@ class ActiveSuspensionVectorEnv(VectorEnv):
             obs = obs.copy()
             obs[idx] = self.core.reset_envs(idx, None, None)
         return obs, reward.astype(np.float64), term, trunc, info
+
+    def _step_next_step(self, actions):
+        core = self.core
+        idx = np.nonzero(self._reset_next)[0]
+        if idx.size:
+            reset_obs = core.reset_envs(idx, None, None)
+            snapshots = [core.get_state(int(i)) for i in idx]
+        obs, reward, term, trunc, info = core.step(np.asarray(actions))
+        reward = reward.astype(np.float64)
+        if idx.size:
+            for i, state in zip(idx, snapshots):
+                core.set_state(int(i), state)  # the reset state, as if not stepped
+            obs = obs.copy()
+            obs[idx] = reset_obs
+            reward[idx] = 0.0
+            term[idx] = False
+            trunc[idx] = False
+        self._reset_next = term | trunc
+        return obs, reward, term, trunc, info
 
     def render(self):
         if self.render_mode != "rgb_array":
