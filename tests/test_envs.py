@@ -407,6 +407,7 @@ def test_next_step_autoreset_follows_the_single_env_across_episodes(kwargs):
     obs_v, _ = venv.reset(seed=7)
     singles = [VerticalActiveSuspensionEnv(**kw) for _ in range(n)]
     obs_s = [e.reset(seed=7 + i)[0] for i, e in enumerate(singles)]
+    assert np.allclose(obs_v, np.array(obs_s), rtol=1e-7, atol=1e-7)
     rng = np.random.default_rng(1)
     done = [False] * n
     n_resets = 0

@@ -205,7 +205,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         obs, reward, term, trunc, info = core.step(np.asarray(actions))
         reward = reward.astype(np.float64)
         if idx.size:
-            for i, state in zip(idx, snapshots):
+            for i, state in zip(idx, snapshots, strict=True):
                 core.set_state(int(i), state)  # the reset state, as if not stepped
             obs = obs.copy()
             obs[idx] = reset_obs
