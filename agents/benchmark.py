@@ -29,6 +29,7 @@ import vtgym
 from vtgym.config import ConfigError, load_scenario, load_yaml, preset_dir
 from vtgym.metrics import weighted_rms
 from vtgym.physics import model_names
+from vtgym.runtime import single_blas_thread
 from vtgym.simulation import check_controller_model, is_spatial_arrays
 
 from .controllers import LaggedActuator, PassiveController
@@ -436,8 +437,27 @@ def run_case(suite: Suite, scenario, controller, seed: int):
     return vtgym.simulate(scenario, controller=ctl, seed=int(seed))
 
 
+@single_blas_thread  # the same numbers in any process (a Ray worker, the driver)
+def run_pair(suite: Suite, run: SuiteCase, name: str, spec: dict):
+    """All seeds of one controller on one scenario of the suite: (rows, the plot case's
+    result or None, wall time s). One task of :func:`run_benchmark` (serial or on Ray)."""
+    t0 = time.time()
+    sc = run.scenario
+    ctl = make_controller(name, spec, sc)
+    rows, trace = [], None
+    for seed in suite.seeds:
+        r = run_case(suite, sc, ctl, seed)
+        row = {"suite": suite.name, "version": suite.version, **run.row,
+               "controller": name, "seed": int(seed)}
+        row.update(case_metrics(r, suite.stroke_limit_m, suite.lateral_stroke_limit_m))
+        rows.append(row)
+        if _is_plot_case(suite, run, seed):
+            trace = r
+    return rows, trace, time.time() - t0
+
+
 def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plots=True,
-                  log=print, cases=None) -> list[dict]:
+                  log=print, cases=None, executor=None) -> list[dict]:
     """Run the suite; returns one row per (scenario, controller, seed) and, with
     ``out_dir``, writes ``benchmark.csv``, ``benchmark.md`` and the plots there. A row's
     scenario columns are ``spectrum, speed_kmh`` (spectra x speeds) or ``case, speed_kmh``
@@ -466,31 +486,32 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     rows, traces = [], {}
     pc = suite.plot_case or {}
     t0 = time.time()
-    for run in runs:
-        sc = run.scenario
-        for name in names:
-            ctl = make_controller(name, specs[name], sc)
-            t1 = time.time()
-            for seed in suite.seeds:
-                r = run_case(suite, sc, ctl, seed)
-                row = {"suite": suite.name, "version": suite.version, **run.row,
-                       "controller": name, "seed": int(seed)}
-                row.update(case_metrics(r, suite.stroke_limit_m, suite.lateral_stroke_limit_m))
-                rows.append(row)
-                if _is_plot_case(suite, run, seed):
-                    traces[name] = r
-            done = rows[-len(suite.seeds):]
-            aw = np.mean([q["weighted_rms_Wb_3pt"] for q in done])
-            if suite.cases is None:
-                log(f"[benchmark] {run.row['spectrum']:>12s} {run.speed_kmh:5.0f} km/h  "
-                    f"{name:<18s} a_w {aw:.4f}  ({time.time() - t0:5.0f} s)")
-            else:
-                lat = ("" if "weighted_rms_Wd_lateral_3pt" not in done[0] else
-                       f"a_w lat {np.mean([q['weighted_rms_Wd_lateral_3pt'] for q in done]):.4f}"
-                       " ")
-                log(f"[benchmark] {run.name:>18s} {run.speed_kmh:5.0f} km/h  {name:<22s} "
-                    f"{lat}a_w vert {aw:.4f}  ({time.time() - t1:5.1f} s; total "
-                    f"{time.time() - t0:5.0f} s)")
+    # every (scenario, controller) pair's seeds, one task each: run serially here or fanned
+    # out by ``executor`` (agents/ray_backend.py) through the same function, so the rows
+    # are the same numbers either way
+    tasks = [(suite, run, name, specs[name]) for run in runs for name in names]
+    if executor is None:
+        def results():
+            for task in tasks:
+                yield run_pair(*task)
+    else:
+        def results():
+            yield from executor(run_pair, tasks)
+    for (_, run, name, _), (pair_rows, trace, t_pair) in zip(tasks, results(), strict=True):
+        rows.extend(pair_rows)
+        if trace is not None:
+            traces[name] = trace
+        aw = np.mean([q["weighted_rms_Wb_3pt"] for q in pair_rows])
+        if suite.cases is None:
+            log(f"[benchmark] {run.row['spectrum']:>12s} {run.speed_kmh:5.0f} km/h  "
+                f"{name:<18s} a_w {aw:.4f}  ({time.time() - t0:5.0f} s)")
+        else:
+            lat = ("" if "weighted_rms_Wd_lateral_3pt" not in pair_rows[0] else
+                   f"a_w lat {np.mean([q['weighted_rms_Wd_lateral_3pt'] for q in pair_rows]):.4f}"
+                   " ")
+            log(f"[benchmark] {run.name:>18s} {run.speed_kmh:5.0f} km/h  {name:<22s} "
+                f"{lat}a_w vert {aw:.4f}  ({t_pair:5.1f} s; total "
+                f"{time.time() - t0:5.0f} s)")
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -837,6 +858,12 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--cases", help="comma-separated case names: run only these (a suite with "
                                     "cases: their names; spectra x speeds: e.g. china_hsr_300kmh)")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--backend", choices=("serial", "ray"), default="serial",
+                    help="serial (default) or ray: the runs as Ray tasks, one core each "
+                         "(the ray extra); the same table")
+    ap.add_argument("--address", metavar="ray://HOST:PORT",
+                    help="with --backend ray: the cluster to run on (default: a local Ray "
+                         "on this machine's cores)")
 
 
 def run_from_args(args) -> int:
@@ -859,7 +886,16 @@ def run_from_args(args) -> int:
         cases = None
         if getattr(args, "cases", None):
             cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-        rows = run_benchmark(suite, names, specs, out, plots=not args.no_plots, cases=cases)
+        backend = getattr(args, "backend", "serial")
+        if getattr(args, "address", None) and backend != "ray":
+            raise ValueError("--address needs --backend ray")
+        executor = None
+        if backend == "ray":
+            from .ray_backend import ray_executor
+
+            executor = ray_executor(getattr(args, "address", None))
+        rows = run_benchmark(suite, names, specs, out, plots=not args.no_plots, cases=cases,
+                             executor=executor)
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:
         print(f"vtgym benchmark: error: {e}", file=sys.stderr)
         return 2

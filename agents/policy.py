@@ -18,7 +18,11 @@ from vtgym.envs.core import EnvConfig, make_base_controller, select_actuators
 from vtgym.envs.tasks import task_for_model
 from vtgym.physics import model_class
 
-__all__ = ["PolicyController", "load_policy_meta"]
+__all__ = ["PolicyController", "load_policy_meta", "POLICY_ALGOS"]
+
+# SB3's, ARS (agents/ars.py) and RLlib's exported policies (agents/rllib_train.py)
+POLICY_ALGOS = ("SAC", "PPO", "TD3", "ARS", "RLLIB_PPO", "RLLIB_SAC")
+
 
 
 def load_policy_meta(path) -> tuple[Path, dict]:
@@ -55,13 +59,20 @@ class PolicyController:
                  scenario=None):
         zip_path, meta = load_policy_meta(path)
         algo = str(meta["algo"]).upper()
-        if algo not in ("SAC", "PPO", "TD3", "ARS"):
-            raise ValueError(f"{zip_path}: algo = {algo!r}; allowed: SAC, PPO, TD3, ARS")
+        if algo not in POLICY_ALGOS:
+            raise ValueError(f"{zip_path}: algo = {algo!r}; allowed: {', '.join(POLICY_ALGOS)}")
         if algo == "ARS":  # a linear policy (agents/ars.py): numpy only
             from .ars import LinearPolicy
 
             self.model = LinearPolicy.load(zip_path)
             n_obs = self.model.M.shape[1]
+        elif algo.startswith("RLLIB_"):  # exported by agents/rllib_train.py: torch only
+            from .rllib_train import TorchScriptPolicy
+
+            if "n_obs" not in meta:
+                raise ValueError(f"{zip_path}: an RLlib policy's metadata needs n_obs")
+            n_obs = int(meta["n_obs"])
+            self.model = TorchScriptPolicy.load(zip_path, n_obs)
         else:
             try:
                 import stable_baselines3 as sb3

@@ -1,10 +1,11 @@
 """Train an RL suspension controller: ``python -m agents.train --config configs/agents/X.yaml``.
 
 Stable-Baselines3 (SAC, PPO, TD3) on the native vector env through the SB3 adapter, fully
-seeded; prints progress; evaluates the deterministic policy every ``eval.every_steps`` on
-validation seeds (mean episode reward over fixed profiles and speeds), keeps the best model
-and periodic checkpoints in ``out_dir``, and writes ``<out_dir>/best_model.zip`` with a
-same-named ``.yaml`` holding the env kwargs and the training config.
+seeded (``--backend rllib``: Ray RLlib's PPO and SAC, ``agents/rllib_train.py``); prints
+progress; evaluates the deterministic policy every ``eval.every_steps`` on validation seeds
+(mean episode reward over fixed profiles and speeds), keeps the best model and periodic
+checkpoints in ``out_dir``, and writes ``<out_dir>/best_model.zip`` with a same-named
+``.yaml`` holding the env kwargs and the training config.
 
 A run shorter than the off-policy algorithms' ``learning_starts`` (SAC, TD3: random
 actions until then) would train nothing; it is refused before anything is built. If no
@@ -169,15 +170,49 @@ def write_learning_curve(rows, out: Path, title: str = "") -> None:
     plt.close(fig)
 
 
+BACKENDS = ("sb3", "rllib")
+
+
+def backend_of(cfg: dict, backend: str | None = None) -> str:
+    """The training backend: the command line's, else the config's ``backend``, else sb3
+    (ARS is vtgym's own, on the sb3 path)."""
+    b = str(backend or cfg.get("backend", "sb3")).lower()
+    if b not in BACKENDS:
+        raise ValueError(f"backend = {b!r}; allowed: {', '.join(BACKENDS)}")
+    return b
+
+
+def check_config(cfg: dict, steps: int, backend: str) -> None:
+    """Refuse a config's algorithm and length for its backend before anything is built."""
+    algo = str(cfg["algo"]).upper()
+    if backend == "rllib":
+        from .rllib_train import check_rllib_settings
+
+        check_rllib_settings(algo, dict(cfg.get("rllib") or {}))
+        if steps < 1:
+            raise ValueError(f"total timesteps = {steps} must be >= 1")
+    else:
+        check_training_length(algo, steps, cfg.get("algo_kwargs", {}))
+
+
 def train(config: dict, total_timesteps: int | None = None, out_dir: str | None = None,
-          config_path: str | None = None):
+          config_path: str | None = None, backend: str | None = None,
+          address: str | None = None):
     cfg = dict(config)
     algo = str(cfg["algo"]).upper()
     seed = int(cfg.get("seed", 0))
     steps = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
-    check_training_length(algo, steps, cfg.get("algo_kwargs", {}))
+    backend = backend_of(cfg, backend)
+    check_config(cfg, steps, backend)
     out = Path(out_dir or cfg.get("out_dir", "runs/" + algo.lower()))
     out.mkdir(parents=True, exist_ok=True)
+    if backend == "rllib":
+        from .rllib_train import train_rllib
+
+        return train_rllib(cfg, steps, out, config_path, evaluate, write_learning_curve,
+                           address=address)
+    if address is not None:
+        raise ValueError("--address needs --backend rllib (Ray)")
     if algo == "ARS":
         from .ars import train_ars
 
@@ -296,6 +331,12 @@ def main(argv=None) -> int:
     ap.add_argument("--timesteps", type=int, help="override total_timesteps")
     ap.add_argument("--out", help="override out_dir")
     ap.add_argument("--seed", type=int, help="override seed")
+    ap.add_argument("--backend", choices=BACKENDS,
+                    help="sb3 (Stable-Baselines3 and ARS, default) or rllib (Ray RLlib, "
+                         "the ray extra); default: the config's 'backend' key")
+    ap.add_argument("--address", metavar="ray://HOST:PORT",
+                    help="the Ray cluster to run on (backend rllib; default: a local Ray "
+                         "on this machine's cores)")
     args = ap.parse_args(argv)
     try:
         cfg = load_yaml(Path(args.config).read_text())
@@ -305,14 +346,24 @@ def main(argv=None) -> int:
     if args.seed is not None:
         cfg["seed"] = args.seed
     try:
-        algo = str(cfg["algo"]).upper()
+        backend = backend_of(cfg, args.backend)
         steps = int(args.timesteps if args.timesteps is not None else cfg["total_timesteps"])
-        check_training_length(algo, steps, cfg.get("algo_kwargs", {}))
+        check_config(cfg, steps, backend)
+        if args.address is not None and backend != "rllib":
+            raise ValueError("--address needs --backend rllib (Ray)")
     except (KeyError, ValueError, AttributeError) as exc:
         where = "--timesteps" if args.timesteps is not None else f"--config {args.config}"
         print(f"{ap.prog}: error: {where}: {exc}", file=sys.stderr)
         return 2
-    train(cfg, args.timesteps, args.out, config_path=args.config)
+    if backend == "rllib":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            print(f"{ap.prog}: error: --backend rllib needs Ray: pip install -e '.[ray]'",
+                  file=sys.stderr)
+            return 2
+    train(cfg, args.timesteps, args.out, config_path=args.config, backend=backend,
+          address=args.address)
     return 0
 
 

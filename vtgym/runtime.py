@@ -27,7 +27,8 @@ import os
 import sys
 import threading
 
-__all__ = ["configure_threading", "parallel_allowed", "compile_notice", "cache_is_cold"]
+__all__ = ["configure_threading", "parallel_allowed", "compile_notice", "cache_is_cold",
+           "one_blas_thread", "single_blas_thread"]
 
 _lock = threading.Lock()
 _notice_shown = False
@@ -171,3 +172,35 @@ def compile_notice(what: str, *kernels, stream=None) -> bool:
     except Exception:  # a closed stream must not stop a run
         pass
     return True
+
+
+# --------------------------------------------------------------------------- BLAS threads
+_blas = None
+
+
+def one_blas_thread():
+    """Context manager: BLAS/LAPACK on one thread inside (threadpoolctl). vtgym's set-up
+    linear algebra (static solves, modes, flexibilities: matrices of a few hundred rows)
+    runs under it, because a multithreaded BLAS splits its sums by the thread count and
+    so gives results that differ in the last bits with the number of threads (measured:
+    1e-11 of a benchmark's indices between a 2-thread driver and a 1-thread Ray worker).
+    With it a run's numbers do not depend on where it runs; at these sizes one thread is
+    no slower."""
+    global _blas
+    if _blas is None:
+        from threadpoolctl import ThreadpoolController
+
+        _blas = ThreadpoolController()
+    return _blas.limit(limits=1, user_api="blas")
+
+
+def single_blas_thread(fn):
+    """Decorator: ``fn`` runs under :func:`one_blas_thread`."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with one_blas_thread():
+            return fn(*args, **kwargs)
+
+    return wrapper

@@ -44,7 +44,7 @@ import numpy as np
 from .config import ConfigError, ScenarioConfig, load_scenario
 from .excitation import read_profile_csv
 from .physics import CoupledModel, make_model, model_class
-from .runtime import compile_notice
+from .runtime import compile_notice, single_blas_thread
 from .streaming_indices import RIDE_HZ, StreamingIndices
 
 __all__ = ["simulate", "SimulationResult", "SimulationDivergedError", "configure_excitation",
@@ -437,6 +437,7 @@ def record_decimation(record_hz, dt: float) -> int:
     return dec
 
 
+@single_blas_thread
 def simulate(scenario="default", duration: float | None = None, controller=None, seed: int = 0,
              *, overrides: dict | None = None, irregularity_file=None, profile=None,
              speed_kmh: float | None = None, progress: bool = False,

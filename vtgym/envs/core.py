@@ -26,7 +26,7 @@ from ..control import (
 )
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
-from ..runtime import compile_notice
+from ..runtime import compile_notice, single_blas_thread
 from .step_kernels import after_physics, apply_actions, first_non_finite
 from .tasks import (
     F_AIR,
@@ -361,6 +361,7 @@ class SuspensionCore:
     of dm_control's Physics/Task split); default: the one ``scenario.model`` names. The task
     (reward terms, channels) is the model's (:mod:`vtgym.envs.tasks`)."""
 
+    @single_blas_thread  # set-up numbers independent of the BLAS thread count
     def __init__(self, cfg: EnvConfig, n_envs: int = 1, model: CoupledModel | None = None):
         self.cfg = cfg
         self.n_envs = int(n_envs)
@@ -577,6 +578,7 @@ class SuspensionCore:
     RESET_OPTIONS = ("speed_kmh", "profile_seed", "spectrum", "spectrum_class", "vehicle",
                      "curve_radius_m", "contact")
 
+    @single_blas_thread
     def reset_envs(self, envs, rngs=None, options=None) -> np.ndarray:
         envs = list(envs)
         options = dict(options or {})
