@@ -66,13 +66,11 @@ class PolicyController:
 
             self.model = LinearPolicy.load(zip_path)
             n_obs = self.model.M.shape[1]
-        elif algo.startswith("RLLIB_"):  # exported by agents/rllib_train.py: torch only
-            from .rllib_train import TorchScriptPolicy
+        elif algo.startswith("RLLIB_"):  # exported by agents/rllib_train.py: numpy only
+            from .rllib_train import MLPPolicy
 
-            if "n_obs" not in meta:
-                raise ValueError(f"{zip_path}: an RLlib policy's metadata needs n_obs")
-            n_obs = int(meta["n_obs"])
-            self.model = TorchScriptPolicy.load(zip_path, n_obs)
+            self.model = MLPPolicy.load(zip_path)
+            n_obs = self.model.n_obs
         else:
             try:
                 import stable_baselines3 as sb3

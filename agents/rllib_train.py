@@ -13,9 +13,10 @@ on-disk cache (compiled once, by the first process that needs them).
 Validation, as ``agents.train`` does for SB3: every ``eval.every_steps`` env steps the
 deterministic policy is exported and scored on the validation seeds on the driver; the
 best is kept as ``<out_dir>/best_model.zip`` with its ``.yaml`` (``algo: RLLIB_PPO`` or
-``RLLIB_SAC``): a TorchScript module ``obs -> action`` (PPO: the Gaussian's mean, clipped to
-[-1, 1]; SAC: tanh of the mean, its squashed Gaussian's deterministic action), which
-``agents.policy.PolicyController`` runs with torch alone (no Ray), so
+``RLLIB_SAC``): the actor MLP's weights, ``obs -> action`` (PPO: the Gaussian's mean,
+clipped to [-1, 1]; SAC: tanh of the mean, its squashed Gaussian's deterministic action;
+RLlib's own ``explore=False`` for SAC takes the mean unsquashed), which
+``agents.policy.PolicyController`` runs with numpy alone (no Ray, no torch), so
 ``vtgym benchmark`` rows and ``vtgym.simulate`` take it. RLlib checkpoints
 (``algo.save``) go to ``<out_dir>/checkpoint`` every ``checkpoint_every_steps`` and at the
 end. Learning curves as agents.train's.
@@ -39,7 +40,7 @@ import yaml
 
 RLLIB_ALGOS = ("PPO", "SAC")
 
-__all__ = ["RLLIB_ALGOS", "train_rllib", "export_policy", "TorchScriptPolicy",
+__all__ = ["RLLIB_ALGOS", "train_rllib", "export_policy", "MLPPolicy",
            "check_rllib_settings", "init_ray"]
 
 _KNOWN = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "training",
@@ -114,62 +115,76 @@ def _algo_config(algo: str, s: dict, env_kwargs: dict, seed: int):
     return cfg
 
 
-class _Deterministic:
-    """Builds the torch module ``obs -> action`` of an RLlib module's policy."""
+_ACTIVATIONS = {"Tanh": np.tanh, "ReLU": lambda x: np.maximum(x, 0.0),
+                "SiLU": lambda x: x / (1.0 + np.exp(-x)), "Identity": lambda x: x}
 
-    @staticmethod
-    def module(rl_module, algo: str, n_act: int):
-        import torch
 
-        class Policy(torch.nn.Module):
-            def __init__(self):
-                super().__init__()
-                self.rl_module = rl_module
+def _policy_layers(rl_module) -> list:
+    """The actor of RLlib's default PPO or SAC module as [(name, params)]: its encoder's
+    and its pi head's Linear layers and activations, in order."""
+    import torch
 
-            def forward(self, obs):
-                inputs = self.rl_module.forward_inference({"obs": obs})["action_dist_inputs"]
-                mean = inputs[..., :n_act]
-                # SAC's squashed Gaussian: tanh of the mean; PPO's Gaussian: the mean,
-                # clipped to the action box as RLlib's env-side connector does
-                return torch.tanh(mean) if algo == "SAC" else torch.clamp(mean, -1.0, 1.0)
-
-        return Policy().eval()
+    if hasattr(rl_module, "pi_encoder"):  # SAC
+        parts = [rl_module.pi_encoder, rl_module.pi]
+    elif hasattr(getattr(rl_module, "encoder", None), "actor_encoder"):  # PPO
+        parts = [rl_module.encoder.actor_encoder, rl_module.pi]
+    else:
+        raise ValueError(f"cannot export {type(rl_module).__name__}: only RLlib's default "
+                         f"PPO and SAC modules (an MLP actor)")
+    layers = []
+    for part in parts:
+        for m in part.modules():
+            kind = type(m).__name__
+            if isinstance(m, torch.nn.Linear):
+                layers.append(("Linear", (m.weight.detach().double().numpy().copy(),
+                                          m.bias.detach().double().numpy().copy())))
+            elif kind in _ACTIVATIONS:
+                layers.append((kind, None))
+            elif not list(m.children()) and kind not in ("Dropout",):
+                raise ValueError(f"cannot export a {kind} layer of the policy")
+    return layers
 
 
 def export_policy(rl_module, algo: str, n_obs: int, n_act: int, path) -> Path:
-    """A TorchScript file ``obs (n, n_obs) -> action (n, n_act)`` of the deterministic
-    policy (traced; runs with torch alone)."""
-    import torch
-
-    policy = _Deterministic.module(rl_module, algo, n_act)
-    with torch.no_grad():
-        traced = torch.jit.trace(policy, torch.zeros((1, n_obs)), strict=False,
-                                 check_trace=False)
+    """The deterministic policy ``obs -> action`` as numpy arrays (an ``.npz`` archive under
+    the policy's ``.zip`` name, as ARS's): the actor MLP's layers; PPO's action the
+    Gaussian's mean clipped to [-1, 1] (what RLlib's env-side connector does), SAC's tanh
+    of the mean (its squashed Gaussian's). Runs with numpy alone."""
+    layers = _policy_layers(rl_module)
+    arrays = {"kinds": np.array([k for k, _ in layers]), "algo": np.array(algo),
+              "n_obs": np.array(n_obs), "n_act": np.array(n_act)}
+    for i, (_, params) in enumerate(layers):
+        if params is not None:
+            arrays[f"W{i}"], arrays[f"b{i}"] = params
     path = Path(path)
-    torch.jit.save(traced, str(path))
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
     return path
 
 
-class TorchScriptPolicy:
+class MLPPolicy:
     """A policy exported by :func:`export_policy`: ``predict(obs) -> (action, None)``."""
 
-    def __init__(self, module, n_obs: int):
-        self.module = module
-        self.n_obs = n_obs
+    def __init__(self, layers, algo: str, n_obs: int, n_act: int):
+        self.layers, self.algo, self.n_obs, self.n_act = layers, algo, n_obs, n_act
 
     @classmethod
-    def load(cls, path, n_obs: int) -> TorchScriptPolicy:
-        import torch
-
-        return cls(torch.jit.load(str(path), map_location="cpu"), n_obs)
+    def load(cls, path) -> MLPPolicy:
+        with np.load(path) as z:
+            kinds = [str(k) for k in z["kinds"]]
+            layers = [(k, (z[f"W{i}"], z[f"b{i}"]) if k == "Linear" else None)
+                      for i, k in enumerate(kinds)]
+            return cls(layers, str(z["algo"]), int(z["n_obs"]), int(z["n_act"]))
 
     def predict(self, obs, deterministic: bool = True):
-        import torch
-
-        x = torch.as_tensor(np.asarray(obs, np.float32).reshape(-1, self.n_obs))
-        with torch.no_grad():
-            a = self.module(x).numpy()
-        return (a[0] if np.ndim(obs) == 1 else a).astype(np.float32), None
+        x = np.asarray(obs, float)
+        single = x.ndim == 1
+        x = x.reshape(-1, self.n_obs)
+        for kind, params in self.layers:
+            x = x @ params[0].T + params[1] if kind == "Linear" else _ACTIVATIONS[kind](x)
+        mean = x[:, :self.n_act]
+        a = np.tanh(mean) if self.algo == "SAC" else np.clip(mean, -1.0, 1.0)
+        return (a[0] if single else a).astype(np.float32), None
 
 
 def train_rllib(cfg: dict, steps: int, out: Path, config_path: str | None, evaluate,
@@ -215,7 +230,7 @@ def train_rllib(cfg: dict, steps: int, out: Path, config_path: str | None, evalu
     def validate():
         nonlocal best
         export_policy(module(), algo_name, n_obs, n_act, out / "last_model.zip")
-        policy = TorchScriptPolicy.load(out / "last_model.zip", n_obs)
+        policy = MLPPolicy.load(out / "last_model.zip")
         score = evaluate(policy, env_kwargs, seeds, speeds, spectra)
         history.append((n_done, score))
         curve.append((n_done, time.time() - t0, score,
