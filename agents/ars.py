@@ -165,11 +165,9 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     n_steps = int(round(float(s["episode_s"]) / core.control_dt))
     stats = RunningStats(n_obs)
     M = np.zeros((n_act, n_obs))
-    ev = cfg.get("eval", {})
-    seeds = ev.get("seeds", [900001])
-    speeds = ev.get("speed_kmh", [300.0] * len(seeds))
-    spectra = ev.get("spectrum")
-    every = int(ev.get("every_steps", 50000))
+    from .train import eval_settings
+
+    seeds, speeds, spectra, every = eval_settings(cfg)
     lo, hi = (core.cfg.speed_range_kmh or (core._speed_nominal * 3.6,) * 2)
     spectra_train = list(core.cfg.spectrum_choices or [None])
     history, curve = [], []

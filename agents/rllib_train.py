@@ -199,11 +199,9 @@ def train_rllib(cfg: dict, steps: int, out: Path, config_path: str | None, evalu
     probe = SuspensionCore(EnvConfig.from_kwargs(**env_kwargs), n_envs=1)  # refuses bad env
     n_obs, n_act = probe.obs_dim, probe.n_actuators
     del probe
-    ev = cfg.get("eval", {})
-    seeds = ev.get("seeds", [900001])
-    speeds = ev.get("speed_kmh", [300.0] * len(seeds))
-    spectra = ev.get("spectrum")
-    every = int(ev.get("every_steps", 50000))
+    from .train import eval_settings
+
+    seeds, speeds, spectra, every = eval_settings(cfg)
     ckpt_every = int(cfg.get("checkpoint_every_steps", 10**12))
     init_ray(address, s["threads_per_worker"])
     import torch

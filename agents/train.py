@@ -81,6 +81,14 @@ def check_training_length(algo: str, steps: int, algo_kwargs: dict) -> None:
             f"algo_kwargs.learning_starts")
 
 
+def eval_settings(cfg: dict) -> tuple:
+    """(seeds, speeds km/h, spectra or None, every_steps) of a config's ``eval`` section."""
+    ev = cfg.get("eval", {})
+    seeds = ev.get("seeds", [900001])
+    return (seeds, ev.get("speed_kmh", [300.0] * len(seeds)), ev.get("spectrum"),
+            int(ev.get("every_steps", 50000)))
+
+
 def evaluate(model, env_kwargs: dict, seeds, speeds, spectra=None) -> float:
     """Mean per-step reward of the deterministic policy over (seed, speed[, spectrum])
     episodes (``spectra``: each episode's irregularity spectrum; None: the env's draw)."""
@@ -233,11 +241,7 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
 
         gamma = float(cfg.get("algo_kwargs", {}).get("gamma", 0.99))
         venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=gamma)
-    ev = cfg.get("eval", {})
-    seeds = ev.get("seeds", [900001])
-    speeds = ev.get("speed_kmh", [300.0] * len(seeds))
-    spectra = ev.get("spectrum")
-    every = int(ev.get("every_steps", 50000))
+    seeds, speeds, spectra, every = eval_settings(cfg)
     ckpt = int(cfg.get("checkpoint_every_steps", 10**9))
 
     class Progress(BaseCallback):
