@@ -143,11 +143,41 @@ def bench_batch(n_envs: int, duration_s: float) -> float:
     return min(times) / (n * n_envs)
 
 
+def bench_simulate(duration_s: float = 10.0, repeats: int = 3) -> dict:
+    """``vtgym.simulate`` of the default scenario end to end: the stepping rate its wall-time
+    line reports, and the whole call plus ``metrics()`` (model, profile, statics, indices),
+    recording every step and at 2 kHz; best of ``repeats``."""
+    import vtgym
+
+    vtgym.simulate("default", duration=0.2)  # compile / load
+    out = {}
+    for hz in (None, 2000.0):
+        stepping, whole = 0.0, 0.0
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            r = vtgym.simulate("default", duration=duration_s, seed=1, record_hz=hz)
+            r.metrics()
+            whole = max(whole, duration_s / (time.perf_counter() - t0))
+            stepping = max(stepping, r.metadata["real_time_factor"])
+        out[hz] = (stepping, whole)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--simulate-only", action="store_true",
+                    help="only the vtgym.simulate end-to-end figures")
     args = ap.parse_args()
     import numba
+
+    sim = bench_simulate(repeats=2 if args.quick else 3)
+    for hz, (stepping, whole) in sim.items():
+        what = "recording every step" if hz is None else f"record_hz {hz:g}"
+        print(f"vtgym.simulate, default scenario, 10 s, {what}: stepping {stepping:.1f}x real "
+              f"time (its wall-time line); the whole call + metrics() {whole:.1f}x")
+    if args.simulate_only:
+        return
 
     dur = 0.5 if args.quick else 2.0
     ct = _compile_times()
