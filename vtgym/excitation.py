@@ -77,8 +77,11 @@ def ramp_in(x: np.ndarray, ramp_length_m: float) -> np.ndarray:
     """Raised-cosine window: 0 for x <= 0, 1 for x >= ramp_length_m."""
     if ramp_length_m <= 0:
         return (x >= 0).astype(float)
-    u = np.clip(x / ramp_length_m, 0.0, 1.0)
-    return 0.5 * (1.0 - np.cos(np.pi * u))
+    x = np.asarray(x, float)
+    out = np.where(x >= ramp_length_m, 1.0, 0.0)  # the window's value there, exactly
+    part = (x > 0) & (x < ramp_length_m)  # the cosine only where it is neither 0 nor 1
+    out[part] = 0.5 * (1.0 - np.cos(np.pi * (x[part] / ramp_length_m)))
+    return out
 
 
 def defect_elevation(defect: DefectConfig, x: np.ndarray, wheel_radius_m: float) -> np.ndarray:

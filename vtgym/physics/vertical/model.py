@@ -373,19 +373,15 @@ class VerticalModel(CoupledModel):
 
     def _on_grid(self, x, env: int) -> np.ndarray:
         """``np.interp(x, grid_x, z0[env])`` to the last bit, without building ``grid_x``:
-        the same bracketing points (grid_x0 + grid_dx j, as ``grid_x`` holds them), the
-        same slope formula, the ends held."""
+        np.interp on the stretch of the grid that brackets ``x`` (the same points, as
+        ``grid_x`` holds them, the same two-point formula; the grid's ends held)."""
         x = np.atleast_1d(np.asarray(x, float))
         n, x0, dx, i0 = self.n_grid, self.grid_origin, self.grid_dx, self.grid_i0
-        j = np.clip(np.floor((x - x0) / dx).astype(np.int64) - i0, 0, n - 2)
-        j -= (x < x0 + dx * (i0 + j)) & (j > 0)  # the division's rounding: bracket exactly
-        j += (x >= x0 + dx * (i0 + j + 1)) & (j < n - 2)
-        xj, xj1 = x0 + dx * (i0 + j), x0 + dx * (i0 + j + 1)
-        z = self.z0[env]
-        slope = (z[j + 1] - z[j]) / (xj1 - xj)
-        out = np.where(x == xj, z[j], slope * (x - xj) + z[j])
-        out = np.where(x <= x0 + dx * i0, z[0], out)
-        return np.where(x >= x0 + dx * (i0 + n - 1), z[n - 1], out)
+        j = np.floor((x - x0) / dx) - i0
+        lo = int(min(max(j.min() - 1, 0), n - 1))
+        hi = int(max(min(j.max() + 2, n - 1), lo))
+        xp = x0 + dx * np.arange(i0 + lo, i0 + hi + 1)
+        return np.interp(x, xp, self.z0[env, lo:hi + 1])
 
     def set_wheel_flats(self, tables: np.ndarray | None, circumference_m: float | None = None):
         """Wheel-fixed defects: ``tables[b, i, j]`` is the wheel-centre drop (m, >= 0) of
