@@ -374,13 +374,25 @@ def main() -> None:
 
     cores = numba.config.NUMBA_NUM_THREADS
     base = t_step
-    print(f"batch over {cores} threads ({numba.threading_layer()} layer; the parallel kernel "
+    # the batches first: the threading layer is chosen at the first parallel launch
+    times = {n: bench_batch(args.scenario, n, dur / max(1, n // max(cores, 1)))
+             for n in (1, 2, 4, 16)}
+    print(f"batch over {cores} threads ({threading_layer()} layer; the parallel kernel "
           f"runs from n_envs >= {max(2, cores)}):")
-    for n_envs in (1, 2, 4, 16):
-        t = bench_batch(args.scenario, n_envs, dur / max(1, n_envs // max(cores, 1)))
+    for n_envs, t in times.items():
         print(f"  n_envs = {n_envs:3d}: {t * 1e6:6.2f} us per env-step, "
               f"{m.dt / t:7.1f}x real time summed over runs, throughput {base / t:4.2f}x "
               f"one env's")
+
+
+def threading_layer() -> str:
+    """numba's threading layer, or why there is none (no parallel kernel ran: one thread)."""
+    import numba
+
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return "no"
 
 
 if __name__ == "__main__":

@@ -205,9 +205,15 @@ def main() -> None:
           f"loop shape; it is compute/latency-bound in L1/L2, not memory-bound")
     cores = numba.config.NUMBA_NUM_THREADS
     base = min(single["per_step_s"]["no recording"], bench_batch(1, dur))
-    print(f"batch over {cores} threads ({numba.threading_layer()} layer):")
-    for n_envs in sorted({1, cores, 2 * cores, 8 * cores}):
-        t = bench_batch(n_envs, dur / max(1, n_envs // cores))
+    # the batches first: the threading layer is chosen at the first parallel launch
+    times = {n: bench_batch(n, dur / max(1, n // cores))
+             for n in sorted({1, cores, 2 * cores, 8 * cores})}
+    try:
+        layer = numba.threading_layer()
+    except ValueError:  # no parallel kernel ran (one thread)
+        layer = "no"
+    print(f"batch over {cores} threads ({layer} layer):")
+    for n_envs, t in times.items():
         print(f"  n_envs = {n_envs:3d}: {t * 1e6:6.2f} us per env-step, "
               f"{n_envs * 1e-4 / (t * n_envs):7.1f}x real time summed over runs, "
               f"throughput {base / t:4.2f}x one env's")
