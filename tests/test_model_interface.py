@@ -172,3 +172,27 @@ def test_the_one_env_class_runs_the_spatial_model_too():
     obs, _ = env.reset(seed=0)
     _, reward, _, _, info = env.step(np.zeros(6, dtype=np.float32))
     assert np.isfinite(reward) and info["wheel_rail_force"].shape == (4, 2)
+
+
+def test_the_construction_stability_check_is_remembered_per_structure():
+    """A model built again from the same structure reuses its construction-time stability
+    check (the same numbers a fresh check gives); another structure or time step checks
+    anew, and an unstable step is still refused every time."""
+    from vtgym.physics.base import _STABILITY_CACHE
+
+    sc = vtgym.load_scenario("default")
+    _STABILITY_CACHE.clear()
+    first = vtgym.VerticalModel(sc)
+    assert len(_STABILITY_CACHE) == 1
+    # another excitation: the same structure
+    again = vtgym.VerticalModel(sc.replace(**{"excitation.spectrum": "german_low"}))
+    assert len(_STABILITY_CACHE) == 1 and again.stability == first.stability
+    assert first.stability == first.check_time_step(first.dt)
+    faster = vtgym.VerticalModel(sc.replace(**{"numerics.dt_s": 5e-5}))
+    assert len(_STABILITY_CACHE) == 2
+    assert faster.stability["dt_limit_s"] == first.stability["dt_limit_s"]
+    assert faster.stability["omega_dt"] == pytest.approx(0.5 * first.stability["omega_dt"])
+    for _ in range(2):
+        with pytest.raises(vtgym.ConfigError, match="unstable"):
+            vtgym.VerticalModel(sc.replace(**{"numerics.dt_s": 4e-4,
+                                              "control.control_rate_hz": 250.0}))

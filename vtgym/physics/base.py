@@ -35,6 +35,9 @@ import scipy.sparse.linalg
 from ..config import ConfigError, ScenarioConfig
 from .integrator import modal_stability, stable_omega_dt
 
+# check_time_step_at_construction's results, per model structure (this process)
+_STABILITY_CACHE: dict = {}
+
 __all__ = ["Channel", "ChannelLayout", "Actuator", "Sensor", "CoupledModel",
            "UnstableTimeStepError"]
 
@@ -346,6 +349,28 @@ class CoupledModel:
         omega = np.sqrt(w2)
         zeta = np.einsum("ik,ij,jk->k", vecs, Cn, vecs) / np.maximum(2 * omega, 1e-30)
         return omega, vecs * s[:, None], zeta
+
+    def check_time_step_at_construction(self) -> dict:
+        """:meth:`check_time_step` at ``numerics.dt_s`` for a model just built from its
+        scenario, remembered per process: the linearised model depends only on the
+        scenario's structure (vehicle, track, contact, numerics, speed, curve: not its
+        excitation, duration or controller) and the distance it covers, so a benchmark's
+        runs on one scenario pay the eigen-analysis (~70 ms) once. A model changed after
+        construction (``set_vehicle``) checks anew with :meth:`check_time_step`."""
+        import json
+
+        cfg = self.scenario.to_dict()
+        structure = {k: v for k, v in cfg.items()
+                     if k not in ("excitation", "duration_s", "control", "name")}
+        key = json.dumps([type(self).__name__, float(getattr(self, "distance_m", 0.0)),
+                          structure], sort_keys=True, default=str)
+        info = _STABILITY_CACHE.get(key)
+        if info is None:
+            info = self.check_time_step(self.dt)  # raises for an unstable step: not kept
+            if len(_STABILITY_CACHE) >= 64:
+                _STABILITY_CACHE.pop(next(iter(_STABILITY_CACHE)))
+            _STABILITY_CACHE[key] = info
+        return dict(info)
 
     def check_time_step(self, dt: float) -> dict:
         """Refuse an unstable dt; returns omega_max, its damping ratio and the dt limit."""

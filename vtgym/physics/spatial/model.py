@@ -293,7 +293,7 @@ class SpatialModel(CoupledModel):
         self.invalidate_statics()
         self.stability = None
         if check_stability:
-            self.stability = self.check_time_step(self.dt)
+            self.stability = self.check_time_step_at_construction()
 
     # ------------------------------------------------------------------ excitation
     def _run_excitation(self, env: int) -> K.RunExcitation:

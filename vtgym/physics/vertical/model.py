@@ -237,7 +237,7 @@ class VerticalModel(CoupledModel):
         self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0])
         self.stability = None
         if check_stability:
-            self.stability = self.check_time_step(self.dt)
+            self.stability = self.check_time_step_at_construction()
 
     # ------------------------------------------------------------------ kernel arguments
     def _batch_excitation(self, envs=None) -> K.BatchExcitation:
