@@ -25,6 +25,7 @@ explicit step's stability check, per-run state snapshots.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -35,8 +36,10 @@ import scipy.sparse.linalg
 from ..config import ConfigError, ScenarioConfig
 from .integrator import modal_stability, stable_omega_dt
 
-# check_time_step_at_construction's results, per model structure (this process)
+# check_time_step_at_construction's results, per model structure (this process), with
+# the static solver's state the check leaves behind
 _STABILITY_CACHE: dict = {}
+_STATICS_STATE = ("_static_jacobian", "_static_lu", "_static_contact_kc", "_static_key")
 
 __all__ = ["Channel", "ChannelLayout", "Actuator", "Sensor", "CoupledModel",
            "UnstableTimeStepError"]
@@ -364,12 +367,20 @@ class CoupledModel:
                      if k not in ("excitation", "duration_s", "control", "name")}
         key = json.dumps([type(self).__name__, float(getattr(self, "distance_m", 0.0)),
                           structure], sort_keys=True, default=str)
-        info = _STABILITY_CACHE.get(key)
-        if info is None:
+        hit = _STABILITY_CACHE.get(key)
+        if hit is None:
             info = self.check_time_step(self.dt)  # raises for an unstable step: not kept
             if len(_STABILITY_CACHE) >= 64:
                 _STABILITY_CACHE.pop(next(iter(_STABILITY_CACHE)))
-            _STABILITY_CACHE[key] = info
+            # with the static solver's state the check's linearisation left (its chord
+            # Jacobian): a model built from the cache starts its statics where a checked
+            # one does, so its results are the same to the last bit
+            _STABILITY_CACHE[key] = (info, {a: copy.deepcopy(getattr(self, a, None))
+                                            for a in _STATICS_STATE})
+            return dict(info)
+        info, statics = hit
+        for a, v in statics.items():
+            setattr(self, a, copy.deepcopy(v))
         return dict(info)
 
     def check_time_step(self, dt: float) -> dict:
