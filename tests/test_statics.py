@@ -6,7 +6,7 @@ from conftest import boef_deflection
 
 import vtgym
 from vtgym.config import GRAVITY_M_PER_S2
-from vtgym.physics import hertz_coefficient, hertz_compression
+from vtgym.physics import hertz_coefficient, hertz_compression, make_model
 
 
 def test_hertz_coefficient_check_values():
@@ -152,3 +152,18 @@ def test_chord_step_with_the_contact_correction_is_the_newton_step():
     model.forces = lambda *a, **k: calls.append(1) or forces(*a, **k)
     env.reset(seed=1)  # three static solves (start, and +-h for the start velocity)
     assert len(calls) <= 24
+
+
+@pytest.mark.parametrize("wrt", ["x", "v"])
+def test_the_spatial_models_compiled_jacobian_is_the_central_differences_bit_for_bit(wrt):
+    """SpatialModel.jacobian runs the base class's central differences in one compiled loop:
+    the same matrix to the last bit, at a state with velocities (rails, contact, creep)."""
+    from vtgym.physics.base import CoupledModel
+
+    cfg = vtgym.load_scenario("spatial")
+    m = make_model(cfg, n_envs=1, check_stability=False)
+    m.set_excitation(cfg, 3)
+    X = m.static_equilibrium(0.0)
+    V = np.random.default_rng(0).normal(0.0, 1e-3, m.n_dof)
+    assert np.array_equal(m.jacobian(X, V, 0.0, 0, wrt),
+                          CoupledModel.jacobian(m, X, V, 0.0, 0, wrt))

@@ -871,6 +871,39 @@ def run_batch(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
                     trk, exc, rec)
 
 
+@njit(cache=True)
+def fd_jacobian(X, V, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_state,
+                wheel_basis, scratch, frames, damper_force, ws, mass, h, wrt_x, J):
+    """J[:, j] = (F(. + h e_j) - F(. - h e_j)) / 2h with F = M * accelerations, perturbing X
+    (``wrt_x``) or V: the central differences of ``CoupledModel.jacobian`` in one compiled
+    loop (the same arithmetic, column by column; no Python call per column)."""
+    n = X.shape[0]
+    Xp = X + 0.0
+    Vp = V + 0.0
+    Ap = np.zeros(n)
+    Am = np.zeros(n)
+    for j in range(n):
+        if wrt_x:
+            Xp[j] = X[j] + h
+        else:
+            Vp[j] = V[j] + h
+        Ap[:] = 0.0
+        accelerations(Xp, Vp, Ap, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel,
+                      rail_state, wheel_basis, scratch, frames, damper_force, ws)
+        if wrt_x:
+            Xp[j] = X[j] - h
+        else:
+            Vp[j] = V[j] - h
+        Am[:] = 0.0
+        accelerations(Xp, Vp, Am, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel,
+                      rail_state, wheel_basis, scratch, frames, damper_force, ws)
+        if wrt_x:
+            Xp[j] = X[j] + 0.0
+        else:
+            Vp[j] = V[j] + 0.0
+        for i in range(n):
+            J[i, j] = (Ap[i] * mass[i] - Am[i] * mass[i]) / (2 * h)
+
 @njit(cache=True, fastmath=FASTMATH)
 def run_batch_serial(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
     """``run_batch`` on one thread."""

@@ -145,7 +145,7 @@ class SpatialModel(CoupledModel):
                     "vehicle_params", "dof_mass", "vehicle_statics", "contact_variant")
     n_wheels = 8
     vehicle_dof_names = DOF_NAMES
-    KERNELS = (K.accelerations, K.run_batch_serial)
+    KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian)
 
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
                  check_stability: bool = True):
@@ -649,6 +649,22 @@ class SpatialModel(CoupledModel):
         if out_P is not None:
             out_P[...] = self._out_wheel[..., 0]
         return out
+
+    def jacobian(self, X, V, x_lead, env: int = 0, wrt: str = "x") -> np.ndarray:
+        """dF/dX (or dF/dV) by central differences, as the base class's, in one compiled
+        loop (:func:`kernels.fd_jacobian`): 2 n force evaluations without a Python call
+        each (a 789-DOF Jacobian: ~40 % of a reset's time went to those calls)."""
+        n = self.n_dof
+        J = np.empty((n, n))
+        h = 1e-9 if wrt == "x" else 1e-6
+        K.fd_jacobian(np.ascontiguousarray(X, float), np.ascontiguousarray(V, float),
+                      float(x_lead), float(self.speed[env]), np.zeros(self.n_actuators),
+                      self._run_vehicle(env), self._contacts[self.contact_variant[env]],
+                      self._track_arrays, self._run_excitation(env), self.P0[env],
+                      self._out_wheel, self._rail_state, self._wheel_basis, self._scratch,
+                      self._frames, self.damper_force[env], self._fold_scratch,
+                      self.dof_mass[env], h, wrt == "x", J)
+        return J
 
     def forces(self, X, V, x_lead, u=None, env: int = 0, out_P=None):
         """Generalised forces M*A at one state of run ``env`` (its own masses)."""
