@@ -335,3 +335,17 @@ def test_a_moving_profile_window_runs_the_same_as_the_whole_profile(window_m):
         assert np.abs(a - b).max() <= 1e-11 * np.abs(a).max(), k
     with pytest.raises(vtgym.ConfigError, match="profile_window_m = 20.0 must be at least"):
         vtgym.VerticalModel(cfg, profile_window_m=20.0)
+
+
+def test_indices_on_the_fly_at_a_time_step_that_is_no_divisor_of_1khz():
+    """dt = 1.5e-4 s (6667 Hz): the ride accelerations are kept every 6th sample (1111 Hz,
+    the largest step that keeps >= 1 kHz); Wb within 0.1 % of the full-rate record's and the
+    force extremes exact, as at dt = 1e-4 s."""
+    sc = vtgym.load_scenario("default", **{"numerics.dt_s": 1.5e-4,
+                                           "control.control_rate_hz": 1 / 1.5e-3})
+    full = vtgym.simulate(sc, duration=6.0, seed=1)
+    low = vtgym.simulate(sc, duration=6.0, seed=1, record_hz=1 / 1.5e-3)
+    mf, ml = full.metrics(), low.metrics()
+    assert ml["weighted_rms_Wb"].value == pytest.approx(mf["weighted_rms_Wb"].value, rel=1e-3)
+    assert ml["wheel_rail_force_max"].value == mf["wheel_rail_force_max"].value
+    assert np.median(np.diff(low.indices["ride_t"])) == pytest.approx(6 * 1.5e-4)

@@ -12,7 +12,8 @@ What each index needs, and what this keeps of every chunk of physics-rate sample
 * **Ride** (Sperling, Wb/Wk/Wd RMS, the 2 m acceleration statistic, comfort, the bogie's
   lateral peak): they live below 100 Hz, so the car-body (and bogie lateral) accelerations
   go through a streaming 8th-order Butterworth low-pass at 0.4 of the ride rate and are
-  kept at :data:`RIDE_HZ` (1 kHz). Measured on the default scenario against the physics-rate
+  kept at :data:`RIDE_HZ` (1 kHz; at any time step, every n-th sample with n the largest
+  that keeps the rate >= 1 kHz). Measured on the default scenario against the physics-rate
   record (tests/test_simulate_api.py): within 0.3 % on every ride index.
 
 Memory for an hour: the ride record, 1 kHz x (2 + channels) x 8 bytes = 144 MB (vertical, 3
@@ -20,6 +21,8 @@ accelerations) or 288 MB (spatial, 8); the kept force samples, a few per chunk.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy import signal
@@ -46,10 +49,10 @@ class StreamingIndices:
 
     def __init__(self, layout, dt_s: float, n_rows_max: int):
         rate = 1.0 / dt_s
-        self.decimation = int(round(rate / RIDE_HZ))
-        if self.decimation < 1 or abs(self.decimation * RIDE_HZ - rate) > 1e-6 * rate:
-            raise ValueError(f"the physics rate {rate:g} Hz must be a whole multiple of the "
-                             f"ride indices' rate {RIDE_HZ:g} Hz")
+        # every n-th physics sample, n the largest that keeps the ride rate >= RIDE_HZ (any
+        # time step works: 1e-4 s gives exactly 1 kHz; a physics rate below it keeps all)
+        self.decimation = max(1, int(math.floor(rate / RIDE_HZ + 1e-9)))
+        self.ride_hz = rate / self.decimation
         self.layout = layout
         self.ride_names = [n for n in RIDE_CHANNELS if n in layout]
         self._ride_cols = np.concatenate([layout.indices(n) for n in self.ride_names])
@@ -64,8 +67,12 @@ class StreamingIndices:
         self._force_cols = np.concatenate(
             [[self._t], self._P] + [c for c in (self._Q, self._H) if c is not None]
         ).astype(np.int64)
-        self.sos = signal.butter(8, 0.4 * RIDE_HZ, fs=rate, output="sos")
-        self._zi = np.zeros((self.sos.shape[0], 2, len(self._ride_cols)))
+        # anti-aliasing below the ride rate's Nyquist frequency (none needed when it is the
+        # physics rate itself)
+        self.sos = (signal.butter(8, 0.4 * self.ride_hz, fs=rate, output="sos")
+                    if self.decimation > 1 else None)
+        self._zi = (None if self.sos is None
+                    else np.zeros((self.sos.shape[0], 2, len(self._ride_cols))))
         n_ride = n_rows_max // self.decimation + 1
         self._ride = np.zeros((n_ride, 2 + len(self._ride_cols)))
         self._n_ride = 0
@@ -77,9 +84,12 @@ class StreamingIndices:
         if not len(rows):
             return
         x = rows[:, self._ride_cols]
-        if self._phase == 0 and self._n_ride == 0:  # start in the steady state of the first
-            self._zi = signal.sosfilt_zi(self.sos)[:, :, None] * x[0]  # sample: no transient
-        acc, self._zi = signal.sosfilt(self.sos, x, axis=0, zi=self._zi)
+        if self.sos is None:
+            acc = x
+        else:
+            if self._phase == 0 and self._n_ride == 0:  # start in the steady state of the
+                self._zi = signal.sosfilt_zi(self.sos)[:, :, None] * x[0]  # first sample
+            acc, self._zi = signal.sosfilt(self.sos, x, axis=0, zi=self._zi)
         # keep every decimation-th sample, continuing the phase across chunks
         first = (self.decimation - 1 - self._phase) % self.decimation
         keep = np.arange(first, len(rows), self.decimation)

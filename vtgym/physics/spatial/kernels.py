@@ -45,7 +45,7 @@ from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
-from ..vertical.kernels import _contact_force, _foundation_defect, _wheel_position
+from ..vertical.kernels import _contact_force, _foundation_defect, _wheel_position, csr_row_dot
 from .track import basis_values
 from .vehicle import CARBODY, N_BODY_DOF, N_VEHICLE_DOF, PITCH, ROLL, WHEELSET1, YAW, Y, Z
 
@@ -690,11 +690,7 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
             scatter_lanes(A, r0 + fam * nm, trk.fold_idx4, g4, fam, norm[fam % 3])
     ep, ei, ec = trk.elem_ptr, trk.elem_idx, trk.elem_coef
     for e in range(trk.elem_k.shape[0]):
-        d = 0.0
-        dv = 0.0
-        for m in range(ep[e], ep[e + 1]):
-            d += ec[m] * X[s0 + ei[m]]
-            dv += ec[m] * V[s0 + ei[m]]
+        d, dv = csr_row_dot(ep, ei, ec, e, X, V, s0)
         k_e = trk.elem_k[e]
         c_e = trk.elem_c[e]
         owner = trk.elem_owner[e]

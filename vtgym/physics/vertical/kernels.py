@@ -355,6 +355,18 @@ def _support_rows(x_lead, geo, trk, exc, sup_row):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def csr_row_dot(ptr, idx, coef, row, X, V, s0):
+    """(sum coef[q] X[s0 + idx[q]], the same of V) over row ``row`` of a CSR coupling (a
+    pad's or an element's substructure DOFs); shared by the vertical and spatial kernels."""
+    d = 0.0
+    dv = 0.0
+    for q in range(ptr[row], ptr[row + 1]):
+        d += coef[q] * X[s0 + idx[q]]
+        dv += coef[q] * V[s0 + idx[q]]
+    return d, dv
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _pad_ends(p_i, X, V, phi, psp, psi, psc):
     """(rail displacement, rail velocity, support displacement, support velocity) at pad
     p_i (down positive): the rail's modal sum and the substructure's CSR gather."""
@@ -366,11 +378,7 @@ def _pad_ends(p_i, X, V, phi, psp, psi, psc):
     for k in range(nm):
         zr += phi[p_i, k] * X[r0 + k]
         vr += phi[p_i, k] * V[r0 + k]
-    ws = 0.0
-    vs = 0.0
-    for e in range(psp[p_i], psp[p_i + 1]):
-        ws += psc[e] * X[s0 + psi[e]]
-        vs += psc[e] * V[s0 + psi[e]]
+    ws, vs = csr_row_dot(psp, psi, psc, p_i, X, V, s0)
     return zr, vr, ws, vs
 
 
@@ -396,12 +404,7 @@ def _foundation_defect(k_e, c_e, d, dv, kind, sup_tab, row):
 def _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row):
     """Force of pad p_i (compression +) at rail motion (zr, vr), added to the substructure
     DOFs under it; the pad's support-defect factors applied."""
-    psp, psi, psc = trk.pad_sub_ptr, trk.pad_sub_idx, trk.pad_sub_coef
-    ws = 0.0
-    vs = 0.0
-    for e in range(psp[p_i], psp[p_i + 1]):
-        ws += psc[e] * X[s0 + psi[e]]
-        vs += psc[e] * V[s0 + psi[e]]
+    ws, vs = csr_row_dot(trk.pad_sub_ptr, trk.pad_sub_idx, trk.pad_sub_coef, p_i, X, V, s0)
     kf = trk.pad_k[p_i]
     cf = trk.pad_c[p_i]
     if sup_tab.shape[0] > 0 and sup_row[p_i] >= 0:
