@@ -50,6 +50,9 @@ __all__ = ["EnvConfig", "SuspensionCore", "VerticalSuspensionCore", "OBS_BOUND",
 # every task's are in vtgym/envs/tasks.py).
 RIDE_REFERENCE_M2_S4 = 1.0e-3
 WHEEL_LOAD_REFERENCE = 2.8e-3
+# profile a reset builds ahead of a run (the rest as it goes): ~1 ms instead of ~6 ms for a
+# 60 s episode at 300 km/h
+PROFILE_LEAD_M = 100.0
 PRIVILEGED_POSITION_SCALE = 200.0  # 1/m (1/rad): 5 mm -> 1
 PRIVILEGED_RATE_SCALE = 20.0  # s/m (s/rad)
 WEIGHT_FIELDS = ("w_ride", "w_ride_vertical", "w_ride_lateral", "w_wheel_load",
@@ -376,9 +379,13 @@ class SuspensionCore:
         v_max = sc.speed_m_per_s
         if model is None:
             compile_notice("environment", *model_cls.KERNELS, apply_actions, after_physics)
+            # a model that can build its profile as the runs go builds ~100 m per reset,
+            # not a whole episode's (extend_profiles in step)
+            lazy = ({"profile_lead_m": PROFILE_LEAD_M + cfg.preview_m}
+                    if getattr(model_cls, "supports_profile_lead", False) else {})
             model = make_model(sc, n_envs=self.n_envs,
                                distance_m=v_max * cfg.episode_s + 2 * v_max * cfg.control_dt_s
-                               + cfg.preview_m + 5.0)
+                               + cfg.preview_m + 5.0, **lazy)
         elif model.n_envs != self.n_envs:
             raise ConfigError(f"the model has {model.n_envs} runs, the task {self.n_envs}")
         self.model = model
@@ -390,6 +397,11 @@ class SuspensionCore:
             raise ConfigError(f"control_dt_s = {cfg.control_dt_s} must be a whole multiple of "
                               f"the physics step numerics.dt_s = {dt}")
         self.control_dt = self.n_sub * dt
+        # a lazily built profile (profile_lead_m) must reach past the wheels and the
+        # preview over the coming control step: extend_profiles when a run could get near
+        self._profile_ahead_m = cfg.preview_m + 2.0 * v_max * self.control_dt + 1.0
+        self._profile_step_m = max(v_max * self.control_dt, 1e-9)
+        self._profile_steps_left = 0
         self.episode_steps = int(round(cfg.episode_s / self.control_dt))
         self.force_limit = float(cfg.force_limit_N if cfg.force_limit_N is not None
                                  else sc.control.actuator_force_limit_N)
@@ -641,6 +653,7 @@ class SuspensionCore:
                 self._curve_set[b] = True
             m.set_excitation(sc, seed, env=b)
         m.reset(envs)
+        self._profile_steps_left = 0  # a new run's profile is built ~100 m ahead
         for b in envs:  # after the static solve: the spatial model's P0 come from it
             self._set_static_loads(b)
         self._static_X[envs] = m.privileged_state(envs)[0]  # (pre-rolled) static state
@@ -687,6 +700,13 @@ class SuspensionCore:
             cache[key] = sc.replace(**over)
         return cache[key]
 
+    def _extend_profiles(self) -> None:
+        """Build the runs' profiles on (a no-op for a model holding them whole) and count
+        the control steps until one could be needed again."""
+        margin = self.model.extend_profiles(self._profile_ahead_m)
+        self._profile_steps_left = (int(min(margin / self._profile_step_m, 1e9))
+                                    if margin > 0 else 0)
+
     # ------------------------------------------------------------------ state
     _STATE_CORE = ("u", "last_action", "P0", "H_lim", "steps", "airborne_s", "climb_s",
                    "history", "wstate", "wstate_l", "_static_X", "v_est", "_contact",
@@ -714,6 +734,7 @@ class SuspensionCore:
         self.rngs[b].bit_generator.state = state["rng"]
         if self._base is not None:
             self._base[b] = copy.deepcopy(state["core.base_controller"])
+        self._profile_steps_left = 0  # its profile may be built less far
 
     # ------------------------------------------------------------------ step
     def _check_actions(self, a: np.ndarray) -> None:
@@ -744,6 +765,9 @@ class SuspensionCore:
                       self.last_action, self.u, self._actuator_alpha, self._actuator_max_du,
                       self._active, self.model.actuator_force)
         self.model.step(self.n_sub, 1, self.rec)
+        self._profile_steps_left -= 1
+        if self._profile_steps_left <= 0:
+            self._extend_profiles()
         sig, out, m, ol, vel = self._signals, self._out, self.model, self.obs_layout, self.velocity
         after_physics(self.rec, self._ch, self.sos_v, self.sos_l, self.wstate, self.wstate_l,
                       self.P0, self.H_lim, self._stroke_limit, self.u, self.force_limit, m.X,

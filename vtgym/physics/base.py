@@ -34,6 +34,7 @@ import scipy.linalg
 import scipy.sparse.linalg
 
 from ..config import ConfigError, ScenarioConfig
+from ..runtime import single_blas_thread
 from .integrator import modal_stability, stable_omega_dt
 
 # check_time_step_at_construction's results, per model structure (this process), with
@@ -304,6 +305,12 @@ class CoupledModel:
         static stiffness, e.g. a wheelset's spin angle)."""
         return np.arange(self.n_dof)
 
+    def extend_profiles(self, ahead_m: float) -> float:
+        """Build lazily built excitation on to ``ahead_m`` beyond every run's leading wheel;
+        returns how far the runs can go before the next call is due (a model that holds
+        its excitation whole: never)."""
+        return math.inf
+
     def invalidate_statics(self) -> None:
         """Forget the chord Jacobian (after a parameter change)."""
         self._static_jacobian = None
@@ -383,6 +390,7 @@ class CoupledModel:
             setattr(self, a, copy.deepcopy(v))
         return dict(info)
 
+    @single_blas_thread
     def check_time_step(self, dt: float) -> dict:
         """Refuse an unstable dt; returns omega_max, its damping ratio and the dt limit."""
         omega, _, zeta = self.natural_modes(n_highest=12)

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from ...config import GRAVITY_M_PER_S2, ConfigError, RigidTrackConfig, ScenarioConfig
+from ...runtime import single_blas_thread
 from ..base import (
     ACC_BOGIE_SCALE,
     ACC_CARBODY_SCALE,
@@ -147,6 +148,8 @@ class SpatialModel(CoupledModel):
     vehicle_dof_names = DOF_NAMES
     KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian)
 
+    # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
+    @single_blas_thread
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
                  check_stability: bool = True):
         from ...contact import hertz_table, law_id
@@ -733,6 +736,7 @@ class SpatialModel(CoupledModel):
         s = rows @ X[:N_VEHICLE_DOF]
         return np.array([s[0], s[1], -0.5 * (s[2] + s[3]), -0.5 * (s[4] + s[5])])
 
+    @single_blas_thread
     def reset(self, envs=None, quasi_static_velocity: bool = True,
               preroll_s: float | None = None) -> None:
         """Static equilibrium (Newton, contact included) a pre-roll before the start, the

@@ -10,10 +10,12 @@ linearisation, natural modes and the time-step check are the shared base-class r
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 
 import numpy as np
 
 from ...config import GRAVITY_M_PER_S2, ConfigError, RigidTrackConfig, ScenarioConfig
+from ...runtime import single_blas_thread
 from ..base import (
     ACC_BOGIE_SCALE,
     ACC_CARBODY_SCALE,
@@ -62,11 +64,19 @@ class VerticalModel(CoupledModel):
         ahead as the runs go (:meth:`advance_profile_window`): a long run's profile then
         takes constant memory (an hour at 300 km/h: 2.4 MB instead of 229 MB). The values
         at every grid point are the whole profile's, bit for bit. Default: the whole run.
+    profile_lead_m : float, optional
+        Build each run's profile only this far ahead of its leading wheel when its
+        excitation is set, and on from there as it goes (:meth:`extend_profiles`, which the
+        caller runs often enough): a reset then builds ~100 m of profile, not a whole
+        episode's (the env uses it). Points not yet built hold NaN, so a read ahead of the
+        built part cannot pass unnoticed. The values are the whole profile's, bit for bit.
     """
 
     name = "vertical"
     # the runs' profile can be held as a moving window (simulate uses it for long runs)
     supports_profile_window = True
+    # ... and built lazily ahead of each run (profile_lead_m; the env uses it)
+    supports_profile_lead = True
     channels = K.CHANNELS
     actuators = (
         Actuator("front", "secondary, car body - front bogie; N, pushing the car body up",
@@ -101,7 +111,7 @@ class VerticalModel(CoupledModel):
                     "secondary_stiffness_N_per_m": (K.V_KS, 1.0),
                     "secondary_damping_Ns_per_m": (K.V_CS, 1.0)}
     STATE_ARRAYS = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "actuator_force",
-                    "stroke_ref", "last", "z0", "flat_tab", "sup_tab", "veh")
+                    "stroke_ref", "last", "z0", "profile_built", "flat_tab", "sup_tab", "veh")
     MEASUREMENT = {
         "carbody_acc": ("carbody_acc", "carbody_acc_front", "carbody_acc_rear"),
         "bogie_acc": ("bogie_acc",), "secondary_stroke": ("secondary_stroke",),
@@ -115,8 +125,11 @@ class VerticalModel(CoupledModel):
     KERNELS = (K.accelerations, K.run_batch_serial)
     privileged_sign = PRIVILEGED_SIGN
 
+    # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
+    @single_blas_thread
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
-                 check_stability: bool = True, profile_window_m: float | None = None):
+                 check_stability: bool = True, profile_window_m: float | None = None,
+                 profile_lead_m: float | None = None):
         if n_envs < 1:
             raise ConfigError(f"n_envs = {n_envs} must be >= 1")
         self.scenario = scenario
@@ -197,6 +210,14 @@ class VerticalModel(CoupledModel):
                                   f"4 vehicle spans + 10 m = {4 * span + 10.0:g} m")
             n_grid = min(n_grid, int(math.ceil(profile_window_m / self.grid_dx)) + 2)
         self.n_grid = n_grid
+        if profile_lead_m is not None:
+            if not (math.isfinite(profile_lead_m) and profile_lead_m >= 10.0):
+                raise ConfigError(f"profile_lead_m = {profile_lead_m} must be >= 10 m")
+            if n_grid != self.n_grid_run:
+                raise ConfigError("profile_lead_m and profile_window_m exclude each other")
+        self.profile_lead_m = profile_lead_m
+        # grid points of each run's profile built so far (from the held grid's start)
+        self.profile_built = np.full(self.n_envs, n_grid, dtype=np.int64)
         self.grid_i0 = 0
         self.grid_x0 = self.grid_origin  # the first held point (the kernel's origin)
         self.z0 = np.zeros((self.n_envs, n_grid))  # internal: down positive
@@ -216,6 +237,7 @@ class VerticalModel(CoupledModel):
         self._scratch_Y = np.zeros((K.N_WHEELS, tr.n_modes))
         self._scratch_P = np.zeros(K.N_WHEELS)
         self._scratch_sup = np.full(tr.n_pads, -1, dtype=np.int64)
+        self._preroll_cache = OrderedDict()  # key (_preroll_key) -> a pre-rolled run's state
         self.invalidate_statics()
         # wheel flats and support defects: none until set
         self.flat_circ = 2 * math.pi * veh.wheel_radius_m
@@ -277,7 +299,12 @@ class VerticalModel(CoupledModel):
         # too, vtgym.irregularity), so the values are bit-identical to one call, and an
         # hour-long run's grid needs no temporaries of its size
         source = (exc, cfg.vehicle.wheel_radius_m, profile, seed, random)
-        elevation = self._build_profile(source, self.grid_i0, self.n_grid)
+        n_built = self.n_grid
+        if self.profile_lead_m is not None:  # the rest as the run goes (extend_profiles)
+            n_built = min(self.n_grid, self._grid_index(self.profile_lead_m) + 2)
+        elevation = self._build_profile(source, self.grid_i0, n_built)
+        if n_built < self.n_grid:
+            elevation = np.concatenate([elevation, np.full(self.n_grid - n_built, np.nan)])
         flats = wheel_flat_tables(exc, cfg.vehicle.wheel_radius_m)
         # the support table spans the whole run (small: 5 numbers per support)
         x_first = self.grid_origin
@@ -286,7 +313,7 @@ class VerticalModel(CoupledModel):
                             x_last + self.track.length_m, self.track.kind)
         if env is None:
             self._profile_source = [source] * self.n_envs
-            self.set_profiles(elevation)
+            self.set_profiles(elevation, _built=n_built)
             self.set_wheel_flats(flats)
             self.set_support_defects(*(sup if sup is not None else (0, None)))
         else:
@@ -294,12 +321,13 @@ class VerticalModel(CoupledModel):
                 self._profile_source = [None] * self.n_envs
             self._profile_source[env] = source
             self.z0[env] = -elevation
+            self.profile_built[env] = n_built
             if flats is not None:
                 self.flat_tab[env] = flats
             if sup is not None:
                 self.sup_tab[env] = sup[1]
 
-    def set_profiles(self, elevation_up_m: np.ndarray) -> None:
+    def set_profiles(self, elevation_up_m: np.ndarray, _built: int | None = None) -> None:
         """Rail-top irregularity on the model's grid (``grid_x``), positive UP, per run.
 
         Shape (n_grid,) for all runs or (n_envs, n_grid)."""
@@ -308,9 +336,54 @@ class VerticalModel(CoupledModel):
             z = np.broadcast_to(z, self.z0.shape)
         if z.shape != self.z0.shape:
             raise ValueError(f"profile shape {z.shape} does not match the grid {self.z0.shape}")
-        if not np.all(np.isfinite(z)):
+        n = self.n_grid if _built is None else _built  # set_excitation's lazy build: NaN after
+        if not np.all(np.isfinite(z[:, :n])):
             raise ValueError("profile contains NaN or infinite values")
+        if _built is None:
+            self._profile_source = None  # the caller's profile: nothing to build on from
         self.z0[:] = -z  # the kernel works down-positive
+        self.profile_built[:] = n
+
+    def get_state(self, b: int) -> dict:
+        state = super().get_state(b)
+        # what a lazily built profile is built on from
+        state["profile_source"] = (None if self._profile_source is None
+                                   else self._profile_source[b])
+        return state
+
+    def set_state(self, b: int, state: dict) -> None:
+        super().set_state(b, state)
+        if "profile_source" in state:
+            if self._profile_source is None:
+                self._profile_source = [None] * self.n_envs
+            self._profile_source[b] = state["profile_source"]
+
+    def _grid_index(self, x: float) -> int:
+        """Index in the held grid of the first point at or beyond position x."""
+        return int(math.ceil((x - self.grid_x0) / self.grid_dx))
+
+    def extend_profiles(self, ahead_m: float) -> float:
+        """Build each lazily built profile (``profile_lead_m``) on so that it covers at
+        least ``ahead_m`` beyond its run's leading wheel (another ``profile_lead_m`` is built
+        whenever a run gets nearer its end). Returns the smallest distance (m) a leading
+        wheel can still go before a run's built profile is less than ``ahead_m`` ahead of
+        it: the caller's cue for the next call."""
+        if self.profile_lead_m is None:
+            return math.inf
+        margin = math.inf
+        for b in range(self.n_envs):
+            built = int(self.profile_built[b])
+            need = min(self.n_grid, self._grid_index(self.x_lead[b] + ahead_m) + 2)
+            if built < need:
+                end = min(self.n_grid, self._grid_index(self.x_lead[b] + ahead_m
+                                                         + self.profile_lead_m) + 2)
+                self.z0[b, built:end] = -self._build_profile(self._profile_source[b], built,
+                                                             end - built)
+                self.profile_built[b] = built = end
+            if built < self.n_grid:
+                x_built = self.grid_x0 + self.grid_dx * (built - 3)
+                margin = min(margin, x_built - ahead_m - float(self.x_lead[b]))
+        return margin
 
     def profile_ahead(self, envs, distances_m) -> np.ndarray:
         """Rail-top elevation (m, up +) at ``distances_m`` ahead of the leading wheel,
@@ -541,6 +614,7 @@ class VerticalModel(CoupledModel):
         zc, beta = X[K.CARBODY_Z], X[K.CARBODY_PITCH]
         return np.array([X[K.BOGIE_Z] - (zc - lc * beta), X[K.BOGIE_Z + 2] - (zc + lc * beta)])
 
+    @single_blas_thread
     def reset(self, envs=None, quasi_static_velocity: bool = True,
               preroll_s: float | None = None) -> None:
         """Put runs at the start (x_lead = 0, t = 0) in their moving steady state.
@@ -559,6 +633,87 @@ class VerticalModel(CoupledModel):
         if preroll_s is None:
             preroll_s = self.scenario.numerics.preroll_s
         n_pre = int(round(preroll_s / self.dt)) if self.n_modes > 0 else 0
+        # The pre-roll runs on the flat rail behind the start until its last few steps,
+        # where the leading wheel reaches the first grid point past x = 0 (the ramp-in's
+        # first, tiny, irregularity). The flat part depends only on the run's vehicle and
+        # speed, so it is computed once and copied (the cache); the last steps run on the
+        # run's own profile, so the start state is the one a whole pre-roll gives, bit for bit.
+        plan = {b: self._preroll_plan(b, n_pre, quasi_static_velocity) for b in envs}
+        start = {}  # run -> its state after the flat part (a dict of the PREROLLED arrays)
+        misses = []
+        for b in envs:
+            key, _ = plan[b]
+            hit = self._preroll_cache.get(key) if key is not None else None
+            if hit is None:
+                misses.append(b)
+            else:
+                self._preroll_cache.move_to_end(key)
+                start[b] = hit
+        if misses:
+            pre = self._static_start(misses, n_pre, quasi_static_velocity)
+            for n_flat, group in self._groups(misses, lambda b: plan[b][1]):
+                rows = [misses.index(b) for b in group]
+                part = K.BatchState(*(np.ascontiguousarray(f[rows]) for f in pre))
+                if n_flat > 0:
+                    self._run_state(n_flat, part, group)
+                for j, b in enumerate(group):
+                    start[b] = {name: np.copy(getattr(part, name)[j])
+                                for name in self.PREROLLED}
+                    key = plan[b][0]
+                    if key is not None:
+                        self._preroll_cache[key] = start[b]
+                        if len(self._preroll_cache) > self.PREROLL_CACHE_SIZE:
+                            self._preroll_cache.popitem(last=False)
+        # the rest of each run's pre-roll, on its own excitation
+        for n_flat, group in self._groups(envs, lambda b: plan[b][1]):
+            idx = np.array(group)
+            n = len(group)
+            pre = K.BatchState(**{name: np.array([start[b][name] for b in group])
+                                  for name in self.PREROLLED},
+                               actuator_force=np.zeros((n, self.n_actuators)),
+                               last=np.zeros((n, K.N_CHANNELS)))
+            self.stroke_ref[idx] = pre.stroke_ref
+            self._run_state(n_pre - n_flat, pre, group)
+            self._finish_preroll(pre, idx)
+
+    # a run's state after the flat part of its pre-roll (the BatchState fields it sets)
+    PREROLLED = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "stroke_ref")
+    PREROLL_CACHE_SIZE = 64
+
+    def _preroll_plan(self, b: int, n_pre: int, quasi_static_velocity: bool):
+        """(cache key or None, steps of run b's pre-roll before its leading wheel can meet
+        the first grid point past x = 0). No key, and no flat part, when the pre-roll meets
+        more than the run's vehicle and speed: a wheel flat, a support defect, any
+        irregularity on the grid behind the start (a measured profile or a defect reaching
+        back), or a standing start."""
+        v = float(self.speed[b])
+        if (v <= 0.0 or n_pre == 0 or self.grid_i0 != 0
+                or (self.flat_tab.shape[2] and self.flat_tab[b].any())
+                or self.sup_tab.shape[1]):
+            return None, 0
+        i_start = int(math.floor(-self.grid_x0 / self.grid_dx))  # the last point at x <= 0
+        if self.z0[b, :i_start + 1].any():
+            return None, 0
+        # the leading wheel stays a grid step short of that point (rounding margin)
+        x_last = self.grid_x0 + self.grid_dx * i_start - self.grid_dx
+        n_flat = int(math.floor((x_last + v * n_pre * self.dt) / (v * self.dt))) - 1
+        if n_flat <= 0:
+            return None, 0
+        n_flat = min(n_flat, n_pre)
+        return (self.veh[b].tobytes(), v, int(n_pre), int(n_flat),
+                bool(quasi_static_velocity)), n_flat
+
+    @staticmethod
+    def _groups(runs, by):
+        """Runs grouped by ``by(run)`` (one kernel call per group), in first-seen order."""
+        out = {}
+        for b in runs:
+            out.setdefault(by(b), []).append(b)
+        return out.items()
+
+    def _static_start(self, envs, n_pre: int, quasi_static_velocity: bool) -> K.BatchState:
+        """Runs ``envs`` at their static equilibrium a pre-roll before the start, moving
+        quasi-statically (see :meth:`reset`)."""
         idx = np.array(envs)
         n = len(envs)
         X = np.zeros((n, self.n_dof))
@@ -579,12 +734,14 @@ class VerticalModel(CoupledModel):
         A = np.zeros_like(X)
         for j, b in enumerate(envs):
             A[j] = self.accelerations(X[j], V[j], x_start[j], None, b)
-        pre = K.BatchState(X, V, A, np.zeros_like(X), np.zeros(n), x_start,
-                           self.speed[idx].copy(), np.ones(n, dtype=np.bool_),
-                           np.zeros((n, self.n_actuators)), self.stroke_ref[idx].copy(),
-                           np.zeros((n, K.N_CHANNELS)))
-        self._run(n_pre, 0, pre, idx, np.zeros((n, 0, K.N_CHANNELS)))
-        self._finish_preroll(pre, idx)
+        return K.BatchState(X, V, A, np.zeros_like(X), np.zeros(n), x_start,
+                            self.speed[idx].copy(), np.ones(n, dtype=np.bool_),
+                            np.zeros((n, self.n_actuators)), self.stroke_ref[idx].copy(),
+                            np.zeros((n, K.N_CHANNELS)))
+
+    def _run_state(self, n_steps: int, state: K.BatchState, envs) -> None:
+        """``n_steps`` unrecorded steps of a detached batch ``state`` of runs ``envs``."""
+        self._run(n_steps, 0, state, np.array(envs), np.zeros((len(envs), 0, K.N_CHANNELS)))
 
     def _batch_state(self) -> K.BatchState:
         return K.BatchState(self.X, self.V, self.A, self.Aprev, self.t, self.x_lead, self.speed,
