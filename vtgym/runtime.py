@@ -204,3 +204,51 @@ def single_blas_thread(fn):
             return fn(*args, **kwargs)
 
     return wrapper
+
+
+# --------------------------------------------------------------------------- kernel calls
+class KernelCall:
+    """Calls a numba kernel through the compiled entry point of its overload, skipping
+    the dispatcher's resolution of the argument types on every call.
+
+    That resolution costs ~5 us for the models' nested named tuples of arrays (measured:
+    a no-op kernel of the vertical model's arguments 7.1 us through the dispatcher, 1.8 us
+    through its entry point), which an env step would pay on each of its compiled calls.
+    A caller whose arguments keep their types (its own preallocated C-contiguous arrays, the
+    model's state tuples) resolves them once per ``key`` (whatever else can change the types,
+    e.g. whether ``rec`` is contiguous): the first call of a key goes through the dispatcher
+    (compiling if need be), later ones straight to the same machine code. A caller that
+    replaces an argument by one of another type calls :meth:`forget`.
+    """
+
+    __slots__ = ("kernel", "_entry")
+
+    def __init__(self, kernel):
+        self.kernel = kernel
+        self._entry = {}
+
+    def __call__(self, key, *args):
+        entry = self._entry.get(key)
+        if entry is not None:
+            return entry(*args)
+        out = self.kernel(*args)
+        sig = tuple(self.kernel.typeof_pyval(a) for a in args)
+        cres = self.kernel.overloads.get(sig)
+        if cres is not None:
+            self._entry[key] = cres.entry_point
+        return out
+
+    def forget(self) -> None:
+        self._entry.clear()
+
+    # a pickled call (a pickled env) resolves its types again where it is loaded
+    def __getstate__(self):
+        return self.kernel
+
+    def __setstate__(self, kernel):
+        self.kernel = kernel
+        self._entry = {}
+
+    def signature(self, *args) -> tuple:
+        """The argument types the dispatcher would resolve ``args`` to (for checks)."""
+        return tuple(self.kernel.typeof_pyval(a) for a in args)

@@ -26,8 +26,8 @@ from ..control import (
 )
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
-from ..runtime import compile_notice, single_blas_thread
-from .step_kernels import after_physics, apply_actions, first_non_finite
+from ..runtime import KernelCall, compile_notice, single_blas_thread
+from .step_kernels import after_physics, apply_actions, episode_info, first_non_finite
 from .tasks import (
     F_AIR,
     F_AXLE,
@@ -378,7 +378,8 @@ class SuspensionCore:
         self._check_randomisation(model_cls)
         v_max = sc.speed_m_per_s
         if model is None:
-            compile_notice("environment", *model_cls.KERNELS, apply_actions, after_physics)
+            compile_notice("environment", *model_cls.KERNELS, apply_actions, after_physics,
+                           episode_info)
             # a model that can build its profile as the runs go builds ~100 m per reset,
             # not a whole episode's (extend_profiles in step)
             lazy = ({"profile_lead_m": PROFILE_LEAD_M + cfg.preview_m}
@@ -465,6 +466,11 @@ class SuspensionCore:
         self._terms = np.zeros((self.n_envs, len(task.terms)))
         self._out = np.zeros((self.n_envs, 3))
         self.term_keys = [t.key for t in task.terms]
+        self._plan_info()
+        # the step's compiled calls, their argument types resolved once (vtgym.runtime)
+        self._apply_actions = KernelCall(apply_actions)
+        self._after_physics = KernelCall(after_physics)
+        self._episode_info = KernelCall(episode_info)
         self._term_signal = np.array([SIGNALS.index(t.signal) for t in task.terms], np.int64)
         self.reward_settings = settings
         for spec, refs in (cfg.references_by_spectrum or {}).items():
@@ -700,6 +706,83 @@ class SuspensionCore:
             cache[key] = sc.replace(**over)
         return cache[key]
 
+    def _plan_info(self) -> None:
+        """The step's info dict as views of one row per run, which the compiled
+        :func:`episode_info` fills (one copy per step instead of a dozen gathers)."""
+        cols = []  # (key, first column, last column + 1, kind: scalar|vector|shaped|flag)
+        width = 0
+
+        def add(key, n_cols, kind="scalar"):
+            nonlocal width
+            cols.append((key, width, width + n_cols, kind))
+            width += n_cols
+
+        def gathered(idx):  # an index array gives (n, k) columns, a scalar index (n,)
+            return "vector" if np.ndim(idx) else "scalar"
+
+        for key in self.term_keys:
+            add(key, 1)
+        add("cost", 1)
+        last_idx = [np.atleast_1d(self._carbody_idx), np.atleast_1d(self._ch.wheel_force)]
+        add("carbody_acc", last_idx[0].size, gathered(self._carbody_idx))
+        add("wheel_rail_force", last_idx[1].size, "shaped")
+        lateral = self._lateral_idx is not None
+        if lateral:
+            last_idx.append(np.atleast_1d(self._lateral_idx))
+            add("carbody_lateral_acc", last_idx[2].size, gathered(self._lateral_idx))
+        add("actuator_force", self.n_actuators, "vector")
+        sig = [(F_UNLOAD, "wheel_unloading", "scalar"), (F_AIR, "airborne", "flag"),
+               (F_BUMP, "bump_stop", "flag")]
+        if lateral:
+            sig += [(F_QP, "derailment_coefficient", "scalar"),
+                    (F_AXLE, "axle_force_ratio", "scalar"), (F_CLIMB, "flange_climb", "flag")]
+        for _, key, kind in sig:
+            add(key, 1, kind)
+        add("x_lead", 1)
+        add("t", 1)
+        # the order the info dict has always had
+        order = (self.term_keys + ["cost", "carbody_acc", "wheel_rail_force",
+                                   "actuator_force", "wheel_unloading", "airborne",
+                                   "bump_stop", "x_lead", "t"]
+                 + (["carbody_lateral_acc", "derailment_coefficient", "axle_force_ratio",
+                     "flange_climb"] if lateral else []))
+        self._info_cols = sorted(cols, key=lambda c: order.index(c[0]))
+        self._info_last_idx = np.concatenate(last_idx).astype(np.int64)
+        self._info_signal_idx = np.array([i for i, _, _ in sig], dtype=np.int64)
+        self._info_row = np.zeros((self.n_envs, width))
+        self._terminated = np.zeros(self.n_envs, dtype=np.bool_)
+        self._truncated = np.zeros(self.n_envs, dtype=np.bool_)
+
+    def _info_of_run(self, row: np.ndarray, b: int) -> dict:
+        """Run b's info dict from the batch's info rows (what the single env returns)."""
+        info = {}
+        r = row[b]
+        for key, lo, hi, kind in self._info_cols:
+            if kind == "scalar":
+                info[key] = r[lo]
+            elif kind == "vector":
+                info[key] = r[lo:hi]
+            elif kind == "shaped":
+                info[key] = r[lo:hi].reshape(self._force_shape)
+            else:
+                info[key] = r[lo] > 0
+        return info
+
+    def _info_views(self, row: np.ndarray) -> dict:
+        """The info dict over the batch's info rows ``row`` (n_envs, width), as views."""
+        info = {}
+        shaped = (self.n_envs,) + tuple(self._force_shape)
+        for key, lo, hi, kind in self._info_cols:
+            if kind == "scalar":
+                info[key] = row[:, lo]
+            elif kind == "vector":
+                info[key] = row[:, lo:hi]
+            elif kind == "shaped":
+                info[key] = row[:, lo:hi].reshape(shaped)
+            else:
+                info[key] = row[:, lo] > 0
+        return info
+
     def _extend_profiles(self) -> None:
         """Build the runs' profiles on (a no-op for a model holding them whole) and count
         the control steps until one could be needed again."""
@@ -755,62 +838,52 @@ class SuspensionCore:
             m["last_action"] = self.model.actuator_force[b].copy()
             self._base_cmd[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
 
-    def step(self, action: np.ndarray):
+    def step(self, action: np.ndarray, info_of_run: int | None = None):
+        """One control step of every run: (obs, reward, terminated, truncated, info), info
+        over the batch (arrays, one row per run), or run ``info_of_run``'s alone."""
         cfg = self.cfg
-        a = np.asarray(action, dtype=np.float64).reshape(self.n_envs, self.n_actuators)
+        # C-contiguous float64, the type the compiled calls were resolved for (KernelCall)
+        a = np.ascontiguousarray(action, dtype=np.float64).reshape(self.n_envs,
+                                                                  self.n_actuators)
         if first_non_finite(a) >= 0:
             self._check_actions(a)
-        apply_actions(a, self._residual, cfg.residual_scale, cfg.base_skyhook_Ns_per_m,
-                      self.v_est, self._skyhook_velocity, self._base_cmd, self.force_limit,
-                      self.last_action, self.u, self._actuator_alpha, self._actuator_max_du,
-                      self._active, self.model.actuator_force)
+        self._apply_actions(None, a, self._residual, cfg.residual_scale,
+                            cfg.base_skyhook_Ns_per_m, self.v_est, self._skyhook_velocity,
+                            self._base_cmd, self.force_limit, self.last_action, self.u,
+                            self._actuator_alpha, self._actuator_max_du, self._active,
+                            self.model.actuator_force)
         self.model.step(self.n_sub, 1, self.rec)
         self._profile_steps_left -= 1
         if self._profile_steps_left <= 0:
             self._extend_profiles()
         sig, out, m, ol, vel = self._signals, self._out, self.model, self.obs_layout, self.velocity
-        after_physics(self.rec, self._ch, self.sos_v, self.sos_l, self.wstate, self.wstate_l,
-                      self.P0, self.H_lim, self._stroke_limit, self.u, self.force_limit, m.X,
-                      self._term_signal, self._term_scale, self._limits, self.airborne_s,
-                      self.climb_s, self.steps, sig, self._terms, out,
-                      self._update_velocity, vel.state, ol.velocity_idx, vel.decay, vel.gain,
-                      len(ol.velocity_names), m.last, ol.sensor_idx, ol.sensor_scale, m.speed,
-                      self.last_action, ol.velocity_scale, self._raw, self._sensors_only,
-                      self._obs32)
+        self._after_physics(None, self.rec, self._ch, self.sos_v, self.sos_l, self.wstate,
+                            self.wstate_l, self.P0, self.H_lim, self._stroke_limit, self.u,
+                            self.force_limit, m.X, self._term_signal, self._term_scale,
+                            self._limits, self.airborne_s, self.climb_s, self.steps, sig,
+                            self._terms, out, self._update_velocity, vel.state,
+                            ol.velocity_idx, vel.decay, vel.gain, len(ol.velocity_names),
+                            m.last, ol.sensor_idx, ol.sensor_scale, m.speed,
+                            self.last_action, ol.velocity_scale, self._raw,
+                            self._sensors_only, self._obs32)
         if self._base is not None:
             self._update_base_command(self._all)
-        reward = out[:, 0]
-        finite = out[:, 2] > 0
-        terminated = ((~finite) | (self.airborne_s > cfg.max_airborne_s)
-                      | (self.climb_s > cfg.max_flange_climb_s))
-        if cfg.terminate_on_bump_stop:
-            terminated |= sig[:, F_BUMP] > 0
-        truncated = (self.steps >= self.episode_steps) & ~terminated
+        self._episode_info(None, out, sig, self.airborne_s, self.climb_s, self.steps,
+                           float(cfg.max_airborne_s), float(cfg.max_flange_climb_s),
+                           F_BUMP if cfg.terminate_on_bump_stop else -1, self.episode_steps,
+                           self._terminated, self._truncated, self._terms, m.last,
+                           self._info_last_idx, self.u, self._info_signal_idx,
+                           m.x_lead, m.t, self._info_row)
         if self._sensors_only:  # the compiled call has made the observation
             self.history[:, 0] = self._raw
             obs = self._obs32.copy()
         else:
             self._observe_extras(self._all, self._raw)
             obs = self._finish_observation(self._all, self._raw)
-        last = self.model.last
-        info = {k: self._terms[:, j].copy() for j, k in enumerate(self.term_keys)}
-        info.update({
-            "cost": out[:, 1].copy(),
-            "carbody_acc": last[:, self._carbody_idx],
-            "wheel_rail_force": last[:, self._ch.wheel_force].reshape(
-                (self.n_envs,) + self._force_shape),
-            "actuator_force": self.u.copy(), "wheel_unloading": sig[:, F_UNLOAD].copy(),
-            "airborne": sig[:, F_AIR] > 0, "bump_stop": sig[:, F_BUMP] > 0,
-            "x_lead": self.model.x_lead.copy(), "t": self.model.t.copy(),
-        })
-        if self._lateral_idx is not None:
-            info.update({
-                "carbody_lateral_acc": last[:, self._lateral_idx],
-                "derailment_coefficient": sig[:, F_QP].copy(),
-                "axle_force_ratio": sig[:, F_AXLE].copy(),
-                "flange_climb": sig[:, F_CLIMB] > 0,
-            })
-        return obs, reward.copy(), terminated, truncated, info
+        row = self._info_row.copy()
+        info = self._info_views(row) if info_of_run is None else self._info_of_run(row,
+                                                                                 info_of_run)
+        return (obs, out[:, 0].copy(), self._terminated.copy(), self._truncated.copy(), info)
 
     def observation_names(self) -> list[str]:
         names = list(self.obs_layout.names)

@@ -22,7 +22,7 @@ from numba import njit
 from ..control import OBS_BOUND, actuator_step, assemble_observations, leaky_integrate
 from .tasks import task_step
 
-__all__ = ["apply_actions", "after_physics", "first_non_finite"]
+__all__ = ["apply_actions", "after_physics", "episode_info", "first_non_finite"]
 
 
 @njit(cache=True)
@@ -93,3 +93,38 @@ def after_physics(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_lim
                     obs[b, j] = 0.0
                 else:
                     obs[b, j] = min(OBS_BOUND, max(-OBS_BOUND, x))
+
+
+@njit(cache=True)
+def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_climb_s,
+                 bump_index, episode_steps, terminated, truncated, terms, last, last_idx,
+                 force, signal_idx, x_lead, t, info):
+    """Each run's episode flags and its step's info row, after :func:`after_physics`.
+
+    ``terminated``: a non-finite state (``out[:, 2] == 0``), airborne or flange climbing
+    beyond their time limits, or (``bump_index >= 0``) a bump-stop contact;
+    ``truncated``: the episode's last step otherwise. ``info[b]`` = [reward terms, cost,
+    ``last[b, last_idx]``, actuator forces, ``signals[b, signal_idx]``, x_lead, t], the
+    columns the env's info dict is a view of."""
+    for b in range(out.shape[0]):
+        term = (out[b, 2] <= 0 or airborne_s[b] > max_airborne_s or climb_s[b] > max_climb_s
+                or (bump_index >= 0 and signals[b, bump_index] > 0))
+        terminated[b] = term
+        truncated[b] = steps[b] >= episode_steps and not term
+        j = 0
+        for k in range(terms.shape[1]):
+            info[b, j] = terms[b, k]
+            j += 1
+        info[b, j] = out[b, 1]
+        j += 1
+        for k in range(last_idx.shape[0]):
+            info[b, j] = last[b, last_idx[k]]
+            j += 1
+        for k in range(force.shape[1]):
+            info[b, j] = force[b, k]
+            j += 1
+        for k in range(signal_idx.shape[0]):
+            info[b, j] = signals[b, signal_idx[k]]
+            j += 1
+        info[b, j] = x_lead[b]
+        info[b, j + 1] = t[b]

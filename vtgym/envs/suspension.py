@@ -60,10 +60,6 @@ def _spaces(core):
     return act, obs
 
 
-def _info_row(info: dict, i: int) -> dict:
-    return {k: (v[i] if isinstance(v, np.ndarray) else v) for k, v in info.items()}
-
-
 class ActiveSuspensionEnv(gym.Env):
     """Active suspension of a rail vehicle on an elastic track; ``model`` names the coupled
     model (default: the scenario's); every other kwarg is an :class:`EnvConfig` field."""
@@ -87,14 +83,15 @@ class ActiveSuspensionEnv(gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("call reset() before step()")
-        obs, reward, term, trunc, info = self.core.step(np.asarray(action, float)[None, :])
+        obs, reward, term, trunc, info = self.core.step(np.asarray(action, float)[None, :],
+                                                        info_of_run=0)
         if term[0] or trunc[0]:
             self._needs_reset = True
         if self.render_mode is not None:
             self._get_renderer().record()
             if self.render_mode == "human":
                 self.render()
-        return obs[0], float(reward[0]), bool(term[0]), bool(trunc[0]), _info_row(info, 0)
+        return obs[0], float(reward[0]), bool(term[0]), bool(trunc[0]), info
 
     def get_state(self) -> dict:
         """A snapshot of the run (physics, actuator, filters, generator) for planners."""

@@ -34,7 +34,7 @@ import scipy.linalg
 import scipy.sparse.linalg
 
 from ..config import ConfigError, ScenarioConfig
-from ..runtime import single_blas_thread
+from ..runtime import KernelCall, single_blas_thread
 from .integrator import modal_stability, stable_omega_dt
 
 # check_time_step_at_construction's results, per model structure (this process), with
@@ -426,6 +426,15 @@ class CoupledModel:
     def _batch_state(self):
         """The model's whole batch as its kernel's state tuple."""
         raise NotImplementedError
+
+    def _kernel_call(self, kernel):
+        """The model's :class:`vtgym.runtime.KernelCall` of ``kernel`` (its batch kernels
+        on the model's own state: argument types resolved once)."""
+        calls = self.__dict__.setdefault("_kernel_calls", {})
+        call = calls.get(kernel)
+        if call is None:
+            call = calls[kernel] = KernelCall(kernel)
+        return call
 
     @staticmethod
     def _pick_kernel(kernels, n_runs: int):

@@ -303,8 +303,6 @@ class VerticalModel(CoupledModel):
         if self.profile_lead_m is not None:  # the rest as the run goes (extend_profiles)
             n_built = min(self.n_grid, self._grid_index(self.profile_lead_m) + 2)
         elevation = self._build_profile(source, self.grid_i0, n_built)
-        if n_built < self.n_grid:
-            elevation = np.concatenate([elevation, np.full(self.n_grid - n_built, np.nan)])
         flats = wheel_flat_tables(exc, cfg.vehicle.wheel_radius_m)
         # the support table spans the whole run (small: 5 numbers per support)
         x_first = self.grid_origin
@@ -313,19 +311,30 @@ class VerticalModel(CoupledModel):
                             x_last + self.track.length_m, self.track.kind)
         if env is None:
             self._profile_source = [source] * self.n_envs
-            self.set_profiles(elevation, _built=n_built)
+            if n_built == self.n_grid:
+                self.set_profiles(elevation, _built=n_built)
+            else:
+                for b in range(self.n_envs):
+                    self._set_built_profile(b, elevation)
             self.set_wheel_flats(flats)
             self.set_support_defects(*(sup if sup is not None else (0, None)))
         else:
             if self._profile_source is None:
                 self._profile_source = [None] * self.n_envs
             self._profile_source[env] = source
-            self.z0[env] = -elevation
-            self.profile_built[env] = n_built
+            self._set_built_profile(env, elevation)
             if flats is not None:
                 self.flat_tab[env] = flats
             if sup is not None:
                 self.sup_tab[env] = sup[1]
+
+    def _set_built_profile(self, b: int, elevation_up_m: np.ndarray) -> None:
+        """Run b's profile: its first points (the rest NaN until :meth:`extend_profiles`
+        builds them; only what an earlier profile had built needs clearing)."""
+        n = elevation_up_m.shape[0]
+        self.z0[b, :n] = -elevation_up_m
+        self.z0[b, n:max(n, int(self.profile_built[b]))] = np.nan
+        self.profile_built[b] = n
 
     def set_profiles(self, elevation_up_m: np.ndarray, _built: int | None = None) -> None:
         """Rail-top irregularity on the model's grid (``grid_x``), positive UP, per run.
@@ -750,9 +759,14 @@ class VerticalModel(CoupledModel):
     def _run(self, n_steps, decimation, state: K.BatchState, envs, rec):
         """Run the kernel on ``state`` for the runs ``envs`` (None: all of them)."""
         kernel = self._pick_kernel(K, state.X.shape[0])
+        if envs is None:  # the model's own arrays, whose types never change: no dispatch
+            self._kernel_call(kernel)(rec.flags.c_contiguous, int(n_steps), int(decimation),
+                                      self.dt, state, self.veh, self._geometry,
+                                      self._track_arrays, self._batch_excitation(None), rec)
+            return
         kernel(int(n_steps), int(decimation), self.dt, state,
-               self.veh if envs is None else np.ascontiguousarray(self.veh[envs]),
-               self._geometry, self._track_arrays, self._batch_excitation(envs), rec)
+               np.ascontiguousarray(self.veh[envs]), self._geometry, self._track_arrays,
+               self._batch_excitation(envs), rec)
 
     # ------------------------------------------------------------------ diagnostics
     def residual_flexibility_at(self, s) -> np.ndarray:
