@@ -94,3 +94,37 @@ def test_spatial_folded_kernel_equals_the_dense_one():
     """Six modal families (two rails x vertical, lateral, torsion) through the same fold:
     the channels to 1e-9 relative (measured about 1e-11 over 1 s)."""
     _channels_agree("spatial", 0.3)
+
+
+@pytest.mark.parametrize("overrides, defects", [
+    (None, False), ({"track": "slab"}, False), (None, True),
+])
+def test_banded_substructure_product_equals_the_element_loop(overrides, defects):
+    """The substructure's forces as diagonals of its assembled matrices
+    (track.substructure_diagonals: 7 on the ballasted ring, 1 on the slab) against the
+    element-by-element loop, at a random state; with defective supports (stiffness and
+    damping factors, hanging sleepers' gaps open and closed) on top of the banded product."""
+    sc = vtgym.load_scenario("default")
+    if overrides:
+        sc = sc.replace(**overrides)
+    m = vtgym.VerticalModel(sc)
+    assert m._track_arrays.dia_offset.size in (1, 7)
+    m.reset()
+    rng = np.random.default_rng(4)
+    X = m.X[0] + 1e-4 * rng.standard_normal(m.n_dof)
+    V = 1e-2 * rng.standard_normal(m.n_dof)
+    intact = m.accelerations(X, V, 0.0).copy()
+    if defects:  # the 10 supports under the leading bogie (x = -6 .. 0 m) defective
+        table = np.ones((1, 10, 5))
+        table[0, :, 2] = rng.uniform(0.3, 1.0, 10)
+        table[0, :, 3] = rng.uniform(0.3, 1.0, 10)
+        table[0, :, 4] = rng.uniform(0.0, 2e-4, 10)  # gaps: some open, some closed
+        m.set_support_defects(-10, table)
+    banded = m.accelerations(X, V, 0.0).copy()
+    assert defects != np.array_equal(banded, intact)
+    loop = m._track_arrays._replace(dia_offset=np.zeros(0, np.int64))
+    m._track_arrays = loop
+    by_element = m.accelerations(X, V, 0.0)
+    sub = m.sub_slice
+    assert np.allclose(banded, by_element, rtol=0, atol=1e-12 * np.abs(by_element[sub]).max())
+    assert not np.array_equal(banded, np.zeros_like(banded))

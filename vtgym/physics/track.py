@@ -365,6 +365,42 @@ def residual_flexibility_table(cfg, tr: TrackSystem, points_per_bay: int = 32,
     return np.maximum(r, 0.0)
 
 
+# --------------------------------------------------------------------------- substructure
+MAX_DIAGONALS = 9
+
+
+def substructure_diagonals(n_sub: int, i, j, k, c, max_diagonals: int = MAX_DIAGONALS):
+    """The substructure's spring-dampers (element e between DOFs i[e] and j[e], j = -1:
+    ground) as diagonals of their assembled stiffness and damping matrices: (offsets (D,),
+    K (D, n_sub), C (D, n_sub)) with ``K[d, r]`` the entry (r, r + offsets[d]), so the
+    elastic forces are ``-sum_d K[d, r] X[r + offsets[d]]`` (+ the same of C and V).
+
+    A track's substructure couples each DOF to a few neighbours at fixed index distances
+    (sleeper - ballast block, ballast - ballast shear, the ring's wrap), so a handful of
+    contiguous multiply-adds replace the element loop's gathers and scatters. Empty
+    (D = 0) when the couplings spread over more than ``max_diagonals`` distances: the
+    kernels then loop over the elements."""
+    i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
+    k, c = np.asarray(k, float), np.asarray(c, float)
+    rows, cols, kv, cv = [i], [i], [k], [c]  # each element's diagonal entries
+    pair = j >= 0
+    rows += [j[pair], i[pair], j[pair]]
+    cols += [j[pair], j[pair], i[pair]]
+    kv += [k[pair], -k[pair], -k[pair]]
+    cv += [c[pair], -c[pair], -c[pair]]
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    kv, cv = np.concatenate(kv), np.concatenate(cv)
+    offsets = np.unique(cols - rows)
+    if offsets.size > max_diagonals or n_sub == 0:
+        return np.zeros(0, np.int64), np.zeros((0, n_sub)), np.zeros((0, n_sub))
+    d = np.searchsorted(offsets, cols - rows)
+    K = np.zeros((offsets.size, n_sub))
+    C = np.zeros((offsets.size, n_sub))
+    np.add.at(K, (d, rows), kv)
+    np.add.at(C, (d, rows), cv)
+    return offsets.astype(np.int64), K, C
+
+
 # --------------------------------------------------------------------------- pad <-> mode
 @dataclass(frozen=True)
 class PadModeFolding:

@@ -112,6 +112,9 @@ TrackArrays = namedtuple("TrackArrays", [
     "elem_owner",  # support each element belongs to (-1: none)
     "elem_kind",  # 0 shear/other, 1 ballast under a sleeper (gap applies), 2 subgrade/mortar
     "residual_flexibility",  # table over one structural period, m/N
+    # the elements' assembled stiffness and damping as diagonals (track.substructure_diagonals;
+    # no offsets: the element loop)
+    "dia_offset", "dia_k", "dia_c",
     # the pad <-> mode projections folded by the supports' symmetry (track.PadModeFolding)
     "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
 ])
@@ -249,11 +252,16 @@ def _contact_force(delta, ch, r):
     and increasing, so Newton from y0 = sqrt(delta / G) (the r = 0 root, to the right of
     the solution) converges monotonically.
     """
+    return _hertz_in_series(delta, ch, ch ** (-2.0 / 3.0), r)
+
+
+@njit(cache=True)
+def _hertz_in_series(delta, ch, G, r):
+    """:func:`_contact_force` with G = ch^(-2/3) given (a power per step, not per wheel)."""
     if delta <= 0.0:
         return 0.0
     if r == 0.0:
         return ch * delta * math.sqrt(delta)
-    G = ch ** (-2.0 / 3.0)
     y = math.sqrt(delta / G)
     for _ in range(30):
         gy = G * y * y + r * y * y * y - delta
@@ -316,6 +324,7 @@ def _contact_forces(X, A, x_lead, veh, geo, trk, exc, Yw, P):
     nm = trk.mode_omega2.shape[0]
     r0 = N_VEHICLE_DOF
     ch = veh[V_HERTZ]
+    G = ch ** (-2.0 / 3.0)
     flat_tab = exc.flat_table
     n_flat = flat_tab.shape[1]
     off, so, L, bs = geo.wheel_offsets, geo.s_offset, geo.length, geo.basis
@@ -337,8 +346,8 @@ def _contact_forces(X, A, x_lead, veh, geo, trk, exc, Yw, P):
             q = min(int(u), n_flat - 2)
             f = u - q
             delta -= flat_tab[i, q] * (1.0 - f) + flat_tab[i, q + 1] * f
-        p = _contact_force(delta, ch, _residual_flexibility(s, geo.structural_period,
-                                                            trk.residual_flexibility))
+        p = _hertz_in_series(delta, ch, G, _residual_flexibility(s, geo.structural_period,
+                                                                 trk.residual_flexibility))
         P[i] = p
         A[WHEELSET_Z + i] -= p
         for k in range(nm):
@@ -467,6 +476,43 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
             for e in range(psp[p_i], psp[p_i + 1]):
                 A[s0 + psi[e]] += psc[e] * f
     # substructure elements (sleeper-ballast, subgrade, shear; slab modes on mortar)
+    dia_off = trk.dia_offset
+    if dia_off.shape[0] > 0:
+        # their nominal forces as a banded product; then, under defective supports, each
+        # affected element's defective force in place of its nominal one
+        dk, dc = trk.dia_k, trk.dia_c
+        n_sub = dk.shape[1]
+        for d in range(dia_off.shape[0]):
+            o = dia_off[d]
+            lo = max(0, -o)
+            hi = min(n_sub, n_sub - o)
+            # slices, so every index is provably >= 0: no negative-index wrap per element,
+            # and the loop vectorises (measured 1.15 -> 0.24 us)
+            x = X[s0 + lo + o:s0 + hi + o]
+            v = V[s0 + lo + o:s0 + hi + o]
+            a = A[s0 + lo:s0 + hi]
+            k_d = dk[d, lo:hi]
+            c_d = dc[d, lo:hi]
+            for r in range(hi - lo):
+                a[r] -= k_d[r] * x[r] + c_d[r] * v[r]
+        if n_sup > 0:
+            for e in range(ei.shape[0]):
+                if eo[e] < 0 or ekind[e] == 0 or sup_row[eo[e]] < 0:
+                    continue
+                i = s0 + ei[e]
+                j = ej[e]
+                d = X[i]
+                dv = V[i]
+                if j >= 0:
+                    d -= X[s0 + j]
+                    dv -= V[s0 + j]
+                k_e, c_e, dd, ddv = _foundation_defect(ek[e], ec[e], d, dv, ekind[e], sup_tab,
+                                                       sup_row[eo[e]])
+                f = (k_e * dd + c_e * ddv) - (ek[e] * d + ec[e] * dv)
+                A[i] -= f
+                if j >= 0:
+                    A[s0 + j] += f
+        return
     for e in range(ei.shape[0]):
         i = s0 + ei[e]
         j = ej[e]
@@ -499,8 +545,9 @@ def _divide_by_mass(A, veh, trk):
     # rail modes are mass-normalised (unit modal mass)
     s0 = N_VEHICLE_DOF + trk.mode_omega2.shape[0]
     sub_minv = trk.sub_inv_mass
+    a = A[s0:s0 + sub_minv.shape[0]]  # a slice: provably non-negative indices (vectorises)
     for i in range(sub_minv.shape[0]):
-        A[s0 + i] *= sub_minv[i]
+        a[i] *= sub_minv[i]
 
 
 # No reference counting inside the force routine and the recorder (numba's _nrt=False):

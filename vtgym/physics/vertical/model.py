@@ -36,6 +36,7 @@ from ..track import (
     build_track,
     fold_pad_modes,
     residual_flexibility_table,
+    substructure_diagonals,
 )
 from . import kernels as K
 from .kernels import VEHICLE_DOF_NAMES
@@ -255,7 +256,9 @@ class VerticalModel(CoupledModel):
             tr.mode_omega2, tr.pad_k, tr.pad_c, tr.pad_phi, tr.pad_sub_ptr, tr.pad_sub_idx,
             tr.pad_sub_coef, 1.0 / tr.sub_mass if tr.n_sub else tr.sub_mass, tr.elem_i,
             tr.elem_j, tr.elem_k, tr.elem_c, tr.elem_owner, tr.elem_kind,
-            self.residual_flexibility, *_lane_arrays(fo))
+            self.residual_flexibility,
+            *substructure_diagonals(tr.n_sub, tr.elem_i, tr.elem_j, tr.elem_k, tr.elem_c),
+            *_lane_arrays(fo))
         self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0])
         self.stability = None
         if check_stability:
