@@ -99,11 +99,13 @@ def test_spatial_folded_kernel_equals_the_dense_one():
 @pytest.mark.parametrize("overrides, defects", [
     (None, False), ({"track": "slab"}, False), (None, True),
 ])
-def test_banded_substructure_product_equals_the_element_loop(overrides, defects):
+def test_the_kernels_fast_paths_equal_the_general_ones(overrides, defects):
     """The substructure's forces as diagonals of its assembled matrices
-    (track.substructure_diagonals: 7 on the ballasted ring, 1 on the slab) against the
-    element-by-element loop, at a random state; with defective supports (stiffness and
-    damping factors, hanging sleepers' gaps open and closed) on top of the banded product."""
+    (track.substructure_diagonals: 7 on the ballasted ring, 1 on the slab) and the pads of
+    a uniform track through one class sum of k q + c q' (each on one sleeper DOF: direct)
+    against the element-by-element loop and the pads one by one, at a random state; with
+    defective supports (stiffness and damping factors, hanging sleepers' gaps open and
+    closed) on top of the banded product."""
     sc = vtgym.load_scenario("default")
     if overrides:
         sc = sc.replace(**overrides)
@@ -122,9 +124,12 @@ def test_banded_substructure_product_equals_the_element_loop(overrides, defects)
         m.set_support_defects(-10, table)
     banded = m.accelerations(X, V, 0.0).copy()
     assert defects != np.array_equal(banded, intact)
-    loop = m._track_arrays._replace(dia_offset=np.zeros(0, np.int64))
-    m._track_arrays = loop
-    by_element = m.accelerations(X, V, 0.0)
-    sub = m.sub_slice
-    assert np.allclose(banded, by_element, rtol=0, atol=1e-12 * np.abs(by_element[sub]).max())
-    assert not np.array_equal(banded, np.zeros_like(banded))
+    fast = m._track_arrays
+    # the general paths: element loop; pads one by one with their own k, c and CSR rows
+    m._track_arrays = fast._replace(dia_offset=np.zeros(0, np.int64), pad_uniform=np.zeros(0),
+                                    pad_one_dof=np.zeros(0))
+    general = m.accelerations(X, V, 0.0)
+    m._track_arrays = fast
+    scale = np.abs(general[m.sub_slice]).max()
+    assert np.allclose(banded, general, rtol=0, atol=1e-12 * scale)
+    assert np.abs(banded).max() > 0

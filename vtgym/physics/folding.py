@@ -69,6 +69,52 @@ def gather_lanes(X, V, base, idx4, ws, fam):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def gather_lanes_combined(X, V, base, idx4, ws, fam, k, c):
+    """:func:`gather_lanes` of the combination k X + c V alone (into ``q4``): a track
+    whose pads all have stiffness k and damping c needs only that combination of the
+    rail's motion at each pad."""
+    q4, g4 = ws.q4, ws.g4
+    for j in range(idx4.shape[0]):
+        for cl in range(4):
+            m = idx4[j, cl]
+            q4[fam, j, cl] = k * X[base + m] + c * V[base + m] if m >= 0 else 0.0
+            g4[fam, j, cl] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def class_sums_pair(block4, g, q4, fam, single=False):
+    """Groups g and g + 1's four class sums of ``q4`` (a0..a3, then b0..b3): two groups'
+    eight independent sums keep both multiply-add units busy. ``single``: group g's
+    alone (b = 0), for an odd group count's last."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    b3 = 0.0
+    if single:
+        for j in range(block4.shape[1]):
+            a0 += block4[g, j, 0] * q4[fam, j, 0]
+            a1 += block4[g, j, 1] * q4[fam, j, 1]
+            a2 += block4[g, j, 2] * q4[fam, j, 2]
+            a3 += block4[g, j, 3] * q4[fam, j, 3]
+        return a0, a1, a2, a3, b0, b1, b2, b3
+    h = g + 1
+    for j in range(block4.shape[1]):
+        a0 += block4[g, j, 0] * q4[fam, j, 0]
+        a1 += block4[g, j, 1] * q4[fam, j, 1]
+        a2 += block4[g, j, 2] * q4[fam, j, 2]
+        a3 += block4[g, j, 3] * q4[fam, j, 3]
+        b0 += block4[h, j, 0] * q4[fam, j, 0]
+        b1 += block4[h, j, 1] * q4[fam, j, 1]
+        b2 += block4[h, j, 2] * q4[fam, j, 2]
+        b3 += block4[h, j, 3] * q4[fam, j, 3]
+    return a0, a1, a2, a3, b0, b1, b2, b3
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def class_sums(block4, g, q4, v4, fam):
     """Group g's four class sums of displacement (a0..a3) and rate (b0..b3) of family
     ``fam`` (q4, v4: the scratch's (n_fam, L, 4) lanes)."""

@@ -25,7 +25,15 @@ import numpy as np
 from numba import njit, prange
 
 from ..base import Channel, ChannelLayout
-from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
+from ..folding import (
+    add_class_forces,
+    class_sums,
+    class_sums_pair,
+    gather_lanes,
+    gather_lanes_combined,
+    new_fold_scratch,
+    scatter_lanes,
+)
 from ..integrator import zhai_step
 
 VEHICLE_DOF_NAMES = ("carbody_z", "carbody_pitch", "bogie1_z", "bogie1_pitch", "bogie2_z",
@@ -112,6 +120,8 @@ TrackArrays = namedtuple("TrackArrays", [
     "elem_owner",  # support each element belongs to (-1: none)
     "elem_kind",  # 0 shear/other, 1 ballast under a sleeper (gap applies), 2 subgrade/mortar
     "residual_flexibility",  # table over one structural period, m/N
+    "pad_uniform",  # (2,) the pads' common stiffness and damping, or (0,) if they differ
+    "pad_one_dof",  # (1,) if every pad rests on one substructure DOF with coefficient 1, or (0,)
     # the elements' assembled stiffness and damping as diagonals (track.substructure_diagonals;
     # no offsets: the element loop)
     "dia_offset", "dia_k", "dia_c",
@@ -423,6 +433,37 @@ def _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def _uniform_pads(g, w0, w1, w2, w3, kp, cp, X, V, A, s0, trk, g4):
+    """The four image pads of fold group g on a track of alike, intact pads: from the
+    group's class sums w of k q + c q' (the rail's share of each pad force), each pad's
+    force, onto its substructure DOFs and, signed by class, back onto the rail lanes."""
+    rows, sign = trk.fold_rows, trk.fold_sign
+    psp, psi, psc = trk.pad_sub_ptr, trk.pad_sub_idx, trk.pad_sub_coef
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    f3 = 0.0
+    one_dof = trk.pad_one_dof.shape[0] > 0
+    for m in range(4):
+        p_i = rows[g, m]
+        w_rail = sign[m, 0] * w0 + sign[m, 1] * w1 + sign[m, 2] * w2 + sign[m, 3] * w3
+        if one_dof:  # each pad on one substructure DOF, coefficient 1 (a sleeper)
+            i = s0 + psi[p_i]
+            f = w_rail - (kp * X[i] + cp * V[i])
+            A[i] += f
+        else:
+            ws, vs = csr_row_dot(psp, psi, psc, p_i, X, V, s0)
+            f = w_rail - (kp * ws + cp * vs)
+            for e in range(psp[p_i], psp[p_i + 1]):
+                A[s0 + psi[e]] += psc[e] * f
+        f0 += sign[m, 0] * f
+        f1 += sign[m, 1] * f
+        f2 += sign[m, 2] * f
+        f3 += sign[m, 3] * f
+    add_class_forces(trk.fold_block4, g, g4, 0, f0, f1, f2, f3)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _track_forces(X, V, A, trk, exc, sup_row, ws):
     """Rail bending, pads (rail <-> substructure) and substructure elements into A."""
     # the arrays as locals: LLVM then keeps their pointers and extents out of the loops
@@ -439,7 +480,23 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
         A[r0 + k] -= w2[k] * X[r0 + k]
     n_sup = sup_tab.shape[0]
     rows, sign, block4 = trk.fold_rows, trk.fold_sign, trk.fold_block4
-    if rows.shape[0] > 0:
+    if rows.shape[0] > 0 and trk.pad_uniform.shape[0] > 0 and n_sup == 0:
+        # pads alike and intact: each pad's force is its share of k z_r + c v_r of the rail
+        # (one class sum per class, not two) minus the same of its support's motion
+        kp, cp = trk.pad_uniform[0], trk.pad_uniform[1]
+        g4 = ws.g4
+        gather_lanes_combined(X, V, r0, trk.fold_idx4, ws, 0, kp, cp)
+        n_groups = rows.shape[0]
+        for g in range(0, n_groups - 1, 2):  # two groups at a time (class_sums_pair)
+            a0, a1, a2, a3, b0, b1, b2, b3 = class_sums_pair(block4, g, ws.q4, 0)
+            _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
+            _uniform_pads(g + 1, b0, b1, b2, b3, kp, cp, X, V, A, s0, trk, g4)
+        if n_groups % 2:
+            g = n_groups - 1
+            a0, a1, a2, a3, _, _, _, _ = class_sums_pair(block4, g, ws.q4, 0, single=True)
+            _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
+        scatter_lanes(A, r0, trk.fold_idx4, g4, 0, -1.0)
+    elif rows.shape[0] > 0:
         # pads in groups of four mirror images (vtgym.physics.folding)
         q4, v4, g4 = ws.q4, ws.v4, ws.g4
         gather_lanes(X, V, r0, trk.fold_idx4, ws, 0)

@@ -257,6 +257,12 @@ class VerticalModel(CoupledModel):
             tr.pad_sub_coef, 1.0 / tr.sub_mass if tr.n_sub else tr.sub_mass, tr.elem_i,
             tr.elem_j, tr.elem_k, tr.elem_c, tr.elem_owner, tr.elem_kind,
             self.residual_flexibility,
+            # the pads' common stiffness and damping (a cheaper fold), when they have one
+            (np.array([tr.pad_k[0], tr.pad_c[0]]) if tr.n_pads and np.all(tr.pad_k == tr.pad_k[0])
+             and np.all(tr.pad_c == tr.pad_c[0]) else np.zeros(0)),
+            np.ones(1) if (tr.n_pads and np.array_equal(np.diff(tr.pad_sub_ptr),
+                                                        np.ones(tr.n_pads, np.int64))
+                           and np.all(tr.pad_sub_coef == 1.0)) else np.zeros(0),
             *substructure_diagonals(tr.n_sub, tr.elem_i, tr.elem_j, tr.elem_k, tr.elem_c),
             *_lane_arrays(fo))
         self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0])
