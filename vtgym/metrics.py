@@ -20,6 +20,7 @@ weighting B(f) of UIC/ERRI. Limits marked (unverified) come from secondary sourc
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 
@@ -77,6 +78,13 @@ def weighting_sos(weighting: str, fs: float) -> np.ndarray:
     """Second-order sections of the digital weighting filter at sample rate ``fs`` (Hz)."""
     if not fs > 2 * 100.0:
         raise ValueError(f"fs = {fs} Hz must exceed 200 Hz (the weightings reach 100 Hz)")
+    return _weighting_sos(str(weighting), float(fs)).copy()
+
+
+# a run's indices design the same few filters again and again (the design, through
+# numpy's polynomial classes, took a fifth of a default run's metrics())
+@functools.lru_cache(maxsize=64)
+def _weighting_sos(weighting: str, fs: float) -> np.ndarray:
 
     def warp(f):  # pre-warp: the digital filter's corners land on the analogue ones
         return fs / math.pi * math.tan(math.pi * f / fs)
@@ -159,11 +167,16 @@ class StreamingWeighting:
         return y
 
 
+@functools.lru_cache(maxsize=64)
+def _butter_bandpass(lo: float, hi: float, fs: float) -> np.ndarray:
+    return signal.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
+
+
 def _bandpass(x, fs, lo=0.4, hi=40.0):
     """Zero-phase 4th-order Butterworth band-pass (second-order sections: at 10 kHz a
     0.4 Hz corner is 4e-5 of Nyquist, where transfer-function coefficients lose precision)."""
     x = np.asarray(x, float)
-    sos = signal.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
+    sos = _butter_bandpass(float(lo), float(hi), float(fs)).copy()  # the cache's own
     # pad by three periods of the low corner (odd extension) so the ends carry no
     # filter transient
     return signal.sosfiltfilt(sos, x, padlen=min(x.size - 1, int(round(3 * fs / lo))))
@@ -194,7 +207,7 @@ def _sperling_b(f, direction):
 
 
 def sperling(acc, fs: float, direction: str = "vertical", method: str = "spectral",
-             window_s: float = 5.0, statistic: str = "max"):
+             window_s: float = 5.0, statistic: str = "max", bandpassed=None):
     """Sperling's ride index W from an acceleration record (m/s^2, sample rate fs Hz).
 
     The record is band-passed 0.4-40 Hz (zero phase) and cut into ``window_s`` windows.
@@ -202,14 +215,14 @@ def sperling(acc, fs: float, direction: str = "vertical", method: str = "spectra
     corrected), W = (sum over 0.5 <= f_i <= 40 Hz of W_i^10)^(1/10) with W_i the harmonic
     formula. ``continuous``: W = [int 2 G_a(f) B^2(f) df]^(1/6.67) with G_a the window's
     one-sided PSD in (cm/s^2)^2/Hz. ``statistic``: ``max`` or ``mean`` over windows, or
-    ``all`` (the array).
+    ``all`` (the array). ``bandpassed``: the record's band-pass when the caller has it.
     """
     acc = np.asarray(acc, float)
     n_win = int(round(window_s * fs))
     if acc.size < n_win:
         raise ValueError(f"record of {acc.size / fs:.2f} s is shorter than one {window_s} s "
                          f"Sperling window")
-    x = _bandpass(acc, fs)
+    x = _bandpass(acc, fs) if bandpassed is None else bandpassed
     w = np.hanning(n_win)
     f = np.fft.rfftfreq(n_win, 1 / fs)
     keep = (f >= 0.5) & (f <= 40.0)
@@ -241,12 +254,13 @@ def sperling(acc, fs: float, direction: str = "vertical", method: str = "spectra
 
 # ----------------------------------------------------------------------------- statistics
 def carbody_acceleration_statistic(acc, fs: float, x_m, window_m: float = 2.0,
-                                   percentile: float = 99.85) -> dict:
+                                   percentile: float = 99.85, bandpassed=None) -> dict:
     """GB/T 5599 practice: band-pass 0.4-40 Hz, the peak |a| of every ``window_m`` stretch
-    of track, then the ``percentile`` of those peaks, mean + 2.2 sigma, and the raw peak."""
+    of track, then the ``percentile`` of those peaks, mean + 2.2 sigma, and the raw peak.
+    ``bandpassed``: the record's band-pass when the caller has it."""
     acc = np.asarray(acc, float)
     x_m = np.asarray(x_m, float)
-    y = np.abs(_bandpass(acc, fs))
+    y = np.abs(_bandpass(acc, fs) if bandpassed is None else bandpassed)
     idx = np.floor((x_m - x_m[0]) / window_m).astype(int)
     peaks = np.zeros(idx.max() + 1)
     np.maximum.at(peaks, idx, y)
@@ -448,8 +462,11 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
     P = np.asarray(wheel_rail_force, float)[_force_selection(t, skip_s, force_t)]
     out = {}
     dur = acc.size / fs
+    # the centre's band-pass, shared by Sperling's index and the GB/T 5599 statistic
+    acc_bp = _bandpass(acc, fs) if acc.size > 3 * 0.4 * fs else None
     if dur >= 5.0:
-        out["sperling_vertical"] = _metric("sperling_vertical", sperling(acc, fs))
+        out["sperling_vertical"] = _metric("sperling_vertical",
+                                           sperling(acc, fs, bandpassed=acc_bp))
         if carbody_acc_ends is not None:
             ends = np.asarray(carbody_acc_ends, float)[sel]
             w = max(sperling(ends[:, j], fs) for j in range(ends.shape[1]))
@@ -459,7 +476,8 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
         out["weighted_rms_Wb"] = _metric("weighted_rms_Wb", weighted_rms(acc, fs, "Wb"))
         out["weighted_rms_Wk"] = _metric("weighted_rms_Wk", weighted_rms(acc, fs, "Wk"))
     if acc.size > 3 * 0.4 * fs:  # the 0.4 Hz band-pass needs a few of its periods
-        st = carbody_acceleration_statistic(acc, fs, np.asarray(x_lead, float)[sel])
+        st = carbody_acceleration_statistic(acc, fs, np.asarray(x_lead, float)[sel],
+                                            bandpassed=acc_bp)
         out["carbody_acc_9985"] = _metric("carbody_acc_9985", st["percentile"], "m/s^2")
         out["carbody_acc_peak"] = Metric("carbody_acc_peak", st["peak"], "m/s^2")
     dpp = wheel_load_reduction(P, static_wheel_force)

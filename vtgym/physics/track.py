@@ -352,6 +352,23 @@ def residual_flexibility_table(cfg, tr: TrackSystem, points_per_bay: int = 32,
     """
     if tr.kind == "rigid" or tr.n_pads == 0:
         return np.zeros(0)
+    # a pure function of the track's config and its modal truncation: kept per process (a
+    # fine track's statics, ~12 ms of a default model's construction)
+    key = (repr(cfg), float(tr.length_m), int(tr.basis), int(tr.n_modes),
+           int(points_per_bay), fine_half_wavelength)
+    hit = _RESIDUAL_CACHE.get(key)
+    if hit is None:
+        hit = _residual_flexibility_table(cfg, tr, points_per_bay, fine_half_wavelength)
+        if len(_RESIDUAL_CACHE) >= 32:
+            _RESIDUAL_CACHE.pop(next(iter(_RESIDUAL_CACHE)))
+        _RESIDUAL_CACHE[key] = hit
+    return hit.copy()
+
+
+_RESIDUAL_CACHE: dict = {}
+
+
+def _residual_flexibility_table(cfg, tr, points_per_bay, fine_half_wavelength):
     ls = tr.support_spacing_m
     h_fine = fine_half_wavelength or min(0.1, ls / 6.0)
     fine = build_track(cfg, tr.length_m - 1e-9, tr.basis, h_fine)
