@@ -271,9 +271,13 @@ class VerticalModel(CoupledModel):
             self.stability = self.check_time_step_at_construction()
 
     # ------------------------------------------------------------------ kernel arguments
-    def _batch_excitation(self, envs=None) -> K.BatchExcitation:
+    def _batch_excitation(self, envs=None, n_profile: int | None = None) -> K.BatchExcitation:
+        """The kernel's excitation of runs ``envs`` (None: all, as they are); ``n_profile``:
+        only the first points of their profiles (a pre-roll reaches x = 0 and no further:
+        copying 64 runs' whole profiles cost 1 ms a run)."""
         sel = (lambda a: a) if envs is None else (lambda a: np.ascontiguousarray(a[envs]))
-        return K.BatchExcitation(sel(self.z0), self.grid_x0, self.grid_dx, sel(self.flat_tab),
+        z = self.z0 if n_profile is None else self.z0[:, :n_profile]
+        return K.BatchExcitation(sel(z), self.grid_x0, self.grid_dx, sel(self.flat_tab),
                                  self.flat_circ, int(self.sup_i0), sel(self.sup_tab))
 
     def _run_excitation(self, env: int) -> K.RunExcitation:
@@ -758,8 +762,14 @@ class VerticalModel(CoupledModel):
                             np.zeros((n, K.N_CHANNELS)))
 
     def _run_state(self, n_steps: int, state: K.BatchState, envs) -> None:
-        """``n_steps`` unrecorded steps of a detached batch ``state`` of runs ``envs``."""
-        self._run(n_steps, 0, state, np.array(envs), np.zeros((len(envs), 0, K.N_CHANNELS)))
+        """``n_steps`` unrecorded steps of a detached pre-roll batch ``state`` of runs
+        ``envs`` (which end at x_lead = 0: their profiles up to 1 m past it suffice)."""
+        idx = np.array(envs)
+        n_profile = min(self.n_grid, self._grid_index(1.0) + 2) if self.grid_i0 == 0 else None
+        kernel = self._pick_kernel(K, len(envs))
+        kernel(int(n_steps), 0, self.dt, state, np.ascontiguousarray(self.veh[idx]),
+               self._geometry, self._track_arrays, self._batch_excitation(idx, n_profile),
+               np.zeros((len(envs), 0, K.N_CHANNELS)))
 
     def _batch_state(self) -> K.BatchState:
         return K.BatchState(self.X, self.V, self.A, self.Aprev, self.t, self.x_lead, self.speed,
