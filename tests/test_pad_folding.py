@@ -133,3 +133,34 @@ def test_the_kernels_fast_paths_equal_the_general_ones(overrides, defects):
     scale = np.abs(general[m.sub_slice]).max()
     assert np.allclose(banded, general, rtol=0, atol=1e-12 * scale)
     assert np.abs(banded).max() > 0
+
+
+@pytest.mark.parametrize("defects", [False, True])
+def test_spatial_banded_substructure_product_equals_the_element_loop(defects):
+    """The spatial track's elements (vertical, lateral and roll couplings of sleepers and
+    ballast: 13 diagonals) as a banded product against the element loop, at a random
+    state; with defective supports (factors and gaps) corrected on top."""
+    sc = vtgym.load_scenario("spatial")
+    m = vtgym.make_model(sc)
+    assert m._track_arrays.dia_offset.size == 13
+    m.reset()
+    rng = np.random.default_rng(5)
+    X = m.X[0] + 1e-5 * rng.standard_normal(m.n_dof)
+    V = 1e-3 * rng.standard_normal(m.n_dof)
+    intact = m.accelerations(X, V, 0.0).copy()
+    if defects:  # the 10 supports under the leading bogie
+        table = np.ones((10, 5))
+        table[:, 2:4] = rng.uniform(0.3, 1.0, (10, 2))
+        table[:, 4] = rng.uniform(0.0, 2e-4, 10)
+        m.sup_i0 = -10
+        m.sup_tab = np.ascontiguousarray(table[None])
+    banded = m.accelerations(X, V, 0.0).copy()
+    assert defects != np.array_equal(banded, intact)
+    fast = m._track_arrays
+    m._track_arrays = fast._replace(dia_offset=np.zeros(0, np.int64))
+    by_element = m.accelerations(X, V, 0.0)
+    m._track_arrays = fast
+    sub = slice(m.n_dof - fast.sub_inv_mass.size, m.n_dof)
+    assert np.allclose(banded[sub], by_element[sub], rtol=0,
+                       atol=1e-12 * np.abs(by_element[sub]).max())
+    assert np.allclose(banded, by_element, rtol=1e-9, atol=1e-12 * np.abs(by_element).max())

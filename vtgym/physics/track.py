@@ -383,7 +383,7 @@ def _residual_flexibility_table(cfg, tr, points_per_bay, fine_half_wavelength):
 
 
 # --------------------------------------------------------------------------- substructure
-MAX_DIAGONALS = 9
+MAX_DIAGONALS = 16
 
 
 def substructure_diagonals(n_sub: int, i, j, k, c, max_diagonals: int = MAX_DIAGONALS):
@@ -398,18 +398,43 @@ def substructure_diagonals(n_sub: int, i, j, k, c, max_diagonals: int = MAX_DIAG
     (D = 0) when the couplings spread over more than ``max_diagonals`` distances: the
     kernels then loop over the elements."""
     i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
-    k, c = np.asarray(k, float), np.asarray(c, float)
-    rows, cols, kv, cv = [i], [i], [k], [c]  # each element's diagonal entries
     pair = j >= 0
-    rows += [j[pair], i[pair], j[pair]]
-    cols += [j[pair], j[pair], i[pair]]
-    kv += [k[pair], -k[pair], -k[pair]]
-    cv += [c[pair], -c[pair], -c[pair]]
+    n_el = i.size
+    ptr = np.zeros(n_el + 1, np.int64)
+    ptr[1:] = np.cumsum(1 + pair)
+    idx = np.empty(ptr[-1], np.int64)
+    coef = np.empty(ptr[-1])
+    idx[ptr[:-1]] = i
+    coef[ptr[:-1]] = 1.0
+    idx[ptr[:-1][pair] + 1] = j[pair]
+    coef[ptr[:-1][pair] + 1] = -1.0
+    return element_diagonals(n_sub, ptr, idx, coef, k, c, max_diagonals)
+
+
+def element_diagonals(n_sub: int, ptr, idx, coef, k, c, max_diagonals: int = MAX_DIAGONALS):
+    """:func:`substructure_diagonals` of elements whose deformation is a combination of
+    DOFs (CSR: element e's deformation ``sum coef[q] X[idx[q]]`` over q in
+    ``ptr[e]:ptr[e+1]``; its force k_e d + c_e d' acts back through the same coefficients):
+    the assembled K = sum_e k_e c_e c_e^T, and C likewise."""
+    ptr, idx = np.asarray(ptr, np.int64), np.asarray(idx, np.int64)
+    coef, k, c = np.asarray(coef, float), np.asarray(k, float), np.asarray(c, float)
+    rows, cols, kv, cv = [], [], [], []
+    for e in range(k.size):
+        q = slice(ptr[e], ptr[e + 1])
+        ii, cc = idx[q], coef[q]
+        rows.append(np.repeat(ii, ii.size))
+        cols.append(np.tile(ii, ii.size))
+        outer = np.outer(cc, cc).ravel()
+        kv.append(k[e] * outer)
+        cv.append(c[e] * outer)
+    empty = np.zeros(0, np.int64), np.zeros((0, n_sub)), np.zeros((0, n_sub))
+    if not rows or n_sub == 0:
+        return empty
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     kv, cv = np.concatenate(kv), np.concatenate(cv)
     offsets = np.unique(cols - rows)
-    if offsets.size > max_diagonals or n_sub == 0:
-        return np.zeros(0, np.int64), np.zeros((0, n_sub)), np.zeros((0, n_sub))
+    if offsets.size > max_diagonals:
+        return empty
     d = np.searchsorted(offsets, cols - rows)
     K = np.zeros((offsets.size, n_sub))
     C = np.zeros((offsets.size, n_sub))

@@ -180,6 +180,9 @@ TrackArrays = namedtuple("TrackArrays", [
     "residual", "period",  # vertical residual flexibility over one structural period
     "support_spacing", "span",  # m; leading to trailing wheelset
     "elem_owner", "elem_kind",  # support under each element (-1: none); kind (track.py)
+    # the elements' assembled stiffness and damping as diagonals (track.element_diagonals;
+    # no offsets: the element loop)
+    "dia_offset", "dia_k", "dia_c",
     # the pad <-> mode products folded by the supports' symmetry (track.PadModeFolding)
     "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
 ])
@@ -517,9 +520,11 @@ def _modal_at(X, V, base, nm, basis):
     """(sum_k basis_k X[base + k], the same for V)."""
     acc = 0.0
     accv = 0.0
+    x = X[base:base + nm]  # slices: provably non-negative indices (the loops vectorise)
+    v = V[base:base + nm]
     for k in range(nm):
-        acc += basis[k] * X[base + k]
-        accv += basis[k] * V[base + k]
+        acc += basis[k] * x[k]
+        accv += basis[k] * v[k]
     return acc, accv
 
 
@@ -573,8 +578,9 @@ def _rail_reactions(A, trk, rail_state, wheel_basis):
             for f in range(3):
                 g = gen[f] * trk.family_norm[f]
                 base = r0 + (s * 3 + f) * nm
+                a = A[base:base + nm]
                 for k in range(nm):
-                    A[base + k] += g * wheel_basis[i, k]
+                    a[k] += g * wheel_basis[i, k]
 
 
 @njit(cache=True, inline="always")
@@ -606,8 +612,10 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
     for r in range(2):
         for f in range(3):
             base = r0 + (r * 3 + f) * nm
+            a = A[base:base + nm]
+            x = X[base:base + nm]
             for k in range(nm):
-                A[base + k] -= w2[f, k] * X[base + k]
+                a[k] -= w2[f, k] * x[k]
     pb = trk.pad_basis
     n_pads = pb.shape[0]
     norm = trk.family_norm
@@ -689,6 +697,39 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
         for fam in range(6):
             scatter_lanes(A, r0 + fam * nm, trk.fold_idx4, g4, fam, norm[fam % 3])
     ep, ei, ec = trk.elem_ptr, trk.elem_idx, trk.elem_coef
+    dia_off = trk.dia_offset
+    if dia_off.shape[0] > 0:
+        # their nominal forces as a banded product (slices: provably non-negative indices,
+        # so the loops vectorise); then, under defective supports, each affected element's
+        # defective force in place of its nominal one
+        dk, dc = trk.dia_k, trk.dia_c
+        n_sub = dk.shape[1]
+        for d in range(dia_off.shape[0]):
+            o = dia_off[d]
+            lo = max(0, -o)
+            hi = min(n_sub, n_sub - o)
+            x = X[s0 + lo + o:s0 + hi + o]
+            v = V[s0 + lo + o:s0 + hi + o]
+            a = A[s0 + lo:s0 + hi]
+            k_d = dk[d, lo:hi]
+            c_d = dc[d, lo:hi]
+            for r in range(hi - lo):
+                a[r] -= k_d[r] * x[r] + c_d[r] * v[r]
+        if sup.shape[0] > 0:
+            for e in range(trk.elem_k.shape[0]):
+                owner = trk.elem_owner[e]
+                if owner < 0 or trk.elem_kind[e] == 0:
+                    continue
+                row = _support_row(owner, x_lead, trk, exc)
+                if row < 0:
+                    continue
+                d, dv = csr_row_dot(ep, ei, ec, e, X, V, s0)
+                k_e, c_e, dd, ddv = _foundation_defect(trk.elem_k[e], trk.elem_c[e], d, dv,
+                                                       trk.elem_kind[e], sup, row)
+                delta = (k_e * dd + c_e * ddv) - (trk.elem_k[e] * d + trk.elem_c[e] * dv)
+                for m in range(ep[e], ep[e + 1]):
+                    A[s0 + ei[m]] -= ec[m] * delta
+        return
     for e in range(trk.elem_k.shape[0]):
         d, dv = csr_row_dot(ep, ei, ec, e, X, V, s0)
         k_e = trk.elem_k[e]
@@ -730,8 +771,9 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
     for i in range(N_VEHICLE_DOF):
         A[i] /= veh.mass[i]
     s0 = N_VEHICLE_DOF + 6 * trk.mode_omega2.shape[1]  # rail modes: unit modal mass
+    a = A[s0:s0 + trk.sub_inv_mass.shape[0]]
     for i in range(trk.sub_inv_mass.shape[0]):
-        A[s0 + i] *= trk.sub_inv_mass[i]
+        a[i] *= trk.sub_inv_mass[i]
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)

@@ -30,7 +30,7 @@ from ..base import (
     Sensor,
 )
 from ..folding import fold_scratch, lane_arrays
-from ..track import fold_pad_modes
+from ..track import element_diagonals, fold_pad_modes
 from . import kernels as K
 from .vehicle import (
     CARBODY,
@@ -252,6 +252,9 @@ class SpatialModel(CoupledModel):
             residual, float(period), float(tr.support_spacing_m) if not rigid else 1.0, span,
             np.ascontiguousarray(tr.elem_owner) if not rigid else np.zeros(0, np.int64),
             np.ascontiguousarray(tr.elem_kind) if not rigid else np.zeros(0, np.int64),
+            *(element_diagonals(sub_mass.size, tr.elem_ptr, tr.elem_idx, tr.elem_coef,
+                                tr.elem_k, tr.elem_c) if not rigid
+              else (np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0)))),
             *lane_arrays(fo))
         self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0])
         self.n_dof = N_VEHICLE_DOF + 6 * nm + sub_mass.size
