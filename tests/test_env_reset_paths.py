@@ -81,3 +81,22 @@ def test_the_pre_rolled_start_is_reused_only_where_it_is_the_same_state():
     m.set_wheel_flats(None)
     m.set_support_defects(0, np.ones((1, 3, 5)))
     assert m._preroll_plan(0, 2000, True) == (None, 0)
+
+
+def test_the_spatial_models_pre_rolled_start_is_reused_to_the_last_bit():
+    """The spatial model's flat pre-roll (vehicle, contact variant and speed alike) is
+    computed once: a reset from the cache equals one that pre-rolls all the way."""
+    def spatial(cached: bool):
+        core = SuspensionCore(EnvConfig(model="spatial", episode_s=0.2), n_envs=1)
+        if not cached:
+            core.model._preroll_plan = lambda b, n_pre, qsv: (None, 0)
+        return core
+
+    core = spatial(True)
+    core.reset_envs([0], [np.random.default_rng(1)])
+    core.reset_envs([0], [np.random.default_rng(2)])  # a cache hit
+    assert len(core.model._preroll_cache) == 1
+    uncached = spatial(False)
+    uncached.reset_envs([0], [np.random.default_rng(2)])
+    for k in ("X", "V", "A", "Aprev", "P0", "stroke_ref", "damper_force", "last"):
+        assert np.array_equal(getattr(core.model, k), getattr(uncached.model, k)), k

@@ -40,6 +40,14 @@ from .integrator import modal_stability, stable_omega_dt
 # check_time_step_at_construction's results, per model structure (this process), with
 # the static solver's state the check leaves behind
 _STABILITY_CACHE: dict = {}
+
+
+def _groups(runs, by):
+    """Runs grouped by ``by(run)`` (one kernel call per group), in first-seen order."""
+    out = {}
+    for b in runs:
+        out.setdefault(by(b), []).append(b)
+    return out.items()
 _STATICS_STATE = ("_static_jacobian", "_static_lu", "_static_contact_kc", "_static_key")
 
 __all__ = ["Channel", "ChannelLayout", "Actuator", "Sensor", "CoupledModel",
@@ -461,6 +469,75 @@ class CoupledModel:
             rec = np.zeros((self.n_envs, 0, self.channels.size))
         self._run(n_steps, decimation, self._batch_state(), None, rec)
         return rec
+
+    # ------------------------------------------------------------------ pre-roll
+    PREROLL_CACHE_SIZE = 64
+    # the runs' state the pre-roll leaves (copied back by _finish_preroll)
+    PREROLL_RESULT = ("X", "V", "A", "Aprev", "first")
+
+    def _reset_runs(self, envs, n_pre: int, quasi_static_velocity: bool) -> None:
+        """Static start and pre-roll of runs ``envs`` (a model's ``reset``).
+
+        The pre-roll runs on the flat, straight track behind the start until its last few
+        steps, where the leading wheel reaches the first grid point past x = 0 (the ramp-in's
+        first, tiny, irregularity). That flat part depends only on the run's vehicle, contact
+        and speed, so it is computed once per model and copied (``_preroll_cache``; keys
+        from the model's ``_preroll_plan``); the last steps run on the run's own excitation,
+        so the start state is the one a whole pre-roll gives, bit for bit. Model hooks:
+        ``_preroll_plan``, ``_static_start``, ``_preroll_batch``, ``_run_state`` and the
+        state fields ``PREROLLED`` (those after the flat part) and ``PREROLL_RESULT``."""
+        plan = {b: self._preroll_plan(b, n_pre, quasi_static_velocity) for b in envs}
+        cache = self._preroll_cache
+        start = {}  # run -> its state after the flat part (a dict of PREROLLED arrays)
+        misses = []
+        for b in envs:
+            key = plan[b][0]
+            hit = cache.get(key) if key is not None else None
+            if hit is None:
+                misses.append(b)
+            else:
+                cache.move_to_end(key)
+                start[b] = hit
+        if misses:
+            pre = self._static_start(misses, n_pre, quasi_static_velocity)
+            for n_flat, group in _groups(misses, lambda b: plan[b][1]):
+                rows = [misses.index(b) for b in group]
+                part = type(pre)(*(np.ascontiguousarray(f[rows]) for f in pre))
+                if n_flat > 0:
+                    self._run_state(n_flat, part, group)
+                for j, b in enumerate(group):
+                    start[b] = {name: np.copy(getattr(part, name)[j])
+                                for name in self.PREROLLED}
+                    key = plan[b][0]
+                    if key is not None:
+                        cache[key] = start[b]
+                        if len(cache) > self.PREROLL_CACHE_SIZE:
+                            cache.popitem(last=False)
+        # the rest of each run's pre-roll, on its own excitation
+        for n_flat, group in _groups(envs, lambda b: plan[b][1]):
+            idx = np.array(group)
+            pre = self._preroll_batch({name: np.array([start[b][name] for b in group])
+                                       for name in self.PREROLLED}, len(group))
+            for name in ("stroke_ref", "P0"):  # the statics' outputs a run keeps
+                if name in self.PREROLLED:
+                    getattr(self, name)[idx] = getattr(pre, name)
+            self._run_state(n_pre - n_flat, pre, group)
+            self._finish_preroll(pre, idx, self.PREROLL_RESULT)
+
+    def _flat_preroll_steps(self, b: int, n_pre: int, excitation) -> int:
+        """Steps of run b's pre-roll before its leading wheel can reach the first grid
+        point past x = 0 (a grid step short of it: rounding margin), or 0 when its
+        ``excitation`` rows (arrays over the model's grid) are not all zero up to x = 0 or
+        it stands still."""
+        v = float(self.speed[b])
+        if v <= 0.0 or n_pre == 0:
+            return 0
+        i_start = int(math.floor(-self.grid_x0 / self.grid_dx))  # the last point at x <= 0
+        if any(z[..., :i_start + 1].any() for z in excitation):
+            return 0
+        x_last = self.grid_x0 + self.grid_dx * i_start - self.grid_dx
+        n_flat = int(math.floor((x_last + v * n_pre * self.dt) / (v * self.dt))) - 1
+        return max(0, min(n_flat, n_pre))
 
     def _finish_preroll(self, pre, idx, names=("X", "V", "A", "Aprev", "first")) -> None:
         """Copy a pre-rolled state back into runs ``idx`` and restart their clocks."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import OrderedDict
 
 import numpy as np
 
@@ -300,6 +301,7 @@ class SpatialModel(CoupledModel):
         self.stability = None
         if check_stability:
             self.stability = self.check_time_step_at_construction()
+        self._preroll_cache = OrderedDict()  # key (_preroll_plan) -> a pre-rolled run's state
 
     # ------------------------------------------------------------------ excitation
     def _run_excitation(self, env: int) -> K.RunExcitation:
@@ -750,8 +752,39 @@ class SpatialModel(CoupledModel):
         if preroll_s is None:
             preroll_s = self.scenario.numerics.preroll_s
         n_pre = int(round(preroll_s / self.dt))
+        self.damper_force[np.array(envs)] = 0.0  # the statics and P0 without the last run's
+        self._reset_runs(envs, n_pre, quasi_static_velocity)
+
+    # a run's state after the flat part of its pre-roll, and what the pre-roll leaves
+    PREROLLED = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "stroke_ref", "P0",
+                 "damper_force")
+    PREROLL_RESULT = ("X", "V", "A", "Aprev", "first", "damper_force")
+
+    def _preroll_plan(self, b: int, n_pre: int, quasi_static_velocity: bool):
+        """(cache key or None, flat steps) of run b's pre-roll (see
+        :meth:`CoupledModel._reset_runs`): none when it meets more than the run's vehicle,
+        contact and speed: a support defect, or any irregularity or curvature on the grid
+        behind the start."""
+        if self.sup_tab.shape[1]:
+            return None, 0
+        n_flat = self._flat_preroll_steps(b, n_pre, (self.rails[b], self.curve[b]))
+        if n_flat == 0:
+            return None, 0
+        return (self._statics_key(b), float(self.speed[b]), int(n_pre), int(n_flat),
+                bool(quasi_static_velocity)), n_flat
+
+    def _preroll_batch(self, fields: dict, n: int) -> K.BatchState:
+        return K.BatchState(**fields, actuator_force=np.zeros((n, self.n_actuators)),
+                            last=np.zeros((n, K.N_CHANNELS)))
+
+    def _run_state(self, n_steps: int, state: K.BatchState, envs) -> None:
+        """``n_steps`` unrecorded steps of a detached pre-roll batch of runs ``envs``."""
+        self._run(n_steps, 0, state, np.array(envs), np.zeros((len(envs), 0, K.N_CHANNELS)))
+
+    def _static_start(self, envs, n_pre: int, quasi_static_velocity: bool) -> K.BatchState:
+        """Runs ``envs`` at their static equilibrium a pre-roll before the start, moving
+        quasi-statically; their static wheel loads P0 and strokes kept."""
         idx = np.array(envs)
-        self.damper_force[idx] = 0.0  # the statics and P0 without the last run's dampers
         n = len(envs)
         X = np.zeros((n, self.n_dof))
         x_start = np.zeros(n)
@@ -773,12 +806,10 @@ class SpatialModel(CoupledModel):
         A = np.zeros_like(X)
         for j, b in enumerate(envs):
             A[j] = self.accelerations(X[j], V[j], x_start[j], None, b)
-        pre = K.BatchState(X, V, A, np.zeros_like(X), np.zeros(n), x_start,
-                           self.speed[idx].copy(), np.ones(n, dtype=np.bool_),
-                           np.zeros((n, self.n_actuators)), self.stroke_ref[idx].copy(),
-                           np.zeros((n, K.N_CHANNELS)), self.P0[idx].copy(), np.zeros((n, 4)))
-        self._run(n_pre, 0, pre, idx, np.zeros((n, 0, K.N_CHANNELS)))
-        self._finish_preroll(pre, idx, ("X", "V", "A", "Aprev", "first", "damper_force"))
+        return K.BatchState(X, V, A, np.zeros_like(X), np.zeros(n), x_start,
+                            self.speed[idx].copy(), np.ones(n, dtype=np.bool_),
+                            np.zeros((n, self.n_actuators)), self.stroke_ref[idx].copy(),
+                            np.zeros((n, K.N_CHANNELS)), self.P0[idx].copy(), np.zeros((n, 4)))
 
     def _batch_state(self) -> K.BatchState:
         return K.BatchState(self.X, self.V, self.A, self.Aprev, self.t, self.x_lead, self.speed,

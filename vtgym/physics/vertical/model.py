@@ -238,7 +238,7 @@ class VerticalModel(CoupledModel):
         self._scratch_Y = np.zeros((K.N_WHEELS, tr.n_modes))
         self._scratch_P = np.zeros(K.N_WHEELS)
         self._scratch_sup = np.full(tr.n_pads, -1, dtype=np.int64)
-        self._preroll_cache = OrderedDict()  # key (_preroll_key) -> a pre-rolled run's state
+        self._preroll_cache = OrderedDict()  # key (_preroll_plan) -> a pre-rolled run's state
         self.invalidate_statics()
         # wheel flats and support defects: none until set
         self.flat_circ = 2 * math.pi * veh.wheel_radius_m
@@ -655,83 +655,28 @@ class VerticalModel(CoupledModel):
         if preroll_s is None:
             preroll_s = self.scenario.numerics.preroll_s
         n_pre = int(round(preroll_s / self.dt)) if self.n_modes > 0 else 0
-        # The pre-roll runs on the flat rail behind the start until its last few steps,
-        # where the leading wheel reaches the first grid point past x = 0 (the ramp-in's
-        # first, tiny, irregularity). The flat part depends only on the run's vehicle and
-        # speed, so it is computed once and copied (the cache); the last steps run on the
-        # run's own profile, so the start state is the one a whole pre-roll gives, bit for bit.
-        plan = {b: self._preroll_plan(b, n_pre, quasi_static_velocity) for b in envs}
-        start = {}  # run -> its state after the flat part (a dict of the PREROLLED arrays)
-        misses = []
-        for b in envs:
-            key, _ = plan[b]
-            hit = self._preroll_cache.get(key) if key is not None else None
-            if hit is None:
-                misses.append(b)
-            else:
-                self._preroll_cache.move_to_end(key)
-                start[b] = hit
-        if misses:
-            pre = self._static_start(misses, n_pre, quasi_static_velocity)
-            for n_flat, group in self._groups(misses, lambda b: plan[b][1]):
-                rows = [misses.index(b) for b in group]
-                part = K.BatchState(*(np.ascontiguousarray(f[rows]) for f in pre))
-                if n_flat > 0:
-                    self._run_state(n_flat, part, group)
-                for j, b in enumerate(group):
-                    start[b] = {name: np.copy(getattr(part, name)[j])
-                                for name in self.PREROLLED}
-                    key = plan[b][0]
-                    if key is not None:
-                        self._preroll_cache[key] = start[b]
-                        if len(self._preroll_cache) > self.PREROLL_CACHE_SIZE:
-                            self._preroll_cache.popitem(last=False)
-        # the rest of each run's pre-roll, on its own excitation
-        for n_flat, group in self._groups(envs, lambda b: plan[b][1]):
-            idx = np.array(group)
-            n = len(group)
-            pre = K.BatchState(**{name: np.array([start[b][name] for b in group])
-                                  for name in self.PREROLLED},
-                               actuator_force=np.zeros((n, self.n_actuators)),
-                               last=np.zeros((n, K.N_CHANNELS)))
-            self.stroke_ref[idx] = pre.stroke_ref
-            self._run_state(n_pre - n_flat, pre, group)
-            self._finish_preroll(pre, idx)
+        self._reset_runs(envs, n_pre, quasi_static_velocity)
 
     # a run's state after the flat part of its pre-roll (the BatchState fields it sets)
     PREROLLED = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "stroke_ref")
-    PREROLL_CACHE_SIZE = 64
 
     def _preroll_plan(self, b: int, n_pre: int, quasi_static_velocity: bool):
-        """(cache key or None, steps of run b's pre-roll before its leading wheel can meet
-        the first grid point past x = 0). No key, and no flat part, when the pre-roll meets
-        more than the run's vehicle and speed: a wheel flat, a support defect, any
-        irregularity on the grid behind the start (a measured profile or a defect reaching
-        back), or a standing start."""
-        v = float(self.speed[b])
-        if (v <= 0.0 or n_pre == 0 or self.grid_i0 != 0
-                or (self.flat_tab.shape[2] and self.flat_tab[b].any())
+        """(cache key or None, flat steps) of run b's pre-roll (see
+        :meth:`CoupledModel._reset_runs`): none when it meets more than the run's vehicle
+        and speed: a wheel flat, a support defect, any irregularity on the grid behind the
+        start (a measured profile or a defect reaching back), or a standing start."""
+        if (self.grid_i0 != 0 or (self.flat_tab.shape[2] and self.flat_tab[b].any())
                 or self.sup_tab.shape[1]):
             return None, 0
-        i_start = int(math.floor(-self.grid_x0 / self.grid_dx))  # the last point at x <= 0
-        if self.z0[b, :i_start + 1].any():
+        n_flat = self._flat_preroll_steps(b, n_pre, (self.z0[b],))
+        if n_flat == 0:
             return None, 0
-        # the leading wheel stays a grid step short of that point (rounding margin)
-        x_last = self.grid_x0 + self.grid_dx * i_start - self.grid_dx
-        n_flat = int(math.floor((x_last + v * n_pre * self.dt) / (v * self.dt))) - 1
-        if n_flat <= 0:
-            return None, 0
-        n_flat = min(n_flat, n_pre)
-        return (self.veh[b].tobytes(), v, int(n_pre), int(n_flat),
+        return (self.veh[b].tobytes(), float(self.speed[b]), int(n_pre), int(n_flat),
                 bool(quasi_static_velocity)), n_flat
 
-    @staticmethod
-    def _groups(runs, by):
-        """Runs grouped by ``by(run)`` (one kernel call per group), in first-seen order."""
-        out = {}
-        for b in runs:
-            out.setdefault(by(b), []).append(b)
-        return out.items()
+    def _preroll_batch(self, fields: dict, n: int) -> K.BatchState:
+        return K.BatchState(**fields, actuator_force=np.zeros((n, self.n_actuators)),
+                            last=np.zeros((n, K.N_CHANNELS)))
 
     def _static_start(self, envs, n_pre: int, quasi_static_velocity: bool) -> K.BatchState:
         """Runs ``envs`` at their static equilibrium a pre-roll before the start, moving
