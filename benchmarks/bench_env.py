@@ -37,7 +37,9 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
         best_env = min(best_env, time.perf_counter() - t0)
         # the physics alone: the same number of kernel calls on the same model (its
         # profile built to the end first: the env builds it as it goes, these calls don't)
-        core.model.extend_profiles(float(getattr(core.model, "distance_m", 0.0)))
+        extend = getattr(core.model, "extend_profiles", None)  # older commits: none
+        if extend is not None:
+            extend(float(getattr(core.model, "distance_m", 0.0)))
         t0 = time.perf_counter()
         for _ in range(steps):
             core.model.step(core.n_sub, 1, core.rec)

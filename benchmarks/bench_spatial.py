@@ -116,9 +116,16 @@ def step_arithmetic(m) -> dict:
         k = 4 if fold is not None and fold.sign.shape[1] == 4 else 1
         terms["track: pad projections, scatter"] = (n_pads * 6 * nm * 6 // k,
                                                     8 * n_pads * (nm + 12 * nm) // k)
+        # the substructure elements: element by element (CSR), or as the diagonals of
+        # their assembled matrices (track.element_diagonals: 2 multiply-adds per entry)
+        trk = m._track_arrays
+        n_diag = getattr(trk, "dia_offset", np.zeros(0)).size
+        n_sub = trk.sub_inv_mass.size
+        elem = (4 * n_diag * n_sub, 8 * 4 * n_diag * n_sub) if n_diag else (n_elem * 12,
+                                                                            8 * n_elem * 8)
         terms["track: springs, elements, modes"] = (
-            n_springs * 20 + n_elem * 12 + 6 * nm * 2,
-            8 * (n_springs * 8 + n_elem * 8 + 6 * nm * 2))
+            n_springs * 20 + elem[0] + 6 * nm * 2,
+            8 * (n_springs * 8 + 6 * nm * 2) + elem[1])
         # per wheel: the basis by recurrence, 3 families x (X, V) sums, reactions back
         terms["track: rails under the wheels"] = (4 * nm * 10 + 8 * 3 * nm * 6,
                                                   8 * 8 * 3 * nm * 3)

@@ -50,17 +50,26 @@ def step_arithmetic(model) -> tuple[float, float]:
     # 4-class lanes (older commits: no folding, the dense products)
     fold = getattr(model, "pad_folding", None)
     lanes = fold is not None and fold.sign.shape[1] == 4
-    pad_flops = npd * nm * 6 // 4 if lanes else npd * nm * 6
+    trk = model._track_arrays
+    # alike, intact pads fold k q + c q' (one class sum, not two: 4 flops per pad and mode
+    # instead of 6); the substructure as diagonals of its assembled matrices (2 FMAs each)
+    uniform = getattr(trk, "pad_uniform", np.zeros(0)).size > 0
+    per_entry = 4 if uniform else 6
+    pad_flops = npd * nm * per_entry // 4 if lanes else npd * nm * 6
+    n_diag = getattr(trk, "dia_offset", np.zeros(0)).size
+    n_sub = trk.sub_inv_mass.size
+    sub_flops = 4 * n_diag * n_sub if n_diag else nnz * 2
+    sub_bytes = 8 * 4 * n_diag * n_sub if n_diag else 8 * 3 * nnz
     flops = (
-        pad_flops               # pads: rail disp + vel (2 dots) and the modal projection (axpy)
+        pad_flops               # pads: the rail's motion at them, their forces back (axpy)
         + coef * 8              # pad <-> substructure gathers/scatters
-        + nnz * 2               # substructure stiffness and damping (CSR)
+        + sub_flops             # substructure stiffness and damping
         + 4 * nm * 10           # wheels: mode shapes by recurrence, rail deflection, projection
         + model.n_dof * 12      # Zhai update (X, V) and the division by the mass
         + 200                   # vehicle elements, Hertz with residual flexibility
     )
-    bytes_touched = 8 * ((npd * nm) // (4 if lanes else 1) + 6 * model.n_dof + 2 * nnz
-                         + 4 * nm) + 8 * nnz
+    bytes_touched = (8 * ((npd * nm) // (4 if lanes else 1) + 6 * model.n_dof + 4 * nm)
+                     + sub_bytes)
     return flops, bytes_touched
 
 
