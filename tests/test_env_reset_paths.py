@@ -3,6 +3,7 @@ pre-rolled start state computed once per vehicle and speed. Both must leave ever
 exactly what the whole-profile, always-pre-rolling path gives."""
 
 import numpy as np
+import pytest
 
 import vtgym
 from vtgym.envs import EnvConfig, SuspensionCore
@@ -100,3 +101,31 @@ def test_the_spatial_models_pre_rolled_start_is_reused_to_the_last_bit():
     uncached.reset_envs([0], [np.random.default_rng(2)])
     for k in ("X", "V", "A", "Aprev", "P0", "stroke_ref", "damper_force", "last"):
         assert np.array_equal(getattr(core.model, k), getattr(uncached.model, k)), k
+
+
+def _spatial_core(lazy: bool, scenario: str) -> SuspensionCore:
+    cfg = EnvConfig(model="spatial", scenario=scenario, episode_s=3.0)
+    model = None
+    if not lazy:
+        sc = cfg.resolve_scenario()
+        v = sc.speed_m_per_s
+        model = vtgym.make_model(sc, n_envs=1, distance_m=v * cfg.episode_s
+                                 + 2 * v * cfg.control_dt_s + cfg.preview_m + 5.0)
+    return SuspensionCore(cfg, n_envs=1, model=model)
+
+
+@pytest.mark.parametrize("scenario", ["spatial", "curve"])
+def test_the_spatial_models_lazily_built_geometry_gives_the_whole_episode(scenario):
+    """Rail geometry and curve built 100 m ahead and on as the run goes (the curve's lateral
+    offset a running integral carried across the pieces): the whole-grid episode to the
+    last bit, through a curve's transition."""
+    lazy, whole = _spatial_core(True, scenario), _spatial_core(False, scenario)
+    assert lazy.model.profile_lead_m is not None and whole.model.profile_lead_m is None
+    n = 900  # 1.8 s: 150 m at 300 km/h, past the first piece
+    a = _episode(lazy, (5,), n)
+    b = _episode(whole, (5,), n)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    built = int(lazy.model.profile_built[0])
+    assert built < lazy.model.n_grid
+    assert np.array_equal(lazy.model.rails[0, :, :built], whole.model.rails[0, :, :built])
+    assert np.array_equal(lazy.model.curve[0, :, :built], whole.model.curve[0, :, :built])

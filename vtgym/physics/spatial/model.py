@@ -141,18 +141,21 @@ class SpatialModel(CoupledModel):
         "last_action": ("actuator_force",),
     }
     STATE_ARRAYS = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "actuator_force",
-                    "stroke_ref", "last", "rails", "curve", "P0", "damper_force", "sup_tab",
+                    "stroke_ref", "last", "rails", "curve", "profile_built", "P0",
+                    "damper_force", "sup_tab",
                     # the run's vehicle (set_vehicle) and contact variant (set_contact)
                     "vehicle_values", "vehicle_K", "vehicle_C", "vehicle_mass", "body_mass",
                     "vehicle_params", "dof_mass", "vehicle_statics", "contact_variant")
     n_wheels = 8
     vehicle_dof_names = DOF_NAMES
+    # the rail geometry can be built lazily ahead of each run (profile_lead_m; the env)
+    supports_profile_lead = True
     KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian)
 
     # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
     @single_blas_thread
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
-                 check_stability: bool = True):
+                 check_stability: bool = True, profile_lead_m: float | None = None):
         from ...contact import hertz_table, law_id
         from ...contact.creep import KALKER_TABLE
         from ...contact.hertz import Material
@@ -276,6 +279,14 @@ class SpatialModel(CoupledModel):
         self.grid_x = self.grid_x0 + self.grid_dx * np.arange(n_grid)
         self.rails = np.zeros((self.n_envs, 4, n_grid))
         self.curve = np.zeros((self.n_envs, 6, n_grid))
+        self.n_grid = n_grid
+        if profile_lead_m is not None and not (math.isfinite(profile_lead_m)
+                                               and profile_lead_m >= 10.0):
+            raise ConfigError(f"profile_lead_m = {profile_lead_m} must be >= 10 m")
+        # the rail geometry and curve built as the runs go (see VerticalModel: the same)
+        self.profile_lead_m = profile_lead_m
+        self.profile_built = np.full(self.n_envs, n_grid, dtype=np.int64)
+        self._profile_source = [None] * self.n_envs
         self.sup_tab = np.zeros((self.n_envs, 0, 5))  # support defects (none until set)
         self.sup_i0 = 0
         self.X = np.zeros((self.n_envs, self.n_dof))
@@ -317,11 +328,9 @@ class SpatialModel(CoupledModel):
                        env: int | None = None) -> None:
         """Left/right vertical and lateral rail geometry (random from ``seed``, measured,
         defects) and the curve of ``cfg`` on the model's grid; ``env``: one run."""
-        from ...curves import curve_tables
-        from ...excitation import build_rail_geometry
+        from ...excitation import support_table
 
         exc = cfg.excitation
-        from ...excitation import support_table
 
         sup = None
         if exc.support_defects:
@@ -337,20 +346,21 @@ class SpatialModel(CoupledModel):
                               "rail defects (cosine, harmonic, dipped_joint, step, weld, "
                               "settlement) and lateral_defects")
 
-        g = build_rail_geometry(cfg.excitation, self.grid_x, cfg.vehicle.wheel_radius_m, seed,
-                                random=random, profile=profile)
-        rails = np.stack([-g["left_vertical_m"], -g["right_vertical_m"],  # kernel: z down
-                          g["left_lateral_m"], g["right_lateral_m"]])
-        if not np.all(np.isfinite(rails)):
-            raise ValueError("rail geometry contains NaN or infinite values")
-        ct = curve_tables(cfg.curve, self.grid_x)
-        heading = ct["heading_rad"]
-        y_line = np.concatenate([[0.0], np.cumsum(0.5 * (heading[1:] + heading[:-1])
-                                                  * self.grid_dx)])
-        curve = np.stack([ct["curvature_1_per_m"], ct["curvature_rate_1_per_m2"],
-                          ct["cant_angle_rad"],
-                          np.gradient(ct["cant_angle_rate_rad_per_m"], self.grid_dx),
-                          heading, y_line])
+        if profile is None and exc.profile_file:
+            from ...excitation import read_geometry_csv
+
+            profile = read_geometry_csv(exc.profile_file)  # once, not per piece
+        if profile is not None and self.profile_lead_m is not None:
+            # refused before any piece is built: against the whole run's grid
+            from ...excitation import _measured_rails, check_profile_length
+
+            check_profile_length(exc, _measured_rails(profile)[0], self.grid_x)
+        source = (cfg, seed, random, profile)
+        n_built = self.n_grid
+        if self.profile_lead_m is not None:  # the rest as the run goes (extend_profiles)
+            n_built = min(self.n_grid, int(math.ceil(
+                (self.profile_lead_m - self.grid_x0) / self.grid_dx)) + 2)
+        rails, curve = self._geometry(source, 0, n_built)
         envs = range(self.n_envs) if env is None else [env]
         if sup is not None:
             first, table = sup
@@ -363,9 +373,80 @@ class SpatialModel(CoupledModel):
         elif env is None:
             self.sup_tab = np.zeros((self.n_envs, 0, 5))
         for b in envs:
-            self.rails[b] = rails
-            self.curve[b] = curve
+            self._profile_source[b] = source
+            self.rails[b, :, :n_built] = rails
+            self.curve[b, :, :n_built] = curve
+            # NaN where not built yet (only what an earlier geometry had built needs it)
+            stale = slice(n_built, max(n_built, int(self.profile_built[b])))
+            self.rails[b, :, stale] = np.nan
+            self.curve[b, :, stale] = np.nan
+            self.profile_built[b] = n_built
         self.invalidate_statics()
+
+    def _geometry(self, source, i0: int, i1: int, before=None) -> tuple:
+        """(rails (4, n), curve (6, n)) at grid points i0 .. i1 - 1 of ``source`` = (config,
+        seed, random, profile). Every row is a function of the absolute position but the
+        curve's lateral offset (a running trapezoid integral of the heading, continued from
+        ``before`` = (heading, offset) at point i0 - 1) and the cant's second derivative
+        (central differences: computed with a point of margin each side), so any split of
+        the grid gives the whole grid's values to the last bit."""
+        from ...curves import curve_tables
+        from ...excitation import build_rail_geometry
+
+        cfg, seed, random, profile = source
+        x = self.grid_x[i0:i1]
+        g = build_rail_geometry(cfg.excitation, x, cfg.vehicle.wheel_radius_m, seed,
+                                random=random, profile=profile)
+        rails = np.stack([-g["left_vertical_m"], -g["right_vertical_m"],  # kernel: z down
+                          g["left_lateral_m"], g["right_lateral_m"]])
+        if not np.all(np.isfinite(rails)):
+            raise ValueError("rail geometry contains NaN or infinite values")
+        lo, hi = max(i0 - 1, 0), min(i1 + 1, self.n_grid)  # the margin for the gradient
+        ct = curve_tables(cfg.curve, self.grid_x[lo:hi])
+        inner = slice(i0 - lo, i0 - lo + (i1 - i0))
+        heading = ct["heading_rad"][inner]
+        if i0 == 0:
+            y_line = np.concatenate([[0.0], np.cumsum(0.5 * (heading[1:] + heading[:-1])
+                                                      * self.grid_dx)])
+        else:
+            h_prev, y_prev = before
+            inc = 0.5 * (heading + np.concatenate([[h_prev], heading[:-1]])) * self.grid_dx
+            y_line = np.cumsum(np.concatenate([[y_prev], inc]))[1:]
+        curve = np.stack([ct["curvature_1_per_m"][inner], ct["curvature_rate_1_per_m2"][inner],
+                          ct["cant_angle_rad"][inner],
+                          np.gradient(ct["cant_angle_rate_rad_per_m"], self.grid_dx)[inner],
+                          heading, y_line])
+        return rails, curve
+
+    def get_state(self, b: int) -> dict:
+        return super().get_state(b) | {"profile_source": self._profile_source[b]}
+
+    def set_state(self, b: int, state: dict) -> None:
+        super().set_state(b, state)
+        if "profile_source" in state:
+            self._profile_source[b] = state["profile_source"]
+
+    def extend_profiles(self, ahead_m: float) -> float:
+        """:meth:`VerticalModel.extend_profiles` for the rail geometry and the curve."""
+        if self.profile_lead_m is None:
+            return math.inf
+        margin = math.inf
+        index = lambda x: int(math.ceil((x - self.grid_x0) / self.grid_dx))  # noqa: E731
+        for b in range(self.n_envs):
+            built = int(self.profile_built[b])
+            need = min(self.n_grid, index(self.x_lead[b] + ahead_m) + 2)
+            if built < need and self._profile_source[b] is not None:
+                end = min(self.n_grid, index(self.x_lead[b] + ahead_m + self.profile_lead_m) + 2)
+                rails, curve = self._geometry(self._profile_source[b], built, end,
+                                              (self.curve[b, 4, built - 1],
+                                               self.curve[b, 5, built - 1]))
+                self.rails[b, :, built:end] = rails
+                self.curve[b, :, built:end] = curve
+                self.profile_built[b] = built = end
+            if built < self.n_grid:
+                x_built = self.grid_x0 + self.grid_dx * (built - 3)
+                margin = min(margin, x_built - ahead_m - float(self.x_lead[b]))
+        return margin
 
     # ------------------------------------------------------------------ vehicle
     @staticmethod
