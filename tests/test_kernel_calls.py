@@ -13,8 +13,8 @@ from vtgym.runtime import KernelCall
 
 def _kernel_signature(m):
     """The types the model's batch kernel would be dispatched with now."""
-    from vtgym.physics.vertical import kernels as VK
     from vtgym.physics.spatial import kernels as SK
+    from vtgym.physics.vertical import kernels as VK
 
     K = VK if m.name == "vertical" else SK
     kernel = m._pick_kernel(K, m.n_envs)
