@@ -40,6 +40,7 @@ from .integrator import modal_stability, stable_omega_dt
 # check_time_step_at_construction's results, per model structure (this process), with
 # the static solver's state the check leaves behind
 _STABILITY_CACHE: dict = {}
+_STATICS_STATE = ("_static_jacobian", "_static_lu", "_static_contact_kc", "_static_key")
 
 
 def _groups(runs, by):
@@ -48,7 +49,6 @@ def _groups(runs, by):
     for b in runs:
         out.setdefault(by(b), []).append(b)
     return out.items()
-_STATICS_STATE = ("_static_jacobian", "_static_lu", "_static_contact_kc", "_static_key")
 
 __all__ = ["Channel", "ChannelLayout", "Actuator", "Sensor", "CoupledModel",
            "UnstableTimeStepError"]
