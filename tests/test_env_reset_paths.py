@@ -129,3 +129,10 @@ def test_the_spatial_models_lazily_built_geometry_gives_the_whole_episode(scenar
     assert built < lazy.model.n_grid
     assert np.array_equal(lazy.model.rails[0, :, :built], whole.model.rails[0, :, :built])
     assert np.array_equal(lazy.model.curve[0, :, :built], whole.model.curve[0, :, :built])
+
+
+def test_extend_profiles_refuses_a_distance_that_is_not_one():
+    core = _core(True, n_envs=1)
+    for bad in (float("nan"), float("inf"), -1.0):
+        with pytest.raises(ValueError, match="ahead_m"):
+            core.model.extend_profiles(bad)

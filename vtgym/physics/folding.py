@@ -82,10 +82,9 @@ def gather_lanes_combined(X, V, base, idx4, ws, fam, k, c):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def class_sums_pair(block4, g, q4, fam, single=False):
+def class_sums_pair(block4, g, q4, fam):
     """Groups g and g + 1's four class sums of ``q4`` (a0..a3, then b0..b3): two groups'
-    eight independent sums keep both multiply-add units busy. ``single``: group g's
-    alone (b = 0), for an odd group count's last."""
+    eight independent sums keep both multiply-add units busy."""
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -94,13 +93,6 @@ def class_sums_pair(block4, g, q4, fam, single=False):
     b1 = 0.0
     b2 = 0.0
     b3 = 0.0
-    if single:
-        for j in range(block4.shape[1]):
-            a0 += block4[g, j, 0] * q4[fam, j, 0]
-            a1 += block4[g, j, 1] * q4[fam, j, 1]
-            a2 += block4[g, j, 2] * q4[fam, j, 2]
-            a3 += block4[g, j, 3] * q4[fam, j, 3]
-        return a0, a1, a2, a3, b0, b1, b2, b3
     h = g + 1
     for j in range(block4.shape[1]):
         a0 += block4[g, j, 0] * q4[fam, j, 0]

@@ -45,7 +45,13 @@ from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
-from ..vertical.kernels import _contact_force, _foundation_defect, _wheel_position, csr_row_dot
+from ..vertical.kernels import (
+    _contact_force,
+    _foundation_defect,
+    _wheel_position,
+    banded_forces,
+    csr_row_dot,
+)
 from .track import basis_values
 from .vehicle import CARBODY, N_BODY_DOF, N_VEHICLE_DOF, PITCH, ROLL, WHEELSET1, YAW, Y, Z
 
@@ -702,19 +708,7 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
         # their nominal forces as a banded product (slices: provably non-negative indices,
         # so the loops vectorise); then, under defective supports, each affected element's
         # defective force in place of its nominal one
-        dk, dc = trk.dia_k, trk.dia_c
-        n_sub = dk.shape[1]
-        for d in range(dia_off.shape[0]):
-            o = dia_off[d]
-            lo = max(0, -o)
-            hi = min(n_sub, n_sub - o)
-            x = X[s0 + lo + o:s0 + hi + o]
-            v = V[s0 + lo + o:s0 + hi + o]
-            a = A[s0 + lo:s0 + hi]
-            k_d = dk[d, lo:hi]
-            c_d = dc[d, lo:hi]
-            for r in range(hi - lo):
-                a[r] -= k_d[r] * x[r] + c_d[r] * v[r]
+        banded_forces(X, V, A, s0, dia_off, trk.dia_k, trk.dia_c)
         if sup.shape[0] > 0:
             for e in range(trk.elem_k.shape[0]):
                 owner = trk.elem_owner[e]

@@ -428,6 +428,9 @@ class SpatialModel(CoupledModel):
 
     def extend_profiles(self, ahead_m: float) -> float:
         """:meth:`VerticalModel.extend_profiles` for the rail geometry and the curve."""
+        if not (math.isfinite(ahead_m) and ahead_m >= 0.0):
+            raise ValueError(f"extend_profiles(ahead_m = {ahead_m}): must be a finite "
+                             f"distance >= 0 m")
         if self.profile_lead_m is None:
             return math.inf
         margin = math.inf

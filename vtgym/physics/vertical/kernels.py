@@ -433,6 +433,41 @@ def _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def banded_forces(X, V, A, s0, offsets, dk, dc):
+    """A[s0 + r] -= sum_d dk[d, r] X[s0 + r + offsets[d]] + dc[d, r] V[...]: a substructure's
+    spring-dampers as the diagonals of their assembled matrices
+    (:func:`vtgym.physics.track.element_diagonals`); shared by the vertical and spatial
+    kernels. Through slices, so every index is provably >= 0: numba's negative-index wrap
+    per element kept the loop from vectorising (measured 1.15 -> 0.24 us, vertical)."""
+    n_sub = dk.shape[1]
+    for d in range(offsets.shape[0]):
+        o = offsets[d]
+        lo = max(0, -o)
+        hi = min(n_sub, n_sub - o)
+        x = X[s0 + lo + o:s0 + hi + o]
+        v = V[s0 + lo + o:s0 + hi + o]
+        a = A[s0 + lo:s0 + hi]
+        k_d = dk[d, lo:hi]
+        c_d = dc[d, lo:hi]
+        for r in range(hi - lo):
+            a[r] -= k_d[r] * x[r] + c_d[r] * v[r]
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _element_deformation(e, X, V, s0, ei, ej):
+    """(DOF i, DOF j or -1, compression, its rate) of substructure element e (j = -1:
+    to the ground)."""
+    i = s0 + ei[e]
+    j = ej[e]
+    d = X[i]
+    dv = V[i]
+    if j >= 0:
+        d -= X[s0 + j]
+        dv -= V[s0 + j]
+    return i, j, d, dv
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _uniform_pads(g, w0, w1, w2, w3, kp, cp, X, V, A, s0, trk, g4):
     """The four image pads of fold group g on a track of alike, intact pads: from the
     group's class sums w of k q + c q' (the rail's share of each pad force), each pad's
@@ -493,7 +528,8 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
             _uniform_pads(g + 1, b0, b1, b2, b3, kp, cp, X, V, A, s0, trk, g4)
         if n_groups % 2:
             g = n_groups - 1
-            a0, a1, a2, a3, _, _, _, _ = class_sums_pair(block4, g, ws.q4, 0, single=True)
+            # an odd count's last group alone (class_sums of q4 twice: once a step)
+            a0, a1, a2, a3, _, _, _, _ = class_sums(block4, g, ws.q4, ws.q4, 0)
             _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
         scatter_lanes(A, r0, trk.fold_idx4, g4, 0, -1.0)
     elif rows.shape[0] > 0:
@@ -537,32 +573,12 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
     if dia_off.shape[0] > 0:
         # their nominal forces as a banded product; then, under defective supports, each
         # affected element's defective force in place of its nominal one
-        dk, dc = trk.dia_k, trk.dia_c
-        n_sub = dk.shape[1]
-        for d in range(dia_off.shape[0]):
-            o = dia_off[d]
-            lo = max(0, -o)
-            hi = min(n_sub, n_sub - o)
-            # slices, so every index is provably >= 0: no negative-index wrap per element,
-            # and the loop vectorises (measured 1.15 -> 0.24 us)
-            x = X[s0 + lo + o:s0 + hi + o]
-            v = V[s0 + lo + o:s0 + hi + o]
-            a = A[s0 + lo:s0 + hi]
-            k_d = dk[d, lo:hi]
-            c_d = dc[d, lo:hi]
-            for r in range(hi - lo):
-                a[r] -= k_d[r] * x[r] + c_d[r] * v[r]
+        banded_forces(X, V, A, s0, dia_off, trk.dia_k, trk.dia_c)
         if n_sup > 0:
             for e in range(ei.shape[0]):
                 if eo[e] < 0 or ekind[e] == 0 or sup_row[eo[e]] < 0:
                     continue
-                i = s0 + ei[e]
-                j = ej[e]
-                d = X[i]
-                dv = V[i]
-                if j >= 0:
-                    d -= X[s0 + j]
-                    dv -= V[s0 + j]
+                i, j, d, dv = _element_deformation(e, X, V, s0, ei, ej)
                 k_e, c_e, dd, ddv = _foundation_defect(ek[e], ec[e], d, dv, ekind[e], sup_tab,
                                                        sup_row[eo[e]])
                 f = (k_e * dd + c_e * ddv) - (ek[e] * d + ec[e] * dv)
@@ -571,13 +587,7 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
                     A[s0 + j] += f
         return
     for e in range(ei.shape[0]):
-        i = s0 + ei[e]
-        j = ej[e]
-        d = X[i]
-        dv = V[i]
-        if j >= 0:
-            d -= X[s0 + j]
-            dv -= V[s0 + j]
+        i, j, d, dv = _element_deformation(e, X, V, s0, ei, ej)
         k_e = ek[e]
         c_e = ec[e]
         if n_sup > 0 and eo[e] >= 0 and ekind[e] != 0:

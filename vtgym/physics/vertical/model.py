@@ -390,6 +390,9 @@ class VerticalModel(CoupledModel):
         whenever a run gets nearer its end). Returns the smallest distance (m) a leading
         wheel can still go before a run's built profile is less than ``ahead_m`` ahead of
         it: the caller's cue for the next call."""
+        if not (math.isfinite(ahead_m) and ahead_m >= 0.0):
+            raise ValueError(f"extend_profiles(ahead_m = {ahead_m}): must be a finite "
+                             f"distance >= 0 m")
         if self.profile_lead_m is None:
             return math.inf
         margin = math.inf
