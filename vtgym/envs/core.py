@@ -26,8 +26,9 @@ from ..control import (
 )
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
+from ..physics.bundle import BundleSlot
 from ..runtime import KernelCall, compile_notice, single_blas_thread
-from .step_kernels import after_physics, apply_actions, episode_info, first_non_finite
+from .step_kernels import env_step, env_step_parallel
 from .tasks import (
     F_AIR,
     F_AXLE,
@@ -378,8 +379,7 @@ class SuspensionCore:
         self._check_randomisation(model_cls)
         v_max = sc.speed_m_per_s
         if model is None:
-            compile_notice("environment", *model_cls.KERNELS, apply_actions, after_physics,
-                           episode_info)
+            compile_notice("environment", *model_cls.KERNELS, env_step, env_step_parallel)
             # a model that can build its profile as the runs go builds ~100 m per reset,
             # not a whole episode's (extend_profiles in step)
             lazy = ({"profile_lead_m": PROFILE_LEAD_M + cfg.preview_m}
@@ -468,9 +468,8 @@ class SuspensionCore:
         self.term_keys = [t.key for t in task.terms]
         self._plan_info()
         # the step's compiled calls, their argument types resolved once (vtgym.runtime)
-        self._apply_actions = KernelCall(apply_actions)
-        self._after_physics = KernelCall(after_physics)
-        self._episode_info = KernelCall(episode_info)
+        self._env_step = KernelCall(env_step)
+        self._env_step_parallel = KernelCall(env_step_parallel)
         self._term_signal = np.array([SIGNALS.index(t.signal) for t in task.terms], np.int64)
         self.reward_settings = settings
         for spec, refs in (cfg.references_by_spectrum or {}).items():
@@ -746,7 +745,9 @@ class SuspensionCore:
                                    "bump_stop", "x_lead", "t"]
                  + (["carbody_lateral_acc", "derailment_coefficient", "axle_force_ratio",
                      "flange_climb"] if lateral else []))
-        self._info_cols = sorted(cols, key=lambda c: order.index(c[0]))
+        kinds = {"scalar": 0, "vector": 1, "shaped": 2, "flag": 3}  # compared per step
+        self._info_cols = [(key, lo, hi, kinds[kind]) for key, lo, hi, kind in
+                           sorted(cols, key=lambda c: order.index(c[0]))]
         self._info_last_idx = np.concatenate(last_idx).astype(np.int64)
         self._info_signal_idx = np.array([i for i, _, _ in sig], dtype=np.int64)
         self._info_row = np.zeros((self.n_envs, width))
@@ -754,18 +755,20 @@ class SuspensionCore:
         self._truncated = np.zeros(self.n_envs, dtype=np.bool_)
 
     def _info_of_run(self, row: np.ndarray, b: int) -> dict:
-        """Run b's info dict from the batch's info rows (what the single env returns)."""
-        info = {}
+        """Run b's info dict from the batch's info rows (what the single env returns):
+        scalars as Python floats and bools (one conversion of the row), arrays as views."""
         r = row[b]
+        values = r.tolist()
+        info = {}
         for key, lo, hi, kind in self._info_cols:
-            if kind == "scalar":
-                info[key] = r[lo]
-            elif kind == "vector":
+            if kind == 0:
+                info[key] = values[lo]
+            elif kind == 1:
                 info[key] = r[lo:hi]
-            elif kind == "shaped":
+            elif kind == 2:
                 info[key] = r[lo:hi].reshape(self._force_shape)
             else:
-                info[key] = r[lo] > 0
+                info[key] = values[lo] > 0
         return info
 
     def _info_views(self, row: np.ndarray) -> dict:
@@ -773,11 +776,11 @@ class SuspensionCore:
         info = {}
         shaped = (self.n_envs,) + tuple(self._force_shape)
         for key, lo, hi, kind in self._info_cols:
-            if kind == "scalar":
+            if kind == 0:
                 info[key] = row[:, lo]
-            elif kind == "vector":
+            elif kind == 1:
                 info[key] = row[:, lo:hi]
-            elif kind == "shaped":
+            elif kind == 2:
                 info[key] = row[:, lo:hi].reshape(shaped)
             else:
                 info[key] = row[:, lo] > 0
@@ -838,52 +841,94 @@ class SuspensionCore:
             m["last_action"] = self.model.actuator_force[b].copy()
             self._base_cmd[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
 
-    def step(self, action: np.ndarray, info_of_run: int | None = None):
-        """One control step of every run: (obs, reward, terminated, truncated, info), info
-        over the batch (arrays, one row per run), or run ``info_of_run``'s alone."""
-        cfg = self.cfg
-        # C-contiguous float64, the type the compiled calls were resolved for (KernelCall)
+    # ------------------------------------------------------------------ the compiled step
+    # attributes set on every step that no bundled argument holds (vtgym.physics.bundle)
+    _UNBUNDLED = frozenset({"_profile_steps_left", "_step_slot"})
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name not in self._UNBUNDLED:  # it may have rebound a bundled argument
+            slot = self.__dict__.get("_step_slot")
+            if slot is not None:
+                slot.clear()
+
+    def _step_args(self) -> tuple:
+        """:func:`vtgym.envs.step_kernels.env_step`'s bundled arguments: those of
+        ``apply_actions`` (after the actions), ``after_physics`` and ``episode_info``."""
+        cfg, m, ol, vel = self.cfg, self.model, self.obs_layout, self.velocity
+        actuator = (self._residual, float(cfg.residual_scale),
+                    float(cfg.base_skyhook_Ns_per_m), vel.state, self._skyhook_velocity,
+                    self._base_cmd, self.force_limit, self.last_action, self.u,
+                    float(self._actuator_alpha), float(self._actuator_max_du), self._active,
+                    m.actuator_force)
+        after = (self.rec, self._ch, self.sos_v, self.sos_l, self.wstate, self.wstate_l,
+                 self.P0, self.H_lim, self._stroke_limit, self.u, self.force_limit, m.X,
+                 self._term_signal, self._term_scale, self._limits, self.airborne_s,
+                 self.climb_s, self.steps, self._signals, self._terms, self._out,
+                 self._update_velocity, vel.state, ol.velocity_idx, float(vel.decay),
+                 float(vel.gain), len(ol.velocity_names), m.last, ol.sensor_idx,
+                 ol.sensor_scale, m.speed, self.last_action, ol.velocity_scale, self._raw,
+                 self._sensors_only, self._obs32)
+        info = (self._out, self._signals, self.airborne_s, self.climb_s, self.steps,
+                float(cfg.max_airborne_s), float(cfg.max_flange_climb_s),
+                F_BUMP if cfg.terminate_on_bump_stop else -1, self.episode_steps,
+                self._terminated, self._truncated, self._terms, m.last, self._info_last_idx,
+                self.u, self._info_signal_idx, m.x_lead, m.t, self._info_row)
+        return actuator, after, info
+
+    def step_bundles(self):
+        """(the env's bundle, the model's): what the compiled step is given. The env's is
+        rebuilt when the env rebinds one of its arguments (any attribute set but
+        ``_UNBUNDLED``) or the model rebuilt its own (it rebound one of its arrays)."""
+        physics = self.model.args_bundle()
+        slot = self.__dict__.get("_step_slot")
+        if slot is None:
+            slot = self._step_slot = BundleSlot()
+        return slot.get(self._step_args, physics), physics
+
+    def _compiled_step(self, a: np.ndarray) -> int:
+        """:func:`~vtgym.envs.step_kernels.env_step` (or its parallel form) on the bundles,
+        straight through the machine code resolved for their types."""
+        task, physics = self.step_bundles()
+        call = (self._env_step_parallel if self.model.parallel_for(self.n_envs)
+                else self._env_step)
+        return call((task._type, physics._type), task, physics, a, self.n_sub)
+
+    def _advance(self, action) -> np.ndarray:
+        """The control step of every run (the compiled step, then what needs Python); its
+        observation, (n_envs, obs_dim) float32 (the env's buffer when the compiled step
+        made it: copy before the next step)."""
+        # C-contiguous float64, the type the compiled step was resolved for (KernelCall)
         a = np.ascontiguousarray(action, dtype=np.float64).reshape(self.n_envs,
                                                                   self.n_actuators)
-        if first_non_finite(a) >= 0:
-            self._check_actions(a)
-        self._apply_actions(None, a, self._residual, cfg.residual_scale,
-                            cfg.base_skyhook_Ns_per_m, self.v_est, self._skyhook_velocity,
-                            self._base_cmd, self.force_limit, self.last_action, self.u,
-                            self._actuator_alpha, self._actuator_max_du, self._active,
-                            self.model.actuator_force)
-        self.model.step(self.n_sub, 1, self.rec)
+        if self._compiled_step(a) >= 0:
+            self._check_actions(a)  # raises; nothing was stepped
         self._profile_steps_left -= 1
         if self._profile_steps_left <= 0:
             self._extend_profiles()
-        sig, out, m, ol, vel = self._signals, self._out, self.model, self.obs_layout, self.velocity
-        self._after_physics(None, self.rec, self._ch, self.sos_v, self.sos_l, self.wstate,
-                            self.wstate_l, self.P0, self.H_lim, self._stroke_limit, self.u,
-                            self.force_limit, m.X, self._term_signal, self._term_scale,
-                            self._limits, self.airborne_s, self.climb_s, self.steps, sig,
-                            self._terms, out, self._update_velocity, vel.state,
-                            ol.velocity_idx, vel.decay, vel.gain, len(ol.velocity_names),
-                            m.last, ol.sensor_idx, ol.sensor_scale, m.speed,
-                            self.last_action, ol.velocity_scale, self._raw,
-                            self._sensors_only, self._obs32)
         if self._base is not None:
             self._update_base_command(self._all)
-        self._episode_info(None, out, sig, self.airborne_s, self.climb_s, self.steps,
-                           float(cfg.max_airborne_s), float(cfg.max_flange_climb_s),
-                           F_BUMP if cfg.terminate_on_bump_stop else -1, self.episode_steps,
-                           self._terminated, self._truncated, self._terms, m.last,
-                           self._info_last_idx, self.u, self._info_signal_idx,
-                           m.x_lead, m.t, self._info_row)
-        if self._sensors_only:  # the compiled call has made the observation
-            self.history[:, 0] = self._raw
-            obs = self._obs32.copy()
-        else:
-            self._observe_extras(self._all, self._raw)
-            obs = self._finish_observation(self._all, self._raw)
+        if self._sensors_only:  # the compiled call has made the observation (no delay line)
+            return self._obs32
+        self._observe_extras(self._all, self._raw)
+        return self._finish_observation(self._all, self._raw)
+
+    def step(self, action: np.ndarray, info_of_run: int | None = None):
+        """One control step of every run: (obs, reward, terminated, truncated, info), info
+        over the batch (arrays, one row per run), or run ``info_of_run``'s alone."""
+        obs = self._advance(action)
         row = self._info_row.copy()
         info = self._info_views(row) if info_of_run is None else self._info_of_run(row,
                                                                                  info_of_run)
-        return (obs, out[:, 0].copy(), self._terminated.copy(), self._truncated.copy(), info)
+        return (obs.copy(), self._out[:, 0].copy(), self._terminated.copy(),
+                self._truncated.copy(), info)
+
+    def step_single(self, action: np.ndarray):
+        """:meth:`step` of a batch of one, as the single env returns it: (obs (obs_dim,),
+        reward, terminated, truncated, info) with Python scalars."""
+        obs = self._advance(action)
+        return (obs[0].copy(), float(self._out[0, 0]), bool(self._terminated[0]),
+                bool(self._truncated[0]), self._info_of_run(self._info_row.copy(), 0))
 
     def observation_names(self) -> list[str]:
         names = list(self.obs_layout.names)

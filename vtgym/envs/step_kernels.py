@@ -1,12 +1,19 @@
-"""The env's work around the physics kernel in a control step, as two compiled calls per
-step for the whole batch (instead of a dozen numpy and numba calls):
+"""The env's control step for the whole batch as one compiled call, :func:`env_step`: the
+actions checked for non-finite values, then
 
 * :func:`apply_actions`: residual base command, clip, actuator law, and the enabled
   actuators' forces into the model's actuator-force array;
+* the model's batch kernel over the control step's physics steps
+  (:func:`vtgym.physics.bundle.run_model`);
 * :func:`after_physics`: reward terms and flags (:func:`vtgym.envs.tasks.task_step`), the
   velocity estimators' update, the sensor observations
   (:func:`vtgym.control.assemble_observations`) and, where the observation has no further
-  parts (noise, delay, previews, ...), its clipped float32 form.
+  parts (noise, delay, previews, ...), its clipped float32 form;
+* :func:`episode_info`: the episode flags and the info row.
+
+The arguments come bundled (:mod:`vtgym.physics.bundle`): the env's as one
+:class:`~vtgym.physics.bundle.ArgBundle`, the model's kernel arguments as another, so the call
+unboxes two pointers where the separate calls unboxed ~110 arrays (~10 us of a 60 us step).
 
 Each is the same arithmetic as the functions it calls, in the same order; the env keeps the
 Python path for what needs Python (a classical base controller, observation noise from the
@@ -20,9 +27,11 @@ import math
 from numba import njit
 
 from ..control import OBS_BOUND, actuator_step, assemble_observations, leaky_integrate
+from ..physics.bundle import run_model, run_model_parallel
 from .tasks import task_step
 
-__all__ = ["apply_actions", "after_physics", "episode_info", "first_non_finite"]
+__all__ = ["apply_actions", "after_physics", "episode_info", "first_non_finite", "env_step",
+           "env_step_parallel"]
 
 
 @njit(cache=True)
@@ -128,3 +137,38 @@ def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_c
             j += 1
         info[b, j] = x_lead[b]
         info[b, j + 1] = t[b]
+
+
+@njit(cache=True)
+def env_step(task, physics, action, n_sub):
+    """One control step of every run: -1, or (nothing done) the flat index of the first
+    non-finite action.
+
+    ``task``: the env's bundle, args = (the arguments of :func:`apply_actions` after the
+    actions, those of :func:`after_physics` (``rec`` first), those of
+    :func:`episode_info`); ``physics``: the model's bundled kernel arguments; ``n_sub``
+    physics steps, each recorded into ``rec``."""
+    bad = first_non_finite(action)
+    if bad >= 0:
+        return bad
+    actuator_args, after_args, info_args = task.args
+    apply_actions(action, *actuator_args)
+    run_model(physics.args, n_sub, 1, after_args[0])
+    after_physics(*after_args)
+    episode_info(*info_args)
+    return -1
+
+
+@njit(cache=True)
+def env_step_parallel(task, physics, action, n_sub):
+    """:func:`env_step` with the physics' runs over threads (numba's threads started
+    first: :mod:`vtgym.physics.bundle`)."""
+    bad = first_non_finite(action)
+    if bad >= 0:
+        return bad
+    actuator_args, after_args, info_args = task.args
+    apply_actions(action, *actuator_args)
+    run_model_parallel(physics.args, n_sub, 1, after_args[0])
+    after_physics(*after_args)
+    episode_info(*info_args)
+    return -1

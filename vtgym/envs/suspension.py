@@ -83,15 +83,14 @@ class ActiveSuspensionEnv(gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("call reset() before step()")
-        obs, reward, term, trunc, info = self.core.step(np.asarray(action, float)[None, :],
-                                                        info_of_run=0)
-        if term[0] or trunc[0]:
+        obs, reward, term, trunc, info = self.core.step_single(action)
+        if term or trunc:
             self._needs_reset = True
         if self.render_mode is not None:
             self._get_renderer().record()
             if self.render_mode == "human":
                 self.render()
-        return obs[0], float(reward[0]), bool(term[0]), bool(trunc[0]), info
+        return obs, reward, term, trunc, info
 
     def get_state(self) -> dict:
         """A snapshot of the run (physics, actuator, filters, generator) for planners."""

@@ -35,6 +35,7 @@ import scipy.sparse.linalg
 
 from ..config import ConfigError, ScenarioConfig
 from ..runtime import KernelCall, single_blas_thread
+from .bundle import BundleSlot, run_bundled, run_bundled_parallel
 from .integrator import modal_stability, stable_omega_dt
 
 # check_time_step_at_construction's results, per model structure (this process), with
@@ -184,6 +185,13 @@ class Sensor:
 
 
 # --------------------------------------------------------------------------- model
+def _num_threads() -> int:
+    """numba's thread count (at least 2: a batch below that runs serially anyway)."""
+    import numba
+
+    return max(2, numba.get_num_threads())
+
+
 class CoupledModel:
     """Base of the coupled vehicle-track models (see the module doc).
 
@@ -435,6 +443,48 @@ class CoupledModel:
         """The model's whole batch as its kernel's state tuple."""
         raise NotImplementedError
 
+    def _kernel_args(self) -> tuple:
+        """The model's whole batch as its kernel's arguments after ``n_steps, decimation``
+        and before ``rec``: (dt, state, vehicle, geometry or contact, track, excitation)."""
+        raise NotImplementedError
+
+    # Attribute sets that leave the kernel's arguments as they are; any other set on the
+    # model drops its bundled arguments (vtgym.physics.bundle), rebuilt on the next step.
+    _UNBUNDLED = frozenset({"_kernel_calls", "_args_slot", "_preroll_cache"})
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name not in self._UNBUNDLED:
+            slot = self.__dict__.get("_args_slot")
+            if slot is not None:
+                slot.clear()
+
+    def args_bundle(self):
+        """The model's kernel arguments (:meth:`_kernel_args`) bundled for compiled callers
+        (:class:`vtgym.physics.bundle.ArgBundle`): valid until the model rebinds one of
+        them, after which this returns a new one."""
+        slot = self.__dict__.get("_args_slot")
+        if slot is None:
+            slot = self._args_slot = BundleSlot()
+        return slot.get(self._kernel_args)
+
+    def parallel_for(self, n_runs: int) -> bool:
+        """Whether a batch of ``n_runs`` runs goes over threads (:meth:`_pick_kernel`); when
+        it does, numba's threads have been started (vtgym.physics.bundle)."""
+        if n_runs < 2:
+            return False
+        from ..runtime import parallel_allowed
+
+        return n_runs >= _num_threads() and parallel_allowed()
+
+    def _run_own(self, n_steps: int, decimation: int, rec: np.ndarray) -> None:
+        """The batch kernel on the model's own runs, through its bundled arguments: one
+        compiled call that unboxes a pointer, not the ~40 arrays of the arguments."""
+        bundle = self.args_bundle()
+        run = run_bundled_parallel if self.parallel_for(self.n_envs) else run_bundled
+        self._kernel_call(run)((rec.flags.c_contiguous, bundle._type), bundle, int(n_steps),
+                               int(decimation), rec)
+
     def _kernel_call(self, kernel):
         """The model's :class:`vtgym.runtime.KernelCall` of ``kernel`` (its batch kernels
         on the model's own state: argument types resolved once)."""
@@ -450,11 +500,9 @@ class CoupledModel:
         parallel-region launch) and in a forked child of an OpenMP process (vtgym.runtime)."""
         if n_runs < 2:  # a single run: serial whatever the threads (and no query for them)
             return kernels.run_batch_serial
-        import numba
-
         from ..runtime import parallel_allowed
 
-        parallel = n_runs >= max(2, numba.get_num_threads()) and parallel_allowed()
+        parallel = n_runs >= _num_threads() and parallel_allowed()
         return kernels.run_batch if parallel else kernels.run_batch_serial
 
     def step(self, n_steps: int, decimation: int = 0, rec: np.ndarray | None = None) -> np.ndarray:
@@ -467,7 +515,7 @@ class CoupledModel:
                 rec = np.zeros((self.n_envs, n_steps // decimation, self.channels.size))
         else:
             rec = np.zeros((self.n_envs, 0, self.channels.size))
-        self._run(n_steps, decimation, self._batch_state(), None, rec)
+        self._run_own(n_steps, decimation, rec)
         return rec
 
     # ------------------------------------------------------------------ pre-roll

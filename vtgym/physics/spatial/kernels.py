@@ -43,6 +43,7 @@ from ...contact.geometry import (
 )
 from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
+from ..bundle import register_batch_kernels
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
 from ..vertical.kernels import (
@@ -942,3 +943,6 @@ def run_batch_serial(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
     for b in range(state.X.shape[0]):
         advance_run(b, n_steps, decimation, dt, state, run_vehicle(veh, b), run_contact(con, b),
                     trk, exc, rec)
+
+# the batch kernels for compiled callers of vtgym.physics.bundle.run_model
+register_batch_kernels(BatchState, run_batch_serial, run_batch)

@@ -30,6 +30,7 @@ from ..base import (
     CoupledModel,
     Sensor,
 )
+from ..bundle import run_bundled
 from ..folding import fold_scratch, lane_arrays
 from ..track import element_diagonals, fold_pad_modes
 from . import kernels as K
@@ -150,7 +151,7 @@ class SpatialModel(CoupledModel):
     vehicle_dof_names = DOF_NAMES
     # the rail geometry can be built lazily ahead of each run (profile_lead_m; the env)
     supports_profile_lead = True
-    KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian)
+    KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian, run_bundled)
 
     # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
     @single_blas_thread
@@ -899,6 +900,10 @@ class SpatialModel(CoupledModel):
         return K.BatchState(self.X, self.V, self.A, self.Aprev, self.t, self.x_lead, self.speed,
                             self.first, self.actuator_force, self.stroke_ref, self.last, self.P0,
                             self.damper_force)
+
+    def _kernel_args(self) -> tuple:
+        return (self.dt, self._batch_state(), self._batch_vehicle, self._batch_contact,
+                self._track_arrays, self._batch_excitation(None))
 
     def _run(self, n_steps, decimation, state, envs, rec):
         kernel = self._pick_kernel(K, state.X.shape[0])

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..base import Channel, ChannelLayout
+from ..bundle import register_batch_kernels
 from ..folding import (
     add_class_forces,
     class_sums,
@@ -752,3 +753,6 @@ def run_batch_serial(n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
     short calls, e.g. a control step)."""
     for b in range(state.X.shape[0]):
         advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec)
+
+# the batch kernels for compiled callers of vtgym.physics.bundle.run_model
+register_batch_kernels(BatchState, run_batch_serial, run_batch)

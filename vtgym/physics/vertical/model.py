@@ -26,6 +26,7 @@ from ..base import (
     CoupledModel,
     Sensor,
 )
+from ..bundle import run_bundled
 from ..contact import hertz_coefficient
 from ..folding import fold_scratch
 from ..folding import lane_arrays as _lane_arrays
@@ -123,7 +124,7 @@ class VerticalModel(CoupledModel):
     n_wheels = K.N_WHEELS
     vehicle_dof_names = VEHICLE_DOF_NAMES
     # what a first run compiles (the parallel batch kernel only compiles for batches)
-    KERNELS = (K.accelerations, K.run_batch_serial)
+    KERNELS = (K.accelerations, K.run_batch_serial, run_bundled)
     privileged_sign = PRIVILEGED_SIGN
 
     # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
@@ -722,6 +723,10 @@ class VerticalModel(CoupledModel):
     def _batch_state(self) -> K.BatchState:
         return K.BatchState(self.X, self.V, self.A, self.Aprev, self.t, self.x_lead, self.speed,
                             self.first, self.actuator_force, self.stroke_ref, self.last)
+
+    def _kernel_args(self) -> tuple:
+        return (self.dt, self._batch_state(), self.veh, self._geometry, self._track_arrays,
+                self._batch_excitation(None))
 
     def _run(self, n_steps, decimation, state: K.BatchState, envs, rec):
         """Run the kernel on ``state`` for the runs ``envs`` (None: all of them)."""
