@@ -167,3 +167,23 @@ def test_the_spatial_models_compiled_jacobian_is_the_central_differences_bit_for
     V = np.random.default_rng(0).normal(0.0, 1e-3, m.n_dof)
     assert np.array_equal(m.jacobian(X, V, 0.0, 0, wrt),
                           CoupledModel.jacobian(m, X, V, 0.0, 0, wrt))
+
+
+@pytest.mark.parametrize("over", [{}, {"excitation.support_defects": [
+    {"type": "hanging_sleeper", "position_m": 2.0, "count": 3, "gap_mm": 0.5}]},
+    {"track": "slab"}])
+def test_vertical_compiled_jacobian_is_the_python_loops_bit_for_bit(over):
+    """VerticalModel.jacobian (one compiled loop, kernels.fd_jacobian) gives the base
+    class's central differences (a Python call per column) exactly, dF/dX and dF/dV, at a
+    pre-rolled state with intact or defective supports and on slab track."""
+    from vtgym.physics.base import CoupledModel
+
+    sc = vtgym.load_scenario("default").replace(**over)
+    m = vtgym.make_model(sc)
+    m.set_excitation(sc, seed=1)
+    m.reset()
+    m.step(50, 0)
+    X, V, x = m.X[0].copy(), m.V[0].copy(), float(m.x_lead[0])
+    for wrt in ("x", "v"):
+        assert np.array_equal(m.jacobian(X, V, x, 0, wrt),
+                              CoupledModel.jacobian(m, X, V, x, 0, wrt))

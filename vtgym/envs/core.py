@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import operator
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -748,6 +749,11 @@ class SuspensionCore:
         kinds = {"scalar": 0, "vector": 1, "shaped": 2, "flag": 3}  # compared per step
         self._info_cols = [(key, lo, hi, kinds[kind]) for key, lo, hi, kind in
                            sorted(cols, key=lambda c: order.index(c[0]))]
+        # a single run's info: every key with its first column's value, then the arrays
+        # and flags put in place (_info_of_run)
+        self._info_keys = [c[0] for c in self._info_cols]
+        self._info_first_values = operator.itemgetter(*[c[1] for c in self._info_cols])
+        self._info_special = [c for c in self._info_cols if c[3] != 0]
         self._info_last_idx = np.concatenate(last_idx).astype(np.int64)
         self._info_signal_idx = np.array([i for i, _, _ in sig], dtype=np.int64)
         self._info_row = np.zeros((self.n_envs, width))
@@ -759,11 +765,9 @@ class SuspensionCore:
         scalars as Python floats and bools (one conversion of the row), arrays as views."""
         r = row[b]
         values = r.tolist()
-        info = {}
-        for key, lo, hi, kind in self._info_cols:
-            if kind == 0:
-                info[key] = values[lo]
-            elif kind == 1:
+        info = dict(zip(self._info_keys, self._info_first_values(values), strict=True))
+        for key, lo, hi, kind in self._info_special:
+            if kind == 1:
                 info[key] = r[lo:hi]
             elif kind == 2:
                 info[key] = r[lo:hi].reshape(self._force_shape)
@@ -888,11 +892,23 @@ class SuspensionCore:
 
     def _compiled_step(self, a: np.ndarray) -> int:
         """:func:`~vtgym.envs.step_kernels.env_step` (or its parallel form) on the bundles,
-        straight through the machine code resolved for their types."""
+        straight through the machine code resolved for their types; that entry is noted
+        in the env's bundle slot (``call``: model bundle, parallel, entry) for as long as
+        both bundles stand, so a steady step skips the look-up."""
+        physics = self.model.args_bundle()
+        parallel = self.model.parallel_for(self.n_envs)
+        slot = self.__dict__.get("_step_slot")
+        if slot is not None and slot.bundle is not None:
+            noted = slot.call
+            if noted is not None and noted[0] is physics and noted[1] is parallel:
+                return noted[2](slot.bundle, physics, a, self.n_sub)
         task, physics = self.step_bundles()
-        call = (self._env_step_parallel if self.model.parallel_for(self.n_envs)
-                else self._env_step)
-        return call((task._type, physics._type), task, physics, a, self.n_sub)
+        call = self._env_step_parallel if parallel else self._env_step
+        key = (task._type, physics._type)
+        bad = call(key, task, physics, a, self.n_sub)
+        entry = call._entry.get(key)
+        self._step_slot.call = None if entry is None else (physics, parallel, entry)
+        return bad
 
     def _advance(self, action) -> np.ndarray:
         """The control step of every run (the compiled step, then what needs Python); its

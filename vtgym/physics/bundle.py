@@ -68,24 +68,27 @@ class BundleSlot:
     bundle would compute on arrays the owner no longer uses, a spare rebuild only costs
     ~10 us). Not carried by copies or pickles: they build their own."""
 
-    __slots__ = ("bundle", "over", "builds")
+    __slots__ = ("bundle", "over", "builds", "call")
 
     def __init__(self):
         self.bundle = None
         self.over = None
         self.builds = 0  # how many times it was built (for tests and benchmarks)
+        self.call = None  # the owner's note of how it calls this bundle (dropped with it)
 
     def get(self, build, over=None):
         b = self.bundle
         if b is None or over is not self.over:
             b = self.bundle = bundle_args(build())
             self.over = over
+            self.call = None
             self.builds += 1
         return b
 
     def clear(self) -> None:
         self.bundle = None
         self.over = None
+        self.call = None
 
     def __reduce__(self):  # a copy or a pickle starts empty
         return (BundleSlot, ())

@@ -754,5 +754,35 @@ def run_batch_serial(n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
     for b in range(state.X.shape[0]):
         advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec)
 
+
+@njit(cache=True)
+def fd_jacobian(X, V, x_lead, u, veh, geo, trk, exc, Yw, P, sup_row, ws, mass, h, wrt_x, J):
+    """J[:, j] = (F(. + h e_j) - F(. - h e_j)) / 2h with F = mass * accelerations,
+    perturbing X (``wrt_x``) or V: ``CoupledModel.jacobian``'s central differences in one
+    compiled loop, the same arithmetic (X + 0.0 where numpy adds a zero, the products with
+    the masses before the difference), without a Python call per column."""
+    n = X.shape[0]
+    Xp = X + 0.0
+    Vp = V + 0.0
+    Ap = np.zeros(n)
+    Am = np.zeros(n)
+    for j in range(n):
+        if wrt_x:
+            Xp[j] = X[j] + h
+        else:
+            Vp[j] = V[j] + h
+        accelerations(Xp, Vp, Ap, x_lead, u, veh, geo, trk, exc, Yw, P, sup_row, ws)
+        if wrt_x:
+            Xp[j] = X[j] - h
+        else:
+            Vp[j] = V[j] - h
+        accelerations(Xp, Vp, Am, x_lead, u, veh, geo, trk, exc, Yw, P, sup_row, ws)
+        if wrt_x:
+            Xp[j] = X[j] + 0.0
+        else:
+            Vp[j] = V[j] + 0.0
+        for i in range(n):
+            J[i, j] = (Ap[i] * mass[i] - Am[i] * mass[i]) / (2 * h)
+
 # the batch kernels for compiled callers of vtgym.physics.bundle.run_model
 register_batch_kernels(BatchState, run_batch_serial, run_batch)

@@ -124,7 +124,7 @@ class VerticalModel(CoupledModel):
     n_wheels = K.N_WHEELS
     vehicle_dof_names = VEHICLE_DOF_NAMES
     # what a first run compiles (the parallel batch kernel only compiles for batches)
-    KERNELS = (K.accelerations, K.run_batch_serial, run_bundled)
+    KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian, run_bundled)
     privileged_sign = PRIVILEGED_SIGN
 
     # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
@@ -565,6 +565,20 @@ class VerticalModel(CoupledModel):
                         self._run_excitation(env), self._scratch_Y, P, self._scratch_sup,
                         self._scratch_pads)
         return out
+
+    def jacobian(self, X, V, x_lead, env: int = 0, wrt: str = "x") -> np.ndarray:
+        """dF/dX (or dF/dV) by central differences, the base class's arithmetic in one
+        compiled loop (:func:`kernels.fd_jacobian`): 2 n force evaluations without a Python
+        call each (~6 ms of a reset's static solve went to those calls)."""
+        n = self.n_dof
+        J = np.empty((n, n))
+        K.fd_jacobian(np.ascontiguousarray(X, float), np.ascontiguousarray(V, float),
+                      float(x_lead), np.zeros(self.n_actuators), self.veh[env], self._geometry,
+                      self._track_arrays, self._run_excitation(env), self._scratch_Y,
+                      self._scratch_P, self._scratch_sup, self._scratch_pads,
+                      np.ascontiguousarray(self.mass, float), 1e-9 if wrt == "x" else 1e-6,
+                      wrt == "x", J)
+        return J
 
     def _wheel_positions_on_track(self, x_lead):
         s = self.s_offset + x_lead - self.wheel_offsets
