@@ -28,6 +28,9 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
         acts = acts[:, 0]
     for k in range(20):
         env.step(acts[k])
+    # the env's physics as the env runs it (recording only the vehicle's channels where
+    # its task reads no track channel; older commits: always all)
+    physics_kw = ({"vehicle_only": True} if getattr(core, "_record_every", 1) < 0 else {})
     best_env, best_kernel = np.inf, np.inf
     t_env, t_kernel = [], []
     for _ in range(3):
@@ -42,7 +45,7 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
             extend(float(getattr(core.model, "distance_m", 0.0)))
         t0 = time.perf_counter()
         for _ in range(steps):
-            core.model.step(core.n_sub, 1, core.rec)
+            core.model.step(core.n_sub, 1, core.rec, **physics_kw)
         best_kernel = min(best_kernel, time.perf_counter() - t0)
     # the overhead from paired samples (an env step, then a kernel step, alternately: both
     # see the same load on a shared machine); the median of the pairs
@@ -50,7 +53,7 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
         t0 = time.perf_counter()
         env.step(acts[k])
         t1 = time.perf_counter()
-        core.model.step(core.n_sub, 1, core.rec)
+        core.model.step(core.n_sub, 1, core.rec, **physics_kw)
         t2 = time.perf_counter()
         t_env.append(t1 - t0)
         t_kernel.append(t2 - t1)

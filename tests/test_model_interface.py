@@ -196,3 +196,27 @@ def test_the_construction_stability_check_is_remembered_per_structure():
         with pytest.raises(vtgym.ConfigError, match="unstable"):
             vtgym.VerticalModel(sc.replace(**{"numerics.dt_s": 4e-4,
                                               "control.control_rate_hz": 250.0}))
+
+
+@pytest.mark.parametrize("scenario", ["default", "spatial"])
+def test_vehicle_only_recording_leaves_the_physics_and_other_channels_as_they_are(scenario):
+    """model.step(..., vehicle_only=True) (what an env whose task reads no track channel
+    asks for): the same states and the same channels bit for bit, but the model's
+    TRACK_CHANNELS left NaN in the record; the last state's channels always complete."""
+    sc = vtgym.load_scenario(scenario)
+    recs, models = [], []
+    for vehicle_only in (False, True):
+        m = vtgym.make_model(sc, n_envs=1)
+        m.set_excitation(sc, seed=2)
+        m.reset()
+        recs.append(m.step(40, 2, vehicle_only=vehicle_only))
+        models.append(m)
+    full, light = recs
+    track = m.channels.indices(*m.TRACK_CHANNELS)
+    vehicle = np.setdiff1d(np.arange(m.channels.size), track)
+    assert np.array_equal(full[..., vehicle], light[..., vehicle])
+    assert np.isnan(light[..., track]).all() and np.isfinite(full[..., track]).all()
+    assert np.array_equal(models[0].X, models[1].X)
+    assert np.array_equal(models[0].last, models[1].last)
+    if scenario == "default":  # the vertical model's rail and pad channels are left out
+        assert {"rail_disp", "pad_force_lead"} <= set(m.TRACK_CHANNELS)

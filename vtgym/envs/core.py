@@ -380,7 +380,8 @@ class SuspensionCore:
         self._check_randomisation(model_cls)
         v_max = sc.speed_m_per_s
         if model is None:
-            compile_notice("environment", *model_cls.KERNELS, env_step, env_step_parallel)
+            compile_notice("environment", *model_cls.KERNELS,
+                           env_step_parallel if self.n_envs >= 2 else env_step)
             # a model that can build its profile as the runs go builds ~100 m per reset,
             # not a whole episode's (extend_profiles in step)
             lazy = ({"profile_lead_m": PROFILE_LEAD_M + cfg.preview_m}
@@ -503,6 +504,11 @@ class SuspensionCore:
         self._actuator_max_du = self.actuator.max_du
         self._raw = np.zeros((self.n_envs, self.obs_dim))
         self._obs32 = np.zeros((self.n_envs, self.obs_dim), dtype=np.float32)
+        # the task's samples need no track channel: record the vehicle's alone (-1)
+        read = set(np.concatenate([np.ravel(np.asarray(i, np.int64)) for i in self._ch]
+                                  + [np.ravel(self.obs_layout.velocity_idx)]).tolist())
+        track = set(layout.indices(*model.TRACK_CHANNELS).tolist())
+        self._record_every = 1 if read & track else -1
         # the observation is the sensors alone: the compiled call finishes it
         self._sensors_only = bool(self.obs_dim == self.sensor_dim and cfg.obs_noise == 0
                                   and self.history.shape[1] == 1)
@@ -901,11 +907,11 @@ class SuspensionCore:
         if slot is not None and slot.bundle is not None:
             noted = slot.call
             if noted is not None and noted[0] is physics and noted[1] is parallel:
-                return noted[2](slot.bundle, physics, a, self.n_sub)
+                return noted[2](slot.bundle, physics, a, self.n_sub, self._record_every)
         task, physics = self.step_bundles()
         call = self._env_step_parallel if parallel else self._env_step
         key = (task._type, physics._type)
-        bad = call(key, task, physics, a, self.n_sub)
+        bad = call(key, task, physics, a, self.n_sub, self._record_every)
         entry = call._entry.get(key)
         self._step_slot.call = None if entry is None else (physics, parallel, entry)
         return bad

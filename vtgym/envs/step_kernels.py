@@ -140,27 +140,28 @@ def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_c
 
 
 @njit(cache=True)
-def env_step(task, physics, action, n_sub):
+def env_step(task, physics, action, n_sub, record_every):
     """One control step of every run: -1, or (nothing done) the flat index of the first
     non-finite action.
 
     ``task``: the env's bundle, args = (the arguments of :func:`apply_actions` after the
     actions, those of :func:`after_physics` (``rec`` first), those of
     :func:`episode_info`); ``physics``: the model's bundled kernel arguments; ``n_sub``
-    physics steps, each recorded into ``rec``."""
+    physics steps, each recorded into ``rec`` (``record_every`` 1, or -1: the vehicle's
+    channels only, for a task that reads no track channel)."""
     bad = first_non_finite(action)
     if bad >= 0:
         return bad
     actuator_args, after_args, info_args = task.args
     apply_actions(action, *actuator_args)
-    run_model(physics.args, n_sub, 1, after_args[0])
+    run_model(physics.args, n_sub, record_every, after_args[0])
     after_physics(*after_args)
     episode_info(*info_args)
     return -1
 
 
 @njit(cache=True)
-def env_step_parallel(task, physics, action, n_sub):
+def env_step_parallel(task, physics, action, n_sub, record_every):
     """:func:`env_step` with the physics' runs over threads (numba's threads started
     first: :mod:`vtgym.physics.bundle`)."""
     bad = first_non_finite(action)
@@ -168,7 +169,7 @@ def env_step_parallel(task, physics, action, n_sub):
         return bad
     actuator_args, after_args, info_args = task.args
     apply_actions(action, *actuator_args)
-    run_model_parallel(physics.args, n_sub, 1, after_args[0])
+    run_model_parallel(physics.args, n_sub, record_every, after_args[0])
     after_physics(*after_args)
     episode_info(*info_args)
     return -1

@@ -505,17 +505,24 @@ class CoupledModel:
         parallel = n_runs >= _num_threads() and parallel_allowed()
         return kernels.run_batch if parallel else kernels.run_batch_serial
 
-    def step(self, n_steps: int, decimation: int = 0, rec: np.ndarray | None = None) -> np.ndarray:
+    # channels of the track's response that a vehicle-only recording leaves NaN (a model
+    # whose track channels cost noticeably more than its vehicle's names them)
+    TRACK_CHANNELS: tuple = ()
+
+    def step(self, n_steps: int, decimation: int = 0, rec: np.ndarray | None = None,
+             vehicle_only: bool = False) -> np.ndarray:
         """Advance every run by ``n_steps`` physics steps with the current
         ``actuator_force``. With ``decimation > 0`` every ``decimation``-th step's channels
         are written into ``rec`` (allocated if None: (n_envs, n_steps // decimation,
-        channels.size)); the last state's channels are always in ``self.last``."""
+        channels.size)); ``vehicle_only``: the model's ``TRACK_CHANNELS`` left NaN there
+        (what a task that needs only the vehicle's channels asks for). The last state's
+        channels are always in ``self.last``, all of them."""
         if decimation > 0:
             if rec is None:
                 rec = np.zeros((self.n_envs, n_steps // decimation, self.channels.size))
         else:
             rec = np.zeros((self.n_envs, 0, self.channels.size))
-        self._run_own(n_steps, decimation, rec)
+        self._run_own(n_steps, -decimation if vehicle_only else decimation, rec)
         return rec
 
     # ------------------------------------------------------------------ pre-roll

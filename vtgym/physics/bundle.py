@@ -18,6 +18,11 @@ without the env naming it. The serial and parallel callers are separate function
 function that holds a parallel region crashes when loaded into a process whose threads
 numba has not started, and only the parallel ones need them (started by
 ``numba.get_num_threads()``).
+
+numba's on-disk cache checks a cached function against its own source file only, so a
+cached caller here (or in ``vtgym.envs.step_kernels``) keeps the kernels it was compiled
+with after a kernels module is edited in a working copy: delete the package's
+``__pycache__/*.nb?`` files after such an edit (an installed release is not affected).
 """
 
 from __future__ import annotations

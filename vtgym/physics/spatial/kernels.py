@@ -877,6 +877,7 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
                             exc.curve[b], exc.x0, exc.dx)
     P0 = state.P0[b]
     t, x_lead, first, speed = state.t, state.x_lead, state.first, state.speed
+    every = abs(decimation)  # < 0 asks for the vehicle's channels only: here all are cheap
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first[b])
         first[b] = False
@@ -885,9 +886,9 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
         accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
         update_yaw_dampers(Vb, veh, dfb, dt)
-        if decimation > 0 and (n + 1) % decimation == 0:
+        if every > 0 and (n + 1) % every == 0:
             record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, veh, out_wheel, rail_state,
-                            state.stroke_ref[b], P0, rec[b, (n + 1) // decimation - 1])
+                            state.stroke_ref[b], P0, rec[b, (n + 1) // every - 1])
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)

@@ -88,6 +88,8 @@ CH_CARBODY_ACC_REAR = CHANNELS.offset("carbody_acc_rear")
 CH_BOGIE_ACC = CHANNELS.offset("bogie_acc")
 CH_WHEELSET_ACC = CHANNELS.offset("wheelset_acc")
 CH_WHEEL_RAIL_FORCE = CHANNELS.offset("wheel_rail_force")
+# the channels of the track's response, left out of a vehicle-only recording
+TRACK_CHANNELS = ("rail_disp", "rail_acc", "pad_force_lead", "support_disp_lead")
 CH_RAIL_DISP = CHANNELS.offset("rail_disp")
 CH_RAIL_ACC = CHANNELS.offset("rail_acc")
 CH_STROKE = CHANNELS.offset("secondary_stroke")
@@ -642,10 +644,13 @@ def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, out):
+def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, out,
+                    track=True):
     """User-facing signals (up positive) of one run's current state into ``out``.
 
-    Secondary strokes are measured from ``stroke_ref`` (the static equilibrium).
+    Secondary strokes are measured from ``stroke_ref`` (the static equilibrium). Without
+    ``track`` the track's channels (:data:`TRACK_CHANNELS`: the rail under the wheels, the
+    pad and support under the leading one) are left NaN: they cost a modal sum per wheel.
     """
     nm = trk.mode_omega2.shape[0]
     r0 = N_VEHICLE_DOF
@@ -660,6 +665,10 @@ def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, 
     for i in range(N_WHEELS):
         out[CH_WHEELSET_ACC + i] = -A[WHEELSET_Z + i]
         out[CH_WHEEL_RAIL_FORCE + i] = P[i]
+        if not track:
+            out[CH_RAIL_DISP + i] = np.nan
+            out[CH_RAIL_ACC + i] = np.nan
+            continue
         zr = 0.0
         ar = 0.0
         for k in range(nm):
@@ -682,7 +691,10 @@ def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, 
     # pad and support under the leading wheel (supports at (i + 1/2) * spacing); the pad's
     # nominal stiffness (support defects aside)
     n_pads = trk.pad_k.shape[0]
-    if n_pads > 0:
+    if not track:
+        out[CH_PAD_FORCE_LEAD] = np.nan
+        out[CH_SUPPORT_DISP_LEAD] = np.nan
+    elif n_pads > 0:
         s = _wheel_position(x_lead, geo.wheel_offsets[0], geo.s_offset, geo.length, geo.basis)
         p_i = min(max(int(s / geo.support_spacing), 0), n_pads - 1)
         zr, vr, ws, vs = _pad_ends(p_i, X, V, trk.pad_phi, trk.pad_sub_ptr, trk.pad_sub_idx,
@@ -715,15 +727,16 @@ def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
     t, x_lead, first = state.t, state.x_lead, state.first
     run_exc = RunExcitation(exc.profile_down[b], exc.x0, exc.dx, exc.flat_table[b],
                             exc.flat_circumference, exc.support_first, exc.support_table[b])
+    every = abs(decimation)  # < 0: the vehicle's channels only (record_channels, track)
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first[b])
         first[b] = False
         t[b] += dt
         x_lead[b] += state.speed[b] * dt
         accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
-        if decimation > 0 and (n + 1) % decimation == 0:
+        if every > 0 and (n + 1) % every == 0:
             record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, vb, geo, trk, state.stroke_ref[b],
-                            Yw, P, rec[b, (n + 1) // decimation - 1])
+                            Yw, P, rec[b, (n + 1) // every - 1], decimation > 0)
     # the scratch (mode shapes, contact forces) is current unless no step was taken
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
@@ -740,8 +753,9 @@ def run_batch(n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
       X+ = X + V dt + (1/2 + psi) A dt^2 - psi A- dt^2
       V+ = V + (1 + phi) A dt - phi A- dt
     ``state``: :data:`BatchState`; ``exc``: :data:`BatchExcitation`. Every
-    ``decimation``-th step's channels go to ``rec[b, n // decimation]``; the final state's
-    channels always go to ``state.last[b]``. Runs never synchronise inside.
+    ``decimation``-th step's channels go to ``rec[b, n // decimation]`` (``decimation`` < 0:
+    every -``decimation``-th, the track's channels left NaN); the final state's channels
+    always go to ``state.last[b]``, all of them. Runs never synchronise inside.
     """
     for b in prange(state.X.shape[0]):
         advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec)

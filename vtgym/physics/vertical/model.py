@@ -125,6 +125,7 @@ class VerticalModel(CoupledModel):
     vehicle_dof_names = VEHICLE_DOF_NAMES
     # what a first run compiles (the parallel batch kernel only compiles for batches)
     KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian, run_bundled)
+    TRACK_CHANNELS = K.TRACK_CHANNELS
     privileged_sign = PRIVILEGED_SIGN
 
     # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs
