@@ -207,3 +207,22 @@ def test_loaded_flange_contact_against_contact():
     assert c.normal_force_N == pytest.approx(12.72e3, rel=0.05)
     assert c.max_pressure_pa == pytest.approx(2634e6, rel=0.05)
     assert c.contact_angle_rad == pytest.approx(0.950, abs=0.01)
+
+
+def test_gauss_legendre_tables_kept_on_disk_are_numpys(tmp_path):
+    """FASTSIM's strip quadrature: the tables read back from their file (kept so a process
+    does not spend ~0.3 s computing them at import) are numpy's leggauss exactly; a file
+    of the wrong shape is computed afresh."""
+    from vtgym.contact.creep import _gauss_legendre_tables
+
+    path = tmp_path / "gl.npy"
+    made = _gauss_legendre_tables(12, path)
+    assert path.exists()
+    read = _gauss_legendre_tables(12, path)
+    for n in (1, 5, 12):
+        x, w = np.polynomial.legendre.leggauss(n)
+        for table in (made, read):
+            assert np.array_equal(table[0][n, :n], x) and np.array_equal(table[1][n, :n], w)
+    np.save(path, np.zeros((2, 3, 3)))
+    again = _gauss_legendre_tables(12, path)
+    assert np.array_equal(again[0], made[0]) and np.array_equal(again[1], made[1])

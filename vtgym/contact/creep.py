@@ -39,6 +39,8 @@ Laws (``LAW_*``; all compiled, one call per contact):
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numba as nb
 import numpy as np
@@ -234,12 +236,35 @@ def _fastsim(xi, eta, spin, normal_force, a, b, mu, G, c11, c22, c23, n_strips, 
     out[2] = mz
 
 
-# Gauss-Legendre nodes and weights on [-1, 1] for 1 ... 200 strips (row n: the first n)
-_GL_NODES = np.zeros((201, 200))
-_GL_WEIGHTS = np.zeros((201, 200))
-for _n in range(1, 201):
-    _GL_NODES[_n, :_n], _GL_WEIGHTS[_n, :_n] = np.polynomial.legendre.leggauss(_n)
-del _n
+def _gauss_legendre_tables(n_max: int = 200, path: Path | None = None
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] for 1 ... n_max strips (row n: the first
+    n), numpy's ``leggauss``. They take ~0.3 s to compute, and every process importing the
+    contact package paid it (a vertical-model process too: numba's cache indexes load the
+    spatial kernels' module), so they are kept in a file next to the package's compiled
+    kernels once computed (read back exactly; computed afresh where that is not writable)."""
+    if path is None:
+        path = Path(__file__).parent / "__pycache__" / f"gauss_legendre_{n_max}.npy"
+    try:
+        table = np.load(path)
+        if table.shape == (2, n_max + 1, n_max):
+            return table[0], table[1]
+    except (OSError, ValueError):
+        pass
+    table = np.zeros((2, n_max + 1, n_max))
+    for n in range(1, n_max + 1):
+        table[0, n, :n], table[1, n, :n] = np.polynomial.legendre.leggauss(n)
+    try:
+        path.parent.mkdir(exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
+        np.save(tmp, table)
+        os.replace(tmp, path)  # atomic: a concurrent reader sees the old file or the new
+    except OSError:
+        pass
+    return table[0], table[1]
+
+
+_GL_NODES, _GL_WEIGHTS = _gauss_legendre_tables()
 
 
 @nb.njit(cache=True)
