@@ -69,11 +69,41 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
             "reset_per_env_ms": 1e3 * t_reset / n_envs}
 
 
+def recording_modes(n_envs: int, steps: int, rounds: int = 15) -> tuple[float, float]:
+    """µs per env step with every channel recorded and with the vehicle's alone (what the
+    env does when its task reads no track channel), two envs stepped alternately in one
+    process (both see the same load)."""
+    defaults = next(kw for kw in ENV_IDS.values() if kw["model"] == "vertical")
+    kw = {**defaults, "episode_s": 600.0}
+    envs = []
+    for every in (1, -1):
+        env = (ActiveSuspensionEnv(**kw) if n_envs == 1
+               else ActiveSuspensionVectorEnv(num_envs=n_envs, **kw))
+        env.reset(seed=0)
+        env.core._record_every = every
+        envs.append(env)
+    a = np.zeros(envs[0].action_space.shape, np.float32)
+    for env in envs:
+        for _ in range(20):
+            env.step(a)
+    best = [np.inf, np.inf]
+    for _ in range(rounds):
+        for i, env in enumerate(envs):
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                env.step(a)
+            best[i] = min(best[i], (time.perf_counter() - t0) / steps)
+    return 1e6 * best[0], 1e6 * best[1]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default="vertical", choices=("vertical", "spatial"))
     ap.add_argument("--sizes", default=None, help="batch sizes, e.g. 1,8 (default 1,8,64; "
                                                   "spatial 1,8)")
+    ap.add_argument("--recording", action="store_true",
+                    help="also time the env step recording every channel against the "
+                         "vehicle's channels alone (vertical)")
     args = ap.parse_args()
     try:
         sizes = ([int(n) for n in args.sizes.split(",")] if args.sizes else
@@ -93,6 +123,11 @@ def main() -> None:
               f"of the step (quartiles of paired steps {100 * r['overhead_range'][0]:.1f}-"
               f"{100 * r['overhead_range'][1]:.1f} %), reset {r['reset_per_env_ms']:.1f} ms "
               f"per env (new profile, static solve, pre-roll)")
+    if args.model == "vertical" and args.recording:
+        for n in (1, 8):
+            full, vehicle = recording_modes(n, 300 if n == 1 else 60)
+            print(f"n_envs = {n:3d}: {full:6.1f} us per env step recording every channel, "
+                  f"{vehicle:6.1f} us the vehicle's alone (interleaved in one process)")
 
 
 if __name__ == "__main__":
