@@ -119,8 +119,12 @@ def test_a_rebound_array_is_stepped_not_the_old_one():
     assert np.abs(np.diff(runs[1][0, :, 0])).max() > 0  # the rebound run did move
 
 
-def test_env_bundle_is_the_envs_arrays_and_built_once_per_change():
-    core = _core_after_everything()
+@pytest.mark.parametrize("kw", [{}, {"obs_noise": 0.05, "obs_delay_steps": 2, "preview_m": 5.0},
+                                {"model": "spatial"}])
+def test_env_bundle_is_the_envs_arrays_and_built_once_per_change(kw):
+    """After resets, steps and a restored state the env's bundle holds its current arrays;
+    steady stepping (with the Python parts of the observation too) rebuilds nothing."""
+    core = _core_after_everything(**kw)
     task, physics = core.step_bundles()
     assert _leaves(task.args) == _leaves(core._step_args())
     assert _leaves(physics.args) == _leaves(core.model._kernel_args())

@@ -20,7 +20,10 @@ renderer and the benchmark never use an index they have not looked up:
 provides, ``accelerations`` (the kernel's force routine at one state) and
 ``_static_guess`` (a start point for Newton): static equilibrium (chord Newton with
 step shortening at the contact springs), Jacobians, linearisation, natural modes and the
-explicit step's stability check, per-run state snapshots.
+explicit step's stability check, per-run state snapshots. Its stepping: a model gives its
+batch kernel's arguments (``_kernel_args``) and its kernels module registers the serial
+and parallel batch kernels (:func:`vtgym.physics.bundle.register_batch_kernels`); ``step``
+and the env's one compiled control step then run them on the bundled arguments.
 """
 
 from __future__ import annotations
@@ -435,10 +438,6 @@ class CoupledModel:
         self.invalidate_statics()
 
     # ------------------------------------------------------------------ stepping
-    def _run(self, n_steps, decimation, state, envs, rec):
-        """Run the model's batch kernel on ``state`` for the runs ``envs`` (None: all)."""
-        raise NotImplementedError
-
     def _batch_state(self):
         """The model's whole batch as its kernel's state tuple."""
         raise NotImplementedError

@@ -743,18 +743,6 @@ class VerticalModel(CoupledModel):
         return (self.dt, self._batch_state(), self.veh, self._geometry, self._track_arrays,
                 self._batch_excitation(None))
 
-    def _run(self, n_steps, decimation, state: K.BatchState, envs, rec):
-        """Run the kernel on ``state`` for the runs ``envs`` (None: all of them)."""
-        kernel = self._pick_kernel(K, state.X.shape[0])
-        if envs is None:  # the model's own arrays, whose types never change: no dispatch
-            self._kernel_call(kernel)(rec.flags.c_contiguous, int(n_steps), int(decimation),
-                                      self.dt, state, self.veh, self._geometry,
-                                      self._track_arrays, self._batch_excitation(None), rec)
-            return
-        kernel(int(n_steps), int(decimation), self.dt, state,
-               np.ascontiguousarray(self.veh[envs]), self._geometry, self._track_arrays,
-               self._batch_excitation(envs), rec)
-
     # ------------------------------------------------------------------ diagnostics
     def residual_flexibility_at(self, s) -> np.ndarray:
         """Residual rail flexibility (m/N) at modelled-track positions s (see track.py)."""
