@@ -434,7 +434,9 @@ def run_case(suite: Suite, scenario, controller, seed: int):
     else:
         ctl = LaggedActuator(controller, suite.force_limit_N, suite.control_rate_hz,
                              suite.actuator_bandwidth_hz, suite.actuator_rate_limit_N_per_s)
-    return vtgym.simulate(scenario, controller=ctl, seed=int(seed))
+    # every physics step: the suite's scores (actuator power peaks, force spectra above
+    # 40 Hz) are defined on the physics-rate record, whatever the scenarios' record_hz
+    return vtgym.simulate(scenario, controller=ctl, seed=int(seed), record_hz="physics")
 
 
 @single_blas_thread  # the same numbers in any process (a Ray worker, the driver)

@@ -152,15 +152,24 @@ def bench_batch(n_envs: int, duration_s: float) -> float:
     return min(times) / (n * n_envs)
 
 
+SIMULATE_RECORDINGS = {
+    # the scenario's own rate (its numerics.record_hz: 2 kHz; before that commit, every
+    # step), every physics step, and 2 kHz asked for
+    "at the scenario's default rate": None,
+    "recording every physics step": 10000.0,
+    "record_hz 2000": 2000.0,
+}
+
+
 def bench_simulate(duration_s: float = 10.0, repeats: int = 3) -> dict:
     """``vtgym.simulate`` of the default scenario end to end: the stepping rate its wall-time
     line reports, and the whole call plus ``metrics()`` (model, profile, statics, indices),
-    recording every step and at 2 kHz; best of ``repeats``."""
+    at each of :data:`SIMULATE_RECORDINGS`; best of ``repeats``."""
     import vtgym
 
     vtgym.simulate("default", duration=0.2)  # compile / load
     out = {}
-    for hz in (None, 2000.0):
+    for label, hz in SIMULATE_RECORDINGS.items():
         stepping, whole = 0.0, 0.0
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -168,8 +177,31 @@ def bench_simulate(duration_s: float = 10.0, repeats: int = 3) -> dict:
             r.metrics()
             whole = max(whole, duration_s / (time.perf_counter() - t0))
             stepping = max(stepping, r.metadata["real_time_factor"])
-        out[hz] = (stepping, whole)
+        out[label] = (stepping, whole, r.metadata["sample_rate_hz"])
     return out
+
+
+def bench_cli(repeats: int = 3) -> tuple[float, float]:
+    """``vtgym simulate --quiet`` on the embedded default scenario (10 s): the command's
+    own work in this process (parsing, the run, its summary and indices printed) as a
+    real-time factor, best of ``repeats``; and a fresh process's wall time (interpreter,
+    imports and numba's cache load included: the warm "compile" time on top)."""
+    import contextlib
+    import io
+
+    from vtgym.cli import main as cli_main
+
+    duration = 10.0
+    best = 0.0
+    for _ in range(repeats + 1):  # the first loads the kernels
+        t0 = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):
+            cli_main(["simulate", "--quiet"])
+        best = max(best, duration / (time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    code = "import sys; from vtgym.cli import main; sys.exit(main(['simulate', '--quiet']))"
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+    return best, time.perf_counter() - t0
 
 
 def main() -> None:
@@ -181,10 +213,14 @@ def main() -> None:
     import numba
 
     sim = bench_simulate(repeats=2 if args.quick else 3)
-    for hz, (stepping, whole) in sim.items():
-        what = "recording every step" if hz is None else f"record_hz {hz:g}"
-        print(f"vtgym.simulate, default scenario, 10 s, {what}: stepping {stepping:.1f}x real "
-              f"time (its wall-time line); the whole call + metrics() {whole:.1f}x")
+    for what, (stepping, whole, rate) in sim.items():
+        print(f"vtgym.simulate, default scenario, 10 s, {what} ({rate:g} Hz): stepping "
+              f"{stepping:.1f}x real time (its wall-time line); the whole call + metrics() "
+              f"{whole:.1f}x")
+    cli_rtf, cli_wall = bench_cli(repeats=2 if args.quick else 3)
+    print(f"vtgym simulate --quiet (default scenario, 10 s): the command {cli_rtf:.1f}x real "
+          f"time; a fresh process {cli_wall:.2f} s wall (with interpreter, imports and the "
+          f"kernels' cache load)")
     if args.simulate_only:
         return
 

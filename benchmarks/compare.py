@@ -4,8 +4,9 @@ same minutes (this machine is shared and noisy: figures only compare within one 
     python benchmarks/compare.py [--rev HEAD~1] [--rounds 2] bench_vertical.py [-- ARGS]
 
 The other commit is checked out as a detached git worktree in a temporary folder and put
-first on ``PYTHONPATH``, so its ``vtgym`` package is the one imported (presets still come
-from the installed package data). The script is taken from the working tree; it must only
+first on ``PYTHONPATH``, so its ``vtgym`` package is the one imported, with its own presets
+(its ``configs/`` linked in as ``vtgym/presets``, which the import finds before the
+editable install's mapping to the working tree's). The script is taken from the working tree; it must only
 use API both commits have. Each round runs both, the output of every run is printed in
 full, labelled with the commit.
 """
@@ -50,6 +51,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="vtgym_rev_") as tmp:
         tree = Path(tmp) / "tree"
         _git("worktree", "add", "--detach", str(tree), sha)
+        presets = tree / "vtgym" / "presets"
+        if not presets.exists():  # the commit's presets, not the working tree's
+            presets.symlink_to(tree / "configs", target_is_directory=True)
         try:
             for r in range(a.rounds):
                 for label, path in ((f"{sha} ({a.rev})", tree),

@@ -51,7 +51,7 @@ def test_benchmark_numbers_equal_simulate_by_hand(small_suite):
     for row, ctl in zip(rows, (None, LaggedActuator(SkyhookController.from_scenario(
             sc, c_sky_Ns_per_m=1e5, damper_compensation=1.0), 1e4, 200.0, 15.0, 1e6)),
             strict=True):
-        r = vtgym.simulate(sc, controller=ctl, seed=4242)
+        r = vtgym.simulate(sc, controller=ctl, seed=4242, record_hz="physics")
         a = r.arrays
         fs = 1.0 / np.median(np.diff(a["t"]))
         aw3 = math.sqrt(np.mean([weighted_rms(a[k], fs, "Wb") ** 2 for k in
@@ -156,7 +156,7 @@ def test_spatial_benchmark_rows_equal_simulate_and_metrics(spatial_bench):
     sc = load_scenario("spatial_rigid", overrides={
         "speed_kmh": 300.0, "duration_s": 6.0, "model": "spatial",
         "control.control_rate_hz": 200.0, "control.actuator_force_limit_N": 1e4})
-    r = vtgym.simulate(sc, seed=4242)
+    r = vtgym.simulate(sc, seed=4242, record_hz="physics")
     a = r.arrays
     m = r.metrics()
     fs = 1.0 / np.median(np.diff(a["t"]))

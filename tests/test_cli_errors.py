@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import vtgym
 from vtgym import cli
 from vtgym.cli import main
 
@@ -84,6 +85,22 @@ def test_simulate_prints_the_path_it_wrote(tmp_path, capsys):
                  str(tmp_path / "run")]) == 0
     assert f"saved               {tmp_path / 'run.npz'}" in capsys.readouterr().out
     assert (tmp_path / "run.npz").is_file() and not (tmp_path / "run").exists()
+
+
+def test_simulate_record_rate_options(tmp_path, capsys):
+    """--record-hz physics records every physics step; the default is the scenario's
+    2 kHz; --forces-at-physics-rate saves the forces of every step beside it."""
+    for argv, rate, full in ((["--record-hz", "physics"], 10000.0, False), ([], 2000.0, False),
+                             (["--forces-at-physics-rate"], 2000.0, True)):
+        out = tmp_path / "run.npz"
+        assert main(["simulate", "--duration", "0.05", "--quiet", "--out", str(out),
+                     *argv]) == 0
+        r = vtgym.SimulationResult.load(out)
+        assert r.metadata["sample_rate_hz"] == pytest.approx(rate), argv
+        assert (r.physics_rate is not None) == full, argv
+        if full:
+            assert len(r.physics_rate["wheel_rail_force"]) == 500
+    capsys.readouterr()
 
 
 def test_irregularity_and_report_check_their_outputs(tmp_path, capsys):
@@ -450,3 +467,7 @@ def test_record_hz_errors_name_the_option(capsys):
     _fails(["simulate", "--record-hz", "-5", "--quiet"], capsys, "--record-hz", "> 0")
     _fails(["simulate", "--record-hz", "3000", "--duration", "0.01", "--quiet"], capsys,
            "--record-hz = 3000 must divide the physics rate 10000 Hz", "2000")
+    _fails(["simulate", "--record-hz", "fast", "--quiet"], capsys, "--record-hz fast",
+           "'physics'")
+    _fails(["simulate", "--set", "numerics.record_hz=-3", "--duration", "0.01", "--quiet"],
+           capsys, "numerics.record_hz = -3", "outside the allowed range")

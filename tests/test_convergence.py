@@ -75,6 +75,7 @@ def _rough_run(profile, duration=0.6, track="ballasted", **over):
         duration=duration,
         speed_kmh=SPEED,
         profile=profile,
+        record_hz="physics",
         overrides={"excitation.spectrum": None, "excitation.defects": [], "track": track, **over},
     )
     return r

@@ -67,7 +67,7 @@ def _cmp_run(ctl, seed=5, duration=4.0):
     sc = load_scenario("default", overrides={"duration_s": duration,
                                              "control.control_rate_hz": 200.0})
     c = None if ctl is None else LaggedActuator(ctl(sc), 1e4, 200.0)
-    r = vtgym.simulate(sc, controller=c, seed=seed)
+    r = vtgym.simulate(sc, controller=c, seed=seed, record_hz="physics")
     return r, weighted_rms(r.carbody_acc, 1e4, "Wb")
 
 

@@ -125,7 +125,7 @@ def test_metrics_limits_and_utilisation():
 
 
 def test_result_metrics_and_report(tmp_path):
-    r = vtgym.simulate("default", duration=6.0)
+    r = vtgym.simulate("default", duration=6.0, record_hz="physics")
     ms = r.metrics()
     for name in (
         "sperling_vertical",

@@ -141,11 +141,11 @@ def test_lqg_in_the_env_at_a_non_default_rate_matches_simulate():
         acc.append(info["carbody_acc"][0])
         done = term or trunc
     r = vtgym.simulate(sc, controller=LaggedActuator(LQGController.from_scenario(sc), 1e4,
-                                                     200.0), seed=11)
+                                                     200.0), seed=11, record_hz="physics")
     sim = r.actuator_force[49::50][:len(forces)]
     assert np.max(np.abs(np.array(forces) - sim)) < 1e-6
     assert np.abs(np.array(forces)).max() > 500.0  # the controller acts
-    passive = vtgym.simulate(sc, seed=11)
+    passive = vtgym.simulate(sc, seed=11, record_hz="physics")
     assert np.sqrt(np.mean(r.carbody_acc**2)) < np.sqrt(np.mean(passive.carbody_acc**2))
     # a controller designed for another rate is refused, naming both
     wrong = ControllerPolicy(LQGController.from_scenario(sc, control_rate_hz=500.0))

@@ -34,7 +34,8 @@ def short_run():
 def test_result_arrays_shapes_and_units(short_run):
     r = short_run
     n = len(r.t)
-    assert n == 4000 and r.t[0] == pytest.approx(1e-4) and r.t[-1] == pytest.approx(0.4)
+    # recorded at the preset's 2 kHz: every fifth physics step, the last one at the end
+    assert n == 800 and r.t[0] == pytest.approx(5e-4) and r.t[-1] == pytest.approx(0.4)
     assert r.x_lead[-1] == pytest.approx(0.4 * 300 / 3.6)
     shapes = {
         "bogie_acc": 2,
@@ -115,6 +116,7 @@ def test_controller_called_at_the_control_rate_and_saturated():
         duration=0.5,
         controller=ctl,
         seed=5,
+        record_hz="physics",
         overrides={
             **_rough_scenario(),
             "control.control_rate_hz": 200.0,
@@ -257,10 +259,15 @@ def test_divergence_is_reported_not_returned_as_nan():
 
 
 def test_record_hz_keeps_every_nth_sample_of_the_same_run():
-    """record_hz = 2000 at dt = 1e-4: the physics is untouched, the channels are every
-    fifth sample of the full-rate run (the same numbers), a fifth of the memory."""
-    full = vtgym.simulate("default", duration=0.2, seed=4)
+    """record_hz = 2000 at dt = 1e-4 (the presets' numerics.record_hz): the physics is
+    untouched, the channels are every fifth sample of the full-rate run (the same
+    numbers), a fifth of the memory."""
+    full = vtgym.simulate("default", duration=0.2, seed=4, record_hz="physics")
     low = vtgym.simulate("default", duration=0.2, seed=4, record_hz=2000.0)
+    default = vtgym.simulate("default", duration=0.2, seed=4)
+    assert full.metadata["sample_rate_hz"] == pytest.approx(10000.0)
+    assert default.metadata["sample_rate_hz"] == pytest.approx(2000.0)
+    assert np.array_equal(default.arrays["wheel_rail_force"], low.arrays["wheel_rail_force"])
     assert low.metadata["sample_rate_hz"] == pytest.approx(2000.0)
     n = len(low.arrays["t"])
     assert n == len(full.arrays["t"]) // 5
@@ -280,7 +287,7 @@ def test_indices_on_the_fly_match_the_physics_rate_record(tmp_path):
     within 0.1 % of the 10 kHz record's (the 2 m statistic within 1 %); the 200 Hz record
     itself would miss the force peaks. The data survive save/load; a controlled run
     (chunks of one control period) keeps the samples the kernel's own decimation keeps."""
-    full = vtgym.simulate("default", duration=8.0, seed=3)
+    full = vtgym.simulate("default", duration=8.0, seed=3, record_hz="physics")
     low = vtgym.simulate("default", duration=8.0, seed=3, record_hz=200.0)
     mf, ml = full.metrics(), low.metrics()
     assert set(mf) == set(ml)
@@ -299,7 +306,8 @@ def test_indices_on_the_fly_match_the_physics_rate_record(tmp_path):
     back = vtgym.SimulationResult.load(low.save(tmp_path / "low.npz"))
     assert back.metrics()["wheel_rail_force_max"].value == mf["wheel_rail_force_max"].value
     # with a controller: the record is the full-rate run's every 50th sample
-    ctl_full = vtgym.simulate("default", duration=0.3, seed=1, controller=_Sky())
+    ctl_full = vtgym.simulate("default", duration=0.3, seed=1, controller=_Sky(),
+                              record_hz="physics")
     ctl_low = vtgym.simulate("default", duration=0.3, seed=1, controller=_Sky(),
                              record_hz=200.0)
     n = len(ctl_low.arrays["t"])
@@ -307,6 +315,54 @@ def test_indices_on_the_fly_match_the_physics_rate_record(tmp_path):
     assert np.array_equal(ctl_low.arrays["carbody_acc"], ctl_full.arrays["carbody_acc"][49::50])
     assert ctl_low.summary()["wheel_rail_force_max_N"] == ctl_full.summary()[
         "wheel_rail_force_max_N"]
+
+
+@pytest.mark.parametrize("scenario", ["default", "spatial"])
+def test_forces_at_the_physics_rate_beside_a_decimated_record(scenario, tmp_path):
+    """record_forces_at_physics_rate: beside the 2 kHz record, the wheel-rail forces (the
+    spatial model's lateral ones too) of every physics step, the physics-rate record's
+    numbers bit for bit; saved and loaded with the result; plotted from."""
+    full = vtgym.simulate(scenario, duration=0.12, seed=2, record_hz="physics")
+    low = vtgym.simulate(scenario, duration=0.12, seed=2, record_forces_at_physics_rate=True)
+    assert low.metadata["sample_rate_hz"] == pytest.approx(2000.0)
+    names = ["wheel_rail_force"] + (["lateral_wheel_rail_force"] if scenario == "spatial"
+                                    else [])
+    assert set(low.physics_rate) == {"t", *names}
+    for k in ["t", *names]:
+        assert np.array_equal(low.physics_rate[k], full.arrays[k]), k
+    back = vtgym.SimulationResult.load(low.save(tmp_path / "run.npz"))
+    assert set(back.arrays) == set(low.arrays)
+    for k in ["t", *names]:
+        assert np.array_equal(back.physics_rate[k], low.physics_rate[k])
+    fig = low.plot(tmp_path / "run.png")
+    # the force panel carries the physics-rate samples
+    assert any(len(line.get_xdata()) == len(full.arrays["t"])
+               for ax in fig.axes for line in ax.get_lines())
+    # off by default; nothing extra where the record is at the physics rate anyway
+    assert vtgym.simulate(scenario, duration=0.02, seed=2).physics_rate is None
+    assert full.physics_rate is None
+
+
+def test_record_rate_config_and_the_old_decimation_key():
+    """numerics.record_hz sets the default record (null: every physics step; the dipped
+    joint preset records so, for its P1 impact); a rate that does not divide the physics
+    rate is met from above (every n-th step, n the largest keeping the rate >= it: any time
+    step works); the replaced numerics.output_decimation is refused with its replacement
+    named."""
+    every = vtgym.simulate("default", duration=0.01, overrides={"numerics.record_hz": None})
+    assert every.metadata["sample_rate_hz"] == pytest.approx(10000.0)
+    joint = vtgym.load_scenario("dipped_joint")
+    assert joint.numerics.record_hz is None
+    for hz, dt, rate in ((3000.0, 1e-4, 10000 / 3), (2000.0, 2e-3 / 15, 2500.0), (3000.0, 2e-3 / 15, 3750.0),
+                         (2000.0, 5e-5, 2000.0), (20000.0, 1e-4, 10000.0)):
+        r = vtgym.simulate("default", duration=0.01, overrides={"numerics.record_hz": hz,
+                                                                "numerics.dt_s": dt})
+        assert r.metadata["sample_rate_hz"] == pytest.approx(rate), (hz, dt)
+    with pytest.raises(vtgym.ConfigError, match=r"numerics.output_decimation is no longer a "
+                                                r"parameter: set numerics.record_hz"):
+        vtgym.load_scenario("default", **{"numerics.output_decimation": 1})
+    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 'fast' must be a number"):
+        vtgym.simulate("default", duration=0.01, record_hz="fast")
 
 
 class _Sky:

@@ -245,7 +245,7 @@ def test_task_signals_agree_with_vtgym_metrics_on_the_same_run():
                                  "ride_lateral_reference": 1.0})
     env.reset(seed=0, options={"profile_seed": 11})
     steps = [env.step(np.zeros(6, np.float32))[4] for _ in range(env.core.episode_steps)]
-    r = vtgym.simulate(env.core.scenario, seed=11)
+    r = vtgym.simulate(env.core.scenario, seed=11, record_hz="physics")
     a = r.arrays
     fs = 1.0 / float(np.median(np.diff(a["t"])))
     lat = a["carbody_lateral_acc"]

@@ -355,7 +355,7 @@ def test_more_rail_modes_change_nothing_that_matters():
     for hw, dt in ((None, 1e-4), (0.3, 2.5e-5)):
         cfg = load_scenario("spatial", duration_s=0.5, **{
             "numerics.rail_shortest_half_wavelength_m": hw, "numerics.dt_s": dt})
-        r = vtgym.simulate(cfg, seed=2)
+        r = vtgym.simulate(cfg, seed=2, record_hz="physics")
         k = int(round(1e-4 / dt))
         out[hw] = (r.wheel_rail_force[k - 1::k], r.lateral_wheel_rail_force[k - 1::k],
                    r.carbody_lateral_acc[k - 1::k])

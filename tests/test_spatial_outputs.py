@@ -28,12 +28,12 @@ LATERAL_SUMMARY_KEYS = {
 
 @pytest.fixture(scope="module")
 def spatial_run():
-    return vtgym.simulate("spatial_rigid", duration=1.0)
+    return vtgym.simulate("spatial_rigid", duration=1.0, record_hz="physics")
 
 
 @pytest.fixture(scope="module")
 def vertical_run():
-    return vtgym.simulate("default", duration=1.0)
+    return vtgym.simulate("default", duration=1.0, record_hz="physics")
 
 
 # ----------------------------------------------------------------------------- summary

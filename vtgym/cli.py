@@ -70,6 +70,19 @@ def _positive(option: str, value, allow_none: bool = True):
         raise UsageError(f"{option} {value}: must be a finite number > 0")
 
 
+def _record_hz(text):
+    """--record-hz: a rate in Hz, or 'physics' (every physics step)."""
+    if text is None or text == "physics":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not math.isfinite(value) or value <= 0:
+        raise UsageError(f"--record-hz {text}: must be a finite number > 0 (Hz) or 'physics'")
+    return value
+
+
 def _seed(value: int):
     if value < 0:
         raise UsageError(f"--seed {value}: must be an integer >= 0")
@@ -134,7 +147,7 @@ def _cmd_simulate(args) -> int:
         plot = _output_path("--plot", args.plot, PLOT_SUFFIXES) if args.plot else None
         _positive("--duration", args.duration)
         _positive("--speed", args.speed)
-        _positive("--record-hz", args.record_hz)
+        record_hz = _record_hz(args.record_hz)
         _seed(args.seed)
         profile_file = (_input_file("--irregularity-file", args.irregularity_file)
                         if args.irregularity_file else None)
@@ -156,7 +169,9 @@ def _cmd_simulate(args) -> int:
         file_kw = _irregularity_input(scenario, overrides, profile_file)
         result = simulate(scenario, duration=args.duration, speed_kmh=args.speed,
                           overrides=overrides, seed=args.seed, progress=not args.quiet,
-                          record_hz=args.record_hz, **file_kw)
+                          record_hz=record_hz,
+                          record_forces_at_physics_rate=args.forces_at_physics_rate or None,
+                          **file_kw)
         if profile_file is not None:
             result.metadata["irregularity_file"] = str(profile_file)
     except ProfileTooShortError as exc:
@@ -499,13 +514,17 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                    help="hold the profile's last value after its end instead of refusing a "
                         "profile shorter than the run (excitation.extend_profile)")
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--record-hz", type=float, metavar="HZ",
-                   help="recording rate of the channels (default: every physics step); must "
-                        "divide 1/dt, e.g. 200 for an hour's run in under 1 GB. Below the "
-                        "physics rate the indices are computed on the fly (force extremes "
-                        "at the physics rate, ride from 1 kHz accelerations); the record "
-                        "itself then misses what lies above half its rate (impact peaks "
-                        "above record_hz / 2)")
+    s.add_argument("--record-hz", metavar="HZ",
+                   help="recording rate of the channels (default: the scenario's "
+                        "numerics.record_hz, 2000 in the presets; 'physics': every physics "
+                        "step); must divide 1/dt, e.g. 200 for an hour's run in under 1 GB. "
+                        "The indices are computed at the physics rate whatever it is (force "
+                        "extremes at the physics rate, ride from 1 kHz accelerations); the "
+                        "record itself misses what lies above half its rate (a joint's P1 "
+                        "impact at 2 kHz)")
+    s.add_argument("--forces-at-physics-rate", action="store_true",
+                   help="below the physics rate, keep the wheel-rail forces at every physics "
+                        "step as well (saved with --out, plotted with --plot)")
     s.add_argument("--out", metavar="run.npz",
                    help="save the signals to a .npz (appended to a name without suffix)")
     s.add_argument("--plot", metavar="run.png", help="save time-trace plots (.png, .pdf, .svg)")

@@ -107,6 +107,10 @@ def _from_dict(cls, data: dict, prefix: str):
         raise ConfigError(f"{prefix or cls.__name__} must be a mapping, got {type(data).__name__}")
     names = {f.name: f for f in fields(cls)}
     unknown = sorted(set(data) - set(names))
+    renamed = getattr(cls, "_RENAMED", {})
+    for old in unknown:
+        if old in renamed:
+            raise ConfigError(f"{prefix}.{old} is no longer a parameter: {renamed[old]}")
     if unknown:
         raise ConfigError(
             f"unknown parameter(s) {', '.join(prefix + '.' + u if prefix else u for u in unknown)}"
@@ -639,7 +643,13 @@ class NumericsConfig(_Config):
     ``rail_static_correction``: put the static flexibility of the truncated short-wavelength
     rail modes back in series with each Hertz spring (keeps the sleeper-passing response
     without the tiny time step those modes would need).
+    ``record_hz``: the rate the channels are recorded at (the indices are computed at the
+    physics rate whatever it is); ``record_forces_at_physics_rate`` keeps the wheel-rail
+    forces at every physics step as well (``SimulationResult.physics_rate``).
     """
+
+    _RENAMED = {"output_decimation": "set numerics.record_hz (the recording rate in Hz; "
+                                     "null records every physics step)"}
 
     dt_s: float = _param(1.0e-4, rng=(1e-7, 1e-2, True))
     track_window: str = "ring"
@@ -650,7 +660,14 @@ class NumericsConfig(_Config):
     rail_static_correction: bool = True
     preroll_s: float = _param(0.2, rng=(0.0, 10.0, True),
                               doc="flat-track run-in before t = 0 (moving-load steady state)")
-    output_decimation: int = _param(1, rng=(1.0, 1e6, True))
+    # what the indices and plots need: the indices are computed at the physics rate
+    # whatever the record keeps (vtgym.streaming_indices); 2 kHz keeps sleeper passing, P2
+    # and the car body, not a joint's P1 impact (null: every physics step)
+    record_hz: float | None = _param(2000.0, rng=(0.0, 1e7, False),
+                                     doc="recording rate of the channels, Hz: every n-th "
+                                         "physics step, n the largest that keeps the rate "
+                                         ">= it; null records every physics step")
+    record_forces_at_physics_rate: bool = False
     # the pad <-> rail-mode products: "folded" by the supports' mirror symmetry (the first
     # radix-2 stages of the real DFT they are; track.PadModeFolding), or "dense" (the plain
     # matrix products: the reference the folded form is tested against)
@@ -665,8 +682,9 @@ class NumericsConfig(_Config):
             raise ConfigError(
                 f"{prefix}.track_window = {self.track_window!r}; allowed: 'ring', 'fixed'"
             )
-        if int(self.output_decimation) != self.output_decimation:
-            raise ConfigError(f"{prefix}.output_decimation must be a whole number")
+        if not isinstance(self.record_forces_at_physics_rate, bool):
+            raise ConfigError(f"{prefix}.record_forces_at_physics_rate must be true or false, "
+                              f"got {self.record_forces_at_physics_rate!r}")
 
 
 @dataclass(frozen=True)

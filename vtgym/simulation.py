@@ -54,6 +54,10 @@ __all__ = ["simulate", "SimulationResult", "SimulationDivergedError", "configure
 # runs longer than this hold their rail profile as a window of PROFILE_WINDOW_M
 LONG_RUN_M = 20_000.0
 PROFILE_WINDOW_M = 2_000.0
+# physics-rate rows gathered for the on-the-fly indices before they are reduced (long
+# enough that the indices' per-call costs vanish against the rows': 0.05 s cost 20 % of a
+# default run's stepping; short enough to stay in cache, ~2.6 MB for the vertical model)
+BUFFER_S = 0.5
 
 
 class SimulationDivergedError(RuntimeError):
@@ -92,6 +96,9 @@ class SimulationResult:
     # a run recorded below the physics rate: what its indices are computed from
     # (vtgym.streaming_indices: ride_* at 1 kHz, peak_* the samples at the force extremes)
     indices: dict | None = None
+    # the wheel-rail forces at every physics step beside a record below it (the option
+    # record_forces_at_physics_rate): "t" and the force channels
+    physics_rate: dict | None = None
 
     def __getattr__(self, name):
         arrays = self.__dict__.get("arrays", {})
@@ -219,6 +226,7 @@ class SimulationResult:
         """Save to ``.npz`` (the arrays, ``static_wheel_force`` and a ``metadata`` JSON)."""
         path = Path(path)
         extra = {f"indices__{k}": v for k, v in (self.indices or {}).items()}
+        extra.update({f"physics_rate__{k}": v for k, v in (self.physics_rate or {}).items()})
         np.savez_compressed(path, **self.arrays, **extra,
                             static_wheel_force=self.static_wheel_force,
                             metadata=np.array(json.dumps(self.metadata, default=float)))
@@ -229,11 +237,14 @@ class SimulationResult:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files if k not in ("metadata",
                                                                   "static_wheel_force")
-                      and not k.startswith("indices__")}
+                      and not k.startswith(("indices__", "physics_rate__"))}
             indices = {k[len("indices__"):]: data[k] for k in data.files
                        if k.startswith("indices__")}
+            full = {k[len("physics_rate__"):]: data[k] for k in data.files
+                    if k.startswith("physics_rate__")}
             return cls(arrays=arrays, static_wheel_force=data["static_wheel_force"],
-                       metadata=json.loads(str(data["metadata"])), indices=indices or None)
+                       metadata=json.loads(str(data["metadata"])), indices=indices or None,
+                       physics_rate=full or None)
 
     def plot(self, path=None, show: bool = False):
         """Car-body acceleration, wheel-rail forces, rail deflection and strokes vs time."""
@@ -246,14 +257,19 @@ class SimulationResult:
         t = a["t"]
         if is_spatial_arrays(a):
             return _finish_figure(plt, _plot_spatial(plt, a, self.static_wheel_force,
-                                                     self.metadata), path, show)
+                                                     self.metadata, self.physics_rate),
+                                  path, show)
         fig, ax = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
         ax[0].plot(t, a["carbody_acc"], label="centre", lw=0.8)
         ax[0].plot(t, a["carbody_acc_front"], label="above front bogie", lw=0.6)
         ax[0].plot(t, a["carbody_acc_rear"], label="above rear bogie", lw=0.6)
         ax[0].set_ylabel("car-body acc. [m/s²]")
+        # the forces at the physics rate where the run kept them so
+        full = self.physics_rate
+        tf, P = (t, a["wheel_rail_force"]) if full is None else (full["t"],
+                                                                   full["wheel_rail_force"])
         for i in range(4):
-            ax[1].plot(t, a["wheel_rail_force"][:, i] / 1e3, lw=0.6, label=f"wheel {i + 1}")
+            ax[1].plot(tf, P[:, i] / 1e3, lw=0.6, label=f"wheel {i + 1}")
         ax[1].axhline(np.mean(self.static_wheel_force) / 1e3, color="k", ls=":", lw=0.8)
         ax[1].set_ylabel("wheel–rail force [kN]")
         ax[2].plot(t, a["rail_disp"][:, 0] * 1e3, lw=0.7, label="under wheel 1")
@@ -320,7 +336,7 @@ def _spatial_summary(a: dict, P0) -> dict:
     return out
 
 
-def _plot_spatial(plt, a: dict, P0, md: dict):
+def _plot_spatial(plt, a: dict, P0, md: dict, full: dict | None = None):
     """Time traces of a spatial run: car-body vertical and lateral accelerations, vertical
     and lateral wheel-rail forces, Q/P and wheelset lateral force, wheelset lateral
     displacements, secondary strokes."""
@@ -337,18 +353,20 @@ def _plot_spatial(plt, a: dict, P0, md: dict):
     for j, lab in enumerate(("centre", "above front bogie", "above rear bogie")):
         ax[1].plot(t, a["carbody_lateral_acc"][:, j], lw=0.8 if j == 0 else 0.6, label=lab)
     ax[1].set_ylabel("car-body lateral acc. [m/s²]")
-    P = a["wheel_rail_force"].reshape(n, -1) / 1e3
-    Q = a["lateral_wheel_rail_force"].reshape(n, -1) / 1e3
+    # the forces at the physics rate where the run kept them so (record_forces_at_physics_rate)
+    tf, forces = (t, a) if full is None else (full["t"], full)
+    P = forces["wheel_rail_force"].reshape(len(tf), -1) / 1e3
+    Q = forces["lateral_wheel_rail_force"].reshape(len(tf), -1) / 1e3
     for k, lab in enumerate(labels):
-        ax[2].plot(t, P[:, k], lw=0.5, label=lab)
-        ax[3].plot(t, Q[:, k], lw=0.5, label=lab)
+        ax[2].plot(tf, P[:, k], lw=0.5, label=lab)
+        ax[3].plot(tf, Q[:, k], lw=0.5, label=lab)
     ax[2].axhline(np.mean(P0) / 1e3, color="k", ls=":", lw=0.8)
     ax[2].set_ylabel("vertical wheel–rail force [kN]")
     ax[3].set_ylabel("lateral wheel–rail force [kN]\n(towards the right rail +)")
     with np.errstate(divide="ignore", invalid="ignore"):
         qp = np.where(P > 0, np.abs(Q) / P, np.nan)
     for k, lab in enumerate(labels):
-        ax[4].plot(t, qp[:, k], lw=0.5, label=lab)
+        ax[4].plot(tf, qp[:, k], lw=0.5, label=lab)
     ax[4].axhline(0.8, color="r", ls="--", lw=0.8, label="limit 0.8")
     ax[4].set_ylabel("derailment coefficient |Q|/P")
     H = a["axle_lateral_force"] / 1e3
@@ -419,22 +437,36 @@ def _resolve_scenario(scenario, overrides) -> ScenarioConfig:
 
 
 def record_decimation(record_hz, dt: float) -> int:
-    """Physics steps per recorded sample for a recording rate ``record_hz``; a clear error
-    unless it divides the physics rate 1/dt."""
+    """Physics steps per recorded sample for a recording rate ``record_hz`` asked for (the
+    ``record_hz`` argument; ``"physics"``: every step); a clear error unless it divides the
+    physics rate 1/dt."""
+    if record_hz == "physics":
+        return 1
+    name = "record_hz"
     rate = 1.0 / dt
     try:
         hz = float(record_hz)
     except (TypeError, ValueError):
-        raise ConfigError(f"record_hz = {record_hz!r} must be a number (Hz)") from None
+        raise ConfigError(f"{name} = {record_hz!r} must be a number (Hz) or 'physics' (every "
+                          f"physics step)") from None
     if not (math.isfinite(hz) and 0 < hz <= rate * (1 + 1e-9)):
-        raise ConfigError(f"record_hz = {record_hz!r} must be in (0, {rate:g}] Hz (the physics "
+        raise ConfigError(f"{name} = {record_hz!r} must be in (0, {rate:g}] Hz (the physics "
                           f"rate 1/dt)")
     dec = int(round(rate / hz))
     if abs(dec * hz / rate - 1.0) > 1e-6:
         options = ", ".join(f"{rate / d:g}" for d in (1, 2, 4, 5, 10, 20) if rate / d >= 100)
-        raise ConfigError(f"record_hz = {hz:g} must divide the physics rate {rate:g} Hz into a "
-                          f"whole number of steps (e.g. {options} Hz)")
+        raise ConfigError(f"{name} = {hz:g} must divide the physics rate {rate:g} Hz into a "
+                          f"whole number of steps (e.g. {options} Hz, or 'physics')")
     return dec
+
+
+def preset_decimation(record_hz: float | None, dt: float) -> int:
+    """Physics steps per recorded sample for a scenario's ``numerics.record_hz``: every n-th
+    step, n the largest that keeps the rate at or above it (exactly it where it divides
+    1/dt; ``None``: every step), so any time step works with the presets' 2 kHz."""
+    if record_hz is None:
+        return 1
+    return max(1, int(math.floor(1.0 / (dt * record_hz) + 1e-9)))
 
 
 @single_blas_thread
@@ -442,7 +474,8 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
              *, overrides: dict | None = None, irregularity_file=None, profile=None,
              speed_kmh: float | None = None, progress: bool = False,
              model: CoupledModel | None = None,
-             record_hz: float | None = None) -> SimulationResult:
+             record_hz: float | str | None = None,
+             record_forces_at_physics_rate: bool | None = None) -> SimulationResult:
     """Run one scenario and return its signals.
 
     Parameters
@@ -467,17 +500,25 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         Overrides the scenario's speed.
     progress : bool
         Print progress to stderr.
-    record_hz : float, optional
-        Recording rate of the channels (default: every physics step, or the scenario's
-        ``numerics.output_decimation``); must divide the physics rate 1/dt. Memory falls
-        with it (an hour at 200 Hz fits in 1 GB). Below the physics rate the indices
-        (``metrics()``, the force extremes of ``summary()``) are computed on the fly
-        (:mod:`vtgym.streaming_indices`): the force indices exactly at the physics rate,
-        the ride indices from the accelerations anti-aliased to 1 kHz (within 0.1 %; the
-        2 m statistics, whose band-pass has end transients, within 1 %), so they lose
-        nothing; the record itself keeps every n-th sample as it is (no filter), so its
-        plots miss what lies above record_hz / 2 (a joint's P1 impact at 2 kHz; P2 and
-        sleeper passing need >= 1 kHz; car-body ride content lies below 100 Hz).
+    record_hz : float or "physics", optional
+        Recording rate of the channels; must divide the physics rate 1/dt (``"physics"``:
+        every physics step). Default: the scenario's ``numerics.record_hz``, 2 kHz in the
+        presets but for ``dipped_joint`` (every n-th step, n the largest that keeps the rate
+        at or above it). Memory falls with it (an hour at 200 Hz fits in
+        1 GB). Below the physics rate the indices (``metrics()``, the force extremes of
+        ``summary()``) are computed on the fly (:mod:`vtgym.streaming_indices`): the force
+        indices exactly at the physics rate, the ride indices from the accelerations
+        anti-aliased to 1 kHz (within 0.1 %; the 2 m statistics, whose band-pass has end
+        transients, within 1 %), so they lose nothing; the record itself keeps every n-th
+        sample as it is (no filter), so its plots miss what lies above record_hz / 2 (a
+        joint's P1 impact at 2 kHz; P2 and sleeper passing need >= 1 kHz; car-body ride
+        content lies below 100 Hz).
+    record_forces_at_physics_rate : bool, optional
+        Below the physics rate, keep the wheel-rail forces (and the spatial model's lateral
+        ones) at every physics step as well, in ``result.physics_rate`` (``t`` and the force
+        channels; default: the scenario's ``numerics.record_forces_at_physics_rate``).
+        Memory: 8 (vertical) or 16 (spatial) columns of 8 bytes per physics step, 2.3 /
+        4.6 GB an hour at 1e-4 s.
     """
     overrides = dict(overrides or {})
     if duration is not None:
@@ -488,7 +529,11 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     duration = cfg.duration_s
     dt = cfg.numerics.dt_s
     if record_hz is not None:
-        cfg = cfg.replace(**{"numerics.output_decimation": record_decimation(record_hz, dt)})
+        dec = record_decimation(record_hz, dt)
+    else:
+        dec = preset_decimation(cfg.numerics.record_hz, dt)
+    forces_full = (cfg.numerics.record_forces_at_physics_rate if record_forces_at_physics_rate
+                   is None else bool(record_forces_at_physics_rate))
     n_total = int(round(duration / dt))
     ctl = cfg.control
     n_ctrl = int(round(1.0 / (ctl.control_rate_hz * dt)))
@@ -496,7 +541,6 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         raise ConfigError(
             f"control.control_rate_hz = {ctl.control_rate_hz:g} Hz must divide the physics rate "
             f"1/dt = {1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * 50):g} Hz)")
-    dec = int(cfg.numerics.output_decimation)
     if controller is not None:
         check_controller_model(controller, cfg.model)
     if model is None:
@@ -523,19 +567,30 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     # without a controller, run in chunks only to report progress and check divergence
     chunk = n_ctrl if controller is not None else max(dec, (int(0.05 / dt) // dec) * dec)
     # below the physics rate, the indices are computed on the fly from physics-rate rows
-    # (vtgym.streaming_indices) gathered over about 0.05 s, then decimated into the record
+    # (vtgym.streaming_indices) gathered over about BUFFER_S, then decimated into the record
     stream = StreamingIndices(model.channels, dt, n_total) if dec > 1 else None
     # the buffer: whole chunks and whole samples of the record (flushed when full)
     unit = math.lcm(chunk, dec)
-    buf = (np.zeros((1, unit * max(1, int(round(0.05 / dt)) // unit), model.channels.size))
+    buf = (np.zeros((1, unit * max(1, int(round(BUFFER_S / dt)) // unit), model.channels.size))
            if stream is not None else None)
     n_buf = 0
     n_kept = 0
+    # the wheel-rail forces at every physics step beside a record below it (an option)
+    full_names = [n for n in ("wheel_rail_force", "lateral_wheel_rail_force")
+                  if n in model.channels] if stream is not None and forces_full else []
+    full_cols = (np.concatenate([[model.channels.offset("t")]]
+                                + [model.channels.indices(n) for n in full_names])
+                 if full_names else None)
+    full = np.zeros((n_total, len(full_cols))) if full_names else None
+    n_full = 0
 
     def flush():
-        nonlocal n_buf, n_kept
+        nonlocal n_buf, n_kept, n_full
         rows = buf[0, :n_buf]
         stream.add(rows)
+        if full is not None:
+            full[n_full:n_full + n_buf] = rows[:, full_cols]
+            n_full += n_buf
         kept = rows[dec - 1::dec]  # the kernel's own decimation: steps n with (n+1) % dec == 0
         rec[0, n_kept:n_kept + len(kept)] = kept
         n_kept += len(kept)
@@ -598,5 +653,14 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     if stream is not None:
         metadata["indices"] = (f"on the fly: ride from the accelerations at "
                                f"{RIDE_HZ:g} Hz, safety from the physics-rate force extremes")
+    physics_rate = None
+    if full is not None:
+        physics_rate, col = {"t": full[:, 0]}, 1
+        for name in full_names:
+            shape = model.channels[name].shape
+            k = int(np.prod(shape))
+            physics_rate[name] = full[:, col:col + k].reshape((n_total,) + shape)
+            col += k
     return SimulationResult(arrays=arrays, static_wheel_force=static_P, metadata=metadata,
-                            indices=None if stream is None else stream.arrays())
+                            indices=None if stream is None else stream.arrays(),
+                            physics_rate=physics_rate)

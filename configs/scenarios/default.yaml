@@ -20,7 +20,9 @@ numerics:
   rail_shortest_half_wavelength_m: null
   rail_static_correction: true
   preroll_s: 0.2
-  output_decimation: 1
+  # channels at 2 kHz (sleeper passing, P2, the car body); the indices at the physics rate
+  record_hz: 2000.0
+  record_forces_at_physics_rate: false
 control:
   control_rate_hz: 500.0
   actuator_force_limit_N: 10000.0

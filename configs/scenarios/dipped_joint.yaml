@@ -17,7 +17,9 @@ numerics:
   rail_shortest_half_wavelength_m: null
   rail_static_correction: true
   preroll_s: 0.2
-  output_decimation: 1
+  # every physics step: the record is to show the joint's P1 impact (a few hundred Hz to
+  # kHz, under 1 ms wide)
+  record_hz: null
 control:
   control_rate_hz: 500.0
   actuator_force_limit_N: 10000.0
