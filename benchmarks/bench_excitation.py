@@ -32,7 +32,8 @@ def main() -> None:
             n = int(length / gen.dx)
             print(f"{name:10s} {length / 1e3:4.0f} km ({n} points at {gen.dx * 100:.1f} cm, "
                   f"{gen.amp.size} harmonics): {t * 1e3:7.1f} ms, "
-                  f"{n * gen.amp.size * 8 / t / 1e9:.1f} GFLOP/s")
+                  f"{n * gen.amp.size / t / 1e9:.2f} G terms/s (a term: one harmonic at "
+                  f"one point; 2 multiply-adds each since 2026-12-23, 4 before)")
     sc = vtgym.load_scenario("default", duration_s=10.0)
     m = vtgym.VerticalModel(sc)
     seed = iter(range(10**6))
@@ -40,8 +41,7 @@ def main() -> None:
     t_reset = best_of(lambda: m.reset())
     print(f"default scenario, 10 s episode ({m.grid_x.size} grid points): new profile + "
           f"defect tables {t_exc * 1e3:.1f} ms; reset to the moving steady state "
-          f"(static solve, pre-roll of {sc.numerics.preroll_s} s) {t_reset * 1e3:.1f} ms; the "
-          f"episode itself takes ~{10 / 20:.1f} s at 20x real time")
+          f"(static solve, pre-roll of {sc.numerics.preroll_s} s) {t_reset * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":

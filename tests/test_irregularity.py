@@ -67,6 +67,20 @@ def test_chunked_generation_equals_one_shot():
     assert np.array_equal(whole[12_345:12_400], gen.on_grid(-3000 + 12_345, 55))
 
 
+def test_the_blocked_evaluation_is_the_harmonic_sum():
+    """The blocked product (row phasors advanced by recurrence times within-row phasors)
+    equals the harmonic sum evaluated term by term with numpy's cos, to 1e-13 of the sum
+    of the amplitudes, across block boundaries and at negative indices; far out (80 km)
+    to the rounding of the phase itself (a few ulp of theta = 2 pi f x, in either form)."""
+    gen = RandomProfile(get_spectrum("china_hsr"), seed=11)
+    for i0, n in ((-700, 1500), (1_600_000, 1100)):
+        j = np.arange(i0, i0 + n)
+        theta = 2 * np.pi * gen.freq[None, :] * (j[:, None] * gen.dx) + gen.phase[None, :]
+        direct = np.cos(theta) @ gen.amp
+        tol = gen.amp.sum() * (1e-13 + 4 * np.finfo(float).eps * np.abs(theta).max())
+        assert np.abs(gen.on_grid(i0, n) - direct).max() < tol
+
+
 def test_a_kilometre_is_cheap_enough_for_every_reset():
     gen = RandomProfile(get_spectrum("china_hsr"), seed=0)
     gen.sample(0.0, 10.0)  # compile

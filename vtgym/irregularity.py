@@ -6,8 +6,9 @@ with the frequencies n_k log-spaced over the wavelength band and jittered unifor
 their bins (no exact period, however long the track), so E[z^2] = sum G(n_k) dn_k, the
 integral of G over the band. The profile is a function of absolute position: it is evaluated
 on the absolute grid x_j = j dx, with the phasors recomputed exactly every ``BLOCK`` grid
-points, so any chunking of the grid gives bit-identical values and kilometres cost only
-memory for the part asked for. Every draw comes from ``numpy.random.SeedSequence(seed)``.
+points (and within a block as a product of row and within-row phasors, see
+:func:`_evaluate`), so any chunking of the grid gives bit-identical values and kilometres
+cost only memory for the part asked for. Every draw comes from ``numpy.random.SeedSequence(seed)``.
 """
 
 from __future__ import annotations
@@ -22,36 +23,90 @@ from .spectra import COMPONENTS, Spectrum, get_spectrum
 __all__ = ["RandomProfile", "random_profile", "random_rails", "compose_rails", "BLOCK"]
 
 BLOCK = 512
+# points per row of the block's product (a divisor of BLOCK; a multiple of 4)
+SUB = 32
+_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
-def _evaluate(amp, freq, phase, dx, i0, n, out):
-    nk = amp.shape[0]
-    c = np.empty(nk)
-    s = np.empty(nk)
-    cr = np.empty(nk)
-    sr = np.empty(nk)
+@njit(cache=True)
+def _sub_phasors(freq, dx):
+    """The within-row phasors of each harmonic: ``(cos, sin)(2 pi f_k dx r)`` for r < SUB
+    as (SUB, n_k) arrays (rows contiguous in k), and ``(cos, sin)(2 pi f_k dx SUB)``, the
+    step from one row to the next."""
+    nk = freq.shape[0]
+    sub_c = np.empty((SUB, nk))
+    sub_s = np.empty((SUB, nk))
+    step_c = np.empty(nk)
+    step_s = np.empty(nk)
     for k in range(nk):
         d = 2.0 * math.pi * freq[k] * dx
-        cr[k] = math.cos(d)
-        sr[k] = math.sin(d)
+        cd = math.cos(d)
+        sd = math.sin(d)
+        c = 1.0
+        s = 0.0
+        for r in range(SUB):  # a recurrence of SUB - 1 rotations (~1e-15)
+            sub_c[r, k] = c
+            sub_s[r, k] = s
+            c, s = c * cd - s * sd, s * cd + c * sd
+        step_c[k] = math.cos(d * SUB)
+        step_s[k] = math.sin(d * SUB)
+    return sub_c, sub_s, step_c, step_s
+
+
+@njit(cache=True, fastmath=_FASTMATH)
+def _evaluate(amp, freq, phase, dx, sub_c, sub_s, step_c, step_s, i0, n, out):
+    """z_j = sum_k a_k cos(2 pi f_k j dx + phi_k) at j = i0 .. i0 + n - 1 into ``out``.
+
+    Within an absolute block of BLOCK points, the point j = block + SUB m + r is
+    Re sum_k B_k(m) e^{i 2 pi f_k dx r} with B_k(m) = a_k e^{i theta_k(block + SUB m)}:
+    the row's phasors B (exact at the block's start, then advanced a row at a time) times
+    exact within-row phasors, four points r at a time as four dot products over the
+    harmonics (vectorised; the point-by-point recurrence it replaces, one rotation per
+    harmonic and point, ran at half the speed). Values depend only on the absolute index,
+    never on where a chunk starts."""
+    nk = amp.shape[0]
+    rows = BLOCK // SUB
+    bc = np.empty(nk)
+    bs = np.empty(nk)
+    z = np.empty(SUB)
     end = i0 + n
     block = (i0 // BLOCK) * BLOCK
     while block < end:
-        # exact phasors at the start of each absolute block, then the recurrence: values
-        # depend only on the absolute index, never on where a chunk starts
         for k in range(nk):
             th = 2.0 * math.pi * freq[k] * (block * dx) + phase[k]
-            c[k] = math.cos(th)
-            s[k] = math.sin(th)
-        for jj in range(block, min(end, block + BLOCK)):
-            if jj >= i0:
-                z = 0.0
-                for k in range(nk):
-                    z += amp[k] * c[k]
-                out[jj - i0] = z
+            bc[k] = amp[k] * math.cos(th)
+            bs[k] = amp[k] * math.sin(th)
+        for m in range(rows):
+            j0 = block + m * SUB
+            if j0 >= end:
+                break
+            if j0 + SUB > i0:
+                for r in range(0, SUB, 4):
+                    c0, c1, c2, c3 = sub_c[r], sub_c[r + 1], sub_c[r + 2], sub_c[r + 3]
+                    s0, s1, s2, s3 = sub_s[r], sub_s[r + 1], sub_s[r + 2], sub_s[r + 3]
+                    z0 = 0.0
+                    z1 = 0.0
+                    z2 = 0.0
+                    z3 = 0.0
+                    for k in range(nk):
+                        a = bc[k]
+                        b = bs[k]
+                        z0 += a * c0[k] - b * s0[k]
+                        z1 += a * c1[k] - b * s1[k]
+                        z2 += a * c2[k] - b * s2[k]
+                        z3 += a * c3[k] - b * s3[k]
+                    z[r] = z0
+                    z[r + 1] = z1
+                    z[r + 2] = z2
+                    z[r + 3] = z3
+                for r in range(SUB):
+                    j = j0 + r
+                    if i0 <= j < end:
+                        out[j - i0] = z[r]
             for k in range(nk):
-                c[k], s[k] = c[k] * cr[k] - s[k] * sr[k], s[k] * cr[k] + c[k] * sr[k]
+                c = bc[k]
+                bc[k] = c * step_c[k] - bs[k] * step_s[k]
+                bs[k] = bs[k] * step_c[k] + c * step_s[k]
         block += BLOCK
 
 
@@ -90,6 +145,7 @@ class RandomProfile:
         self.freq = edges[:-1] + u * np.diff(edges)
         self.amp = scale * np.sqrt(2.0 * spectrum.density(self.freq) * np.diff(edges))
         self.phase = rng.uniform(0.0, 2 * math.pi, n_harmonics)
+        self._sub = None
 
     @property
     def target_rms(self) -> float:
@@ -99,7 +155,9 @@ class RandomProfile:
     def on_grid(self, i0: int, n: int) -> np.ndarray:
         """Elevation (m) at absolute grid points x_j = j dx, j = i0 .. i0 + n - 1."""
         out = np.empty(int(n))
-        _evaluate(self.amp, self.freq, self.phase, self.dx, int(i0), int(n), out)
+        if self._sub is None:  # the within-row phasors, once per profile
+            self._sub = _sub_phasors(self.freq, self.dx)
+        _evaluate(self.amp, self.freq, self.phase, self.dx, *self._sub, int(i0), int(n), out)
         return out
 
     def sample(self, x_start_m: float, length_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -320,8 +320,19 @@ class SpatialModel(CoupledModel):
         return K.RunExcitation(int(self.sup_i0), self.sup_tab[env], self.rails[env],
                                self.curve[env], self.grid_x0, self.grid_dx)
 
-    def _batch_excitation(self, envs=None) -> K.BatchExcitation:
-        sel = (lambda x: x) if envs is None else (lambda x: np.ascontiguousarray(x[envs]))
+    def _batch_excitation(self, envs=None, n_profile: int | None = None) -> K.BatchExcitation:
+        """The kernel's excitation of runs ``envs`` (None: all, as they are); ``n_profile``:
+        only the first grid points of their rails and curve (a pre-roll ends at x = 0:
+        copying a 12 s episode's whole grid cost ~0.5 ms a call, three a reset)."""
+        if envs is None:
+            def sel(x):
+                return x
+        elif n_profile is None:
+            def sel(x):
+                return np.ascontiguousarray(x[envs])
+        else:
+            def sel(x):
+                return np.ascontiguousarray(x[envs, ..., :n_profile])
         return K.BatchExcitation(int(self.sup_i0), sel(self.sup_tab), sel(self.rails),
                                  sel(self.curve), self.grid_x0, self.grid_dx)
 
@@ -863,8 +874,12 @@ class SpatialModel(CoupledModel):
                             last=np.zeros((n, K.N_CHANNELS)))
 
     def _run_state(self, n_steps: int, state: K.BatchState, envs) -> None:
-        """``n_steps`` unrecorded steps of a detached pre-roll batch of runs ``envs``."""
-        self._run(n_steps, 0, state, np.array(envs), np.zeros((len(envs), 0, K.N_CHANNELS)))
+        """``n_steps`` unrecorded steps of a detached pre-roll batch of runs ``envs`` (which
+        end at x_lead = 0: their grids up to 1 m past it suffice)."""
+        n_profile = min(self.rails.shape[2], int(math.ceil((1.0 - self.grid_x0)
+                                                           / self.grid_dx)) + 3)
+        self._run(n_steps, 0, state, np.array(envs), np.zeros((len(envs), 0, K.N_CHANNELS)),
+                  n_profile)
 
     def _static_start(self, envs, n_pre: int, quasi_static_velocity: bool) -> K.BatchState:
         """Runs ``envs`` at their static equilibrium a pre-roll before the start, moving
@@ -905,7 +920,7 @@ class SpatialModel(CoupledModel):
         return (self.dt, self._batch_state(), self._batch_vehicle, self._batch_contact,
                 self._track_arrays, self._batch_excitation(None))
 
-    def _run(self, n_steps, decimation, state, envs, rec):
+    def _run(self, n_steps, decimation, state, envs, rec, n_profile=None):
         kernel = self._pick_kernel(K, state.X.shape[0])
         veh, con = self._batch_vehicle, self._batch_contact
         if envs is not None:  # kernel run j is model run envs[j]
@@ -913,7 +928,7 @@ class SpatialModel(CoupledModel):
             veh = veh._replace(run=idx)
             con = con._replace(run=np.ascontiguousarray(self.contact_variant[idx]))
         kernel(int(n_steps), int(decimation), self.dt, state, veh, con,
-               self._track_arrays, self._batch_excitation(envs), rec)
+               self._track_arrays, self._batch_excitation(envs, n_profile), rec)
 
     def static_wheel_forces(self, x_lead: float = 0.0, env: int = 0) -> np.ndarray:
         """Wheel-rail forces (N, (4, 2)) at the static equilibrium of run ``env``."""
