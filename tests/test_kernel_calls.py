@@ -164,11 +164,16 @@ def test_compiled_step_is_the_separate_calls(kw):
 
 
 def test_env_step_keeps_its_compiled_call():
-    """The env's compiled step after resets, with Fortran-ordered and float32 actions (the
-    step makes them C-contiguous float64 first): one machine-code entry, resolved once."""
-    core = SuspensionCore(EnvConfig(episode_s=0.2), n_envs=2)
-    core.reset_envs([0, 1], [np.random.default_rng(0), np.random.default_rng(1)])
-    core.step(np.zeros((2, 2)))
+    """The env's compiled step after resets, with Fortran-ordered actions (made C-contiguous
+    float64 first) and float32 ones (a policy's, taken as they are): one machine-code entry
+    per action type, each resolved once, and a float32 action steps exactly as the same
+    values in float64."""
+    cores = [SuspensionCore(EnvConfig(episode_s=0.2), n_envs=2) for _ in range(2)]
+    for core in cores:
+        core.reset_envs([0, 1], [np.random.default_rng(0), np.random.default_rng(1)])
+        core.step(np.zeros((2, 2)))
+    core = cores[0]
+
     def entries_of(core):  # the serial and the parallel (2 runs on >= 2 threads) step
         return {**core._env_step._entry, **core._env_step_parallel._entry}
 
@@ -176,8 +181,17 @@ def test_env_step_keeps_its_compiled_call():
     assert len(entries) == 1
     a = np.asfortranarray(np.random.default_rng(2).uniform(-1, 1, (2, 2)))
     out_f = core.step(a)
-    core.reset_envs([1])
-    out_32 = core.step(a.astype(np.float32))
+    assert entries_of(core) == entries  # the same machine code
+    cores[1].step(a)
+    a32 = np.random.default_rng(3).uniform(-1, 1, (5, 2, 2)).astype(np.float32)
+    for k in range(5):
+        out_32 = cores[0].step(a32[k])
+        out_64 = cores[1].step(a32[k].astype(np.float64))
+        for x, y in zip(out_32[:4], out_64[:4], strict=True):
+            assert np.array_equal(x, y)
     for out in (out_f, out_32):
         assert np.all(np.isfinite(out[0])) and np.all(np.isfinite(out[1]))
-    assert entries_of(core) == entries  # still the same machine code
+    after = entries_of(core)
+    assert len(after) == 2 and all(after[k] is v for k, v in entries.items())
+    cores[0].step(a32[0])
+    assert entries_of(core) == after  # resolved once per type

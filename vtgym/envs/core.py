@@ -28,7 +28,7 @@ from ..control import (
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
 from ..physics.bundle import BundleSlot
-from ..runtime import KernelCall, compile_notice, single_blas_thread
+from ..runtime import KernelCall, compile_notice, parallel_allowed, single_blas_thread
 from .step_kernels import env_step, env_step_parallel
 from .tasks import (
     F_AIR,
@@ -731,7 +731,10 @@ class SuspensionCore:
         add("cost", 1)
         last_idx = [np.atleast_1d(self._carbody_idx), np.atleast_1d(self._ch.wheel_force)]
         add("carbody_acc", last_idx[0].size, gathered(self._carbody_idx))
-        add("wheel_rail_force", last_idx[1].size, "shaped")
+        # (n_wheelsets, 2) per run on the spatial model; the vertical model's (4,) needs
+        # no reshape
+        add("wheel_rail_force", last_idx[1].size,
+            "shaped" if len(self._force_shape) > 1 else "vector")
         lateral = self._lateral_idx is not None
         if lateral:
             last_idx.append(np.atleast_1d(self._lateral_idx))
@@ -766,12 +769,13 @@ class SuspensionCore:
         self._terminated = np.zeros(self.n_envs, dtype=np.bool_)
         self._truncated = np.zeros(self.n_envs, dtype=np.bool_)
 
-    def _info_of_run(self, row: np.ndarray, b: int) -> dict:
-        """Run b's info dict from the batch's info rows (what the single env returns):
-        scalars as Python floats and bools (one conversion of the row), arrays as views."""
-        r = row[b]
+    def _info_of_run(self, b: int) -> dict:
+        """Run b's info dict from its info row (what the single env returns): scalars as
+        Python floats and bools (one conversion of the row), arrays as views of one copy."""
+        r = self._info_row[b].copy()
         values = r.tolist()
-        info = dict(zip(self._info_keys, self._info_first_values(values), strict=True))
+        # keys and getter come from the same column list (_plan_info): no strict zip
+        info = dict(zip(self._info_keys, self._info_first_values(values)))  # noqa: B905
         for key, lo, hi, kind in self._info_special:
             if kind == 1:
                 info[key] = r[lo:hi]
@@ -898,31 +902,46 @@ class SuspensionCore:
 
     def _compiled_step(self, a: np.ndarray) -> int:
         """:func:`~vtgym.envs.step_kernels.env_step` (or its parallel form) on the bundles,
-        straight through the machine code resolved for their types; that entry is noted
-        in the env's bundle slot (``call``: model bundle, parallel, entry) for as long as
-        both bundles stand, so a steady step skips the look-up."""
-        physics = self.model.args_bundle()
-        parallel = self.model.parallel_for(self.n_envs)
+        straight through the machine code resolved for their types and the action's
+        (float32 or float64); those entries are noted in the env's bundle slot (``call``:
+        the model's bundle slot and bundle, parallel, {action dtype: entry}) for as long as
+        both bundles stand, so a steady step skips the look-ups."""
         slot = self.__dict__.get("_step_slot")
         if slot is not None and slot.bundle is not None:
             noted = slot.call
-            if noted is not None and noted[0] is physics and noted[1] is parallel:
-                return noted[2](slot.bundle, physics, a, self.n_sub, self._record_every)
+            # the model's bundle as it stands (a look-up of its slot, not a rebuild); a
+            # parallel entry only where parallel launches are still allowed (not in a
+            # forked child of an OpenMP process: vtgym.runtime)
+            if (noted is not None and noted[0].bundle is noted[1]
+                    and (not noted[2] or parallel_allowed())):
+                entry = noted[3].get(a.dtype.char)
+                if entry is not None:
+                    return entry(slot.bundle, noted[1], a, self.n_sub, self._record_every)
+        physics = self.model.args_bundle()
+        parallel = self.model.parallel_for(self.n_envs)
         task, physics = self.step_bundles()
         call = self._env_step_parallel if parallel else self._env_step
-        key = (task._type, physics._type)
+        key = (task._type, physics._type, a.dtype.char)
         bad = call(key, task, physics, a, self.n_sub, self._record_every)
         entry = call._entry.get(key)
-        self._step_slot.call = None if entry is None else (physics, parallel, entry)
+        noted = self._step_slot.call
+        if noted is None or noted[1] is not physics or noted[2] != parallel:
+            noted = self._step_slot.call = (self.model._args_slot, physics, parallel, {})
+        if entry is not None:
+            noted[3][a.dtype.char] = entry
         return bad
 
     def _advance(self, action) -> np.ndarray:
         """The control step of every run (the compiled step, then what needs Python); its
         observation, (n_envs, obs_dim) float32 (the env's buffer when the compiled step
         made it: copy before the next step)."""
-        # C-contiguous float64, the type the compiled step was resolved for (KernelCall)
-        a = np.ascontiguousarray(action, dtype=np.float64).reshape(self.n_envs,
-                                                                  self.n_actuators)
+        # C-contiguous float32 (what a policy gives) or float64 as it is; anything else as
+        # float64 (the compiled step is resolved per action type: KernelCall)
+        a = action
+        if not (type(a) is np.ndarray and a.dtype.char in "fd" and a.flags.c_contiguous):
+            a = np.ascontiguousarray(a, dtype=np.float64)
+        if a.ndim != 2:
+            a = a.reshape(self.n_envs, self.n_actuators)
         if self._compiled_step(a) >= 0:
             self._check_actions(a)  # raises; nothing was stepped
         self._profile_steps_left -= 1
@@ -939,9 +958,8 @@ class SuspensionCore:
         """One control step of every run: (obs, reward, terminated, truncated, info), info
         over the batch (arrays, one row per run), or run ``info_of_run``'s alone."""
         obs = self._advance(action)
-        row = self._info_row.copy()
-        info = self._info_views(row) if info_of_run is None else self._info_of_run(row,
-                                                                                 info_of_run)
+        info = (self._info_views(self._info_row.copy()) if info_of_run is None
+                else self._info_of_run(info_of_run))
         return (obs.copy(), self._out[:, 0].copy(), self._terminated.copy(),
                 self._truncated.copy(), info)
 
@@ -949,8 +967,9 @@ class SuspensionCore:
         """:meth:`step` of a batch of one, as the single env returns it: (obs (obs_dim,),
         reward, terminated, truncated, info) with Python scalars."""
         obs = self._advance(action)
-        return (obs[0].copy(), float(self._out[0, 0]), bool(self._terminated[0]),
-                bool(self._truncated[0]), self._info_of_run(self._info_row.copy(), 0))
+        reward = self._out[0, 0].item()
+        return (obs[0].copy(), reward, self._terminated[0].item(), self._truncated[0].item(),
+                self._info_of_run(0))
 
     def observation_names(self) -> list[str]:
         names = list(self.obs_layout.names)
