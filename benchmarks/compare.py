@@ -6,9 +6,9 @@ same minutes (this machine is shared and noisy: figures only compare within one 
 The other commit is checked out as a detached git worktree in a temporary folder and put
 first on ``PYTHONPATH``, so its ``vtgym`` package is the one imported, with its own presets
 (its ``configs/`` linked in as ``vtgym/presets``, which the import finds before the
-editable install's mapping to the working tree's). The script is taken from the working tree; it must only
-use API both commits have. Each round runs both, the output of every run is printed in
-full, labelled with the commit.
+editable install's mapping to the working tree's). The script is taken from the working
+tree; it must only use API both commits have. Each round runs both, the output of every
+run is printed in full, labelled with the commit.
 """
 
 from __future__ import annotations

@@ -353,8 +353,9 @@ def test_record_rate_config_and_the_old_decimation_key():
     assert every.metadata["sample_rate_hz"] == pytest.approx(10000.0)
     joint = vtgym.load_scenario("dipped_joint")
     assert joint.numerics.record_hz is None
-    for hz, dt, rate in ((3000.0, 1e-4, 10000 / 3), (2000.0, 2e-3 / 15, 2500.0), (3000.0, 2e-3 / 15, 3750.0),
-                         (2000.0, 5e-5, 2000.0), (20000.0, 1e-4, 10000.0)):
+    for hz, dt, rate in ((3000.0, 1e-4, 10000 / 3), (2000.0, 2e-3 / 15, 2500.0),
+                         (3000.0, 2e-3 / 15, 3750.0), (2000.0, 5e-5, 2000.0),
+                         (20000.0, 1e-4, 10000.0)):
         r = vtgym.simulate("default", duration=0.01, overrides={"numerics.record_hz": hz,
                                                                 "numerics.dt_s": dt})
         assert r.metadata["sample_rate_hz"] == pytest.approx(rate), (hz, dt)

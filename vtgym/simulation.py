@@ -341,7 +341,6 @@ def _plot_spatial(plt, a: dict, P0, md: dict, full: dict | None = None):
     and lateral wheel-rail forces, Q/P and wheelset lateral force, wheelset lateral
     displacements, secondary strokes."""
     t = a["t"]
-    n = len(t)
     labels = wheel_labels(a["wheel_rail_force"].shape[1])
     fig, ax = plt.subplots(4, 2, figsize=(14, 11), sharex=True)
     ax = ax.T.ravel()
