@@ -54,9 +54,9 @@ __all__ = ["simulate", "SimulationResult", "SimulationDivergedError", "configure
 # runs longer than this hold their rail profile as a window of PROFILE_WINDOW_M
 LONG_RUN_M = 20_000.0
 PROFILE_WINDOW_M = 2_000.0
-# physics-rate rows gathered for the on-the-fly indices before they are reduced (long
-# enough that the indices' per-call costs vanish against the rows': 0.05 s cost 20 % of a
-# default run's stepping; short enough to stay in cache, ~2.6 MB for the vertical model)
+# physics-rate rows gathered for the on-the-fly indices before they are reduced: long
+# enough that the reductions' per-call costs fade (measured on the default run: 0.05 s of
+# rows cost 23 % of its stepping time, 0.5 s 5 %), short enough to stay small (2.6 MB)
 BUFFER_S = 0.5
 
 
