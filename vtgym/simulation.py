@@ -56,7 +56,8 @@ LONG_RUN_M = 20_000.0
 PROFILE_WINDOW_M = 2_000.0
 # physics-rate rows gathered for the on-the-fly indices before they are reduced: long
 # enough that the reductions' per-call costs fade (measured on the default run: 0.05 s of
-# rows cost 23 % of its stepping time, 0.5 s 5 %), short enough to stay small (2.6 MB)
+# rows cost 23 % of its stepping time, 0.5 s 5 %), short enough to stay small (1.4 MB
+# vertical, 3.7 MB spatial)
 BUFFER_S = 0.5
 
 
