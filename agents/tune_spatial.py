@@ -170,7 +170,9 @@ def run_cases(name: str, spec: dict, cases, info: dict | None = None) -> list[di
             built[key] = ctl
             if info is not None and hasattr(ctl, "damping_ratios"):
                 info.setdefault("damping", {})[f"{sc.speed_kmh:g}"] = damping_summary(ctl)
-        r = vtgym.simulate(sc, controller=lagged(built[key], sc), seed=int(seed))
+        # every physics step: case_figures weights and peaks the record itself
+        r = vtgym.simulate(sc, controller=lagged(built[key], sc), seed=int(seed),
+                           record_hz="physics")
         row = {"speed_kmh": float(sc.speed_kmh), "seed": int(seed), "scenario": sc.name}
         row.update(case_figures(r))
         out.append(row)

@@ -16,6 +16,7 @@ def _perfect_track_force(duration=0.25, **over):
         "default",
         duration=duration,
         speed_kmh=SPEED,
+        record_hz="physics",
         overrides={"excitation.spectrum": None, "excitation.defects": [], **over},
     )
     sel = r.t > 0.05
