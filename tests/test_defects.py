@@ -61,6 +61,7 @@ def test_dipped_joint_p2_force_against_jenkins():
                     }
                 ],
             },
+            record_hz="physics",
         )
         P0 = float(np.mean(r.static_wheel_force))
         t, P = r.t, r.wheel_rail_force[:, 0]
@@ -86,6 +87,7 @@ def test_loss_of_contact_over_a_step_down_and_recovery():
             "excitation.spectrum": None,
             "excitation.defects": [{"type": "step", "position_m": 20.0, "height_mm": -2.0}],
         },
+        record_hz="physics",
     )
     P = r.wheel_rail_force
     P0 = float(np.mean(r.static_wheel_force))

@@ -88,7 +88,7 @@ def test_cosine_dip_at_low_speed_follows_the_quasi_static_solution():
     assert np.max(np.abs(P_dyn - P0)) < 1e-3 * P0.mean()
     dP = {}
     for kmh in (3.0, 6.0):
-        r = vtgym.simulate(scenario(kmh, damped=False))
+        r = vtgym.simulate(scenario(kmh, damped=False), record_hz="physics")
         dP[kmh] = np.max(np.abs(r.wheel_rail_force - P0))
     assert dP[6.0] / dP[3.0] == pytest.approx(4.0, rel=0.10)
 
@@ -161,6 +161,7 @@ def test_wheel_flat_impacts_repeat_every_revolution():
                 {"type": "wheel_flat", "wheel": 1, "length_m": 0.05, "first_impact_m": 3.0}
             ],
         },
+        record_hz="physics",
     )
     P0 = r.static_wheel_force.mean()
     P = r.wheel_rail_force
@@ -217,8 +218,9 @@ def test_hanging_sleeper_raises_the_rail_deflection_above_it():
         sc([{"type": "hanging_sleeper", "position_m": 30.0, "gap_mm": 2.0}]),
         duration=1.0,
         speed_kmh=120.0,
+        record_hz="physics",
     )
-    ref = vtgym.simulate(sc([]), duration=1.0, speed_kmh=120.0)
+    ref = vtgym.simulate(sc([]), duration=1.0, speed_kmh=120.0, record_hz="physics")
     near = np.abs(run.x_lead - SUPPORT_X) < 0.3
     assert run.rail_disp[near, 0].min() < ref.rail_disp[near, 0].min() - 0.1e-3
 

@@ -143,9 +143,9 @@ def test_vertical_dynamics_match_the_vertical_model(track):
     track couples both rails through the sleepers or slabs."""
     over = {"excitation.spatial_components": ["vertical"], "duration_s": 3.0, "track": track}
     cfg = load_scenario("spatial_rigid", **over)
-    sp = vtgym.simulate(cfg, seed=5)
+    sp = vtgym.simulate(cfg, seed=5, record_hz="physics")
     vcfg = cfg.replace(model="vertical")
-    vert = vtgym.simulate(vcfg, seed=5)
+    vert = vtgym.simulate(vcfg, seed=5, record_hz="physics")
     skip = len(sp.t) // 6
     a_sp, a_v = sp.carbody_acc[skip:], vert.carbody_acc[skip:]
     assert np.sqrt(np.mean(a_sp**2)) == pytest.approx(np.sqrt(np.mean(a_v**2)), rel=0.03)
@@ -169,7 +169,7 @@ def test_quasi_static_curving_balances_the_unbalanced_centrifugal_force(speed_km
     # start the run 60 m before the circle, run 3 s into it
     start = c.start_m + c.transition_in_m - 60.0
     cfg = base.replace(**{"curve.start_m": c.start_m - start, "duration_s": 3.0})
-    r = vtgym.simulate(cfg, seed=0)
+    r = vtgym.simulate(cfg, seed=0, record_hz="physics")
     H = r.axle_lateral_force.sum(axis=1)  # on the rails
     x = r.x_lead
     circle = (x > 60.0 + 2 * cfg.vehicle.half_bogie_spacing_m + 40.0)
@@ -217,7 +217,7 @@ def test_tracking_window_length_does_not_change_the_forces():
     for clearance in (20.0, 40.0):
         cfg = load_scenario("spatial_rigid", track="ballasted", duration_s=1.0,
                             **{"numerics.window_clearance_m": clearance})
-        r = vtgym.simulate(cfg, seed=2)
+        r = vtgym.simulate(cfg, seed=2, record_hz="physics")
         out.append((r.wheel_rail_force, r.lateral_wheel_rail_force))
     (p1, q1), (p2, q2) = out
     d1, d2 = p1 - p1.mean(axis=0), p2 - p2.mean(axis=0)
