@@ -151,7 +151,7 @@ def cache_is_cold(*kernels) -> bool:
 
 def compile_notice(what: str, *kernels, stream=None) -> bool:
     """Print, once per process and only when the kernels are not cached yet,
-    "vtgym: compiling <what> kernels (first run only, ~20-30 s; cached afterwards)" to
+    "vtgym: compiling <what> kernels (first run only, ~20-60 s; cached afterwards)" to
     stderr (or ``stream``). Returns whether it printed.
 
     ``kernels``: the numba dispatchers the coming run compiles, for an exact answer (e.g.
@@ -167,7 +167,7 @@ def compile_notice(what: str, *kernels, stream=None) -> bool:
             return False
         _notice_shown = True
     try:
-        print(f"vtgym: compiling {what} kernels (first run only, ~20-30 s; cached afterwards)",
+        print(f"vtgym: compiling {what} kernels (first run only, ~20-60 s; cached afterwards)",
               file=stream if stream is not None else sys.stderr, flush=True)
     except Exception:  # a closed stream must not stop a run
         pass
