@@ -347,7 +347,7 @@ def test_compile_notice_only_when_the_cache_is_cold(tmp_path):
 
     cold = run()
     assert cold.startswith("True False") and (
-        "vtgym: compiling test kernels (first run only, ~20-30 s; cached afterwards)" in cold)
+        "vtgym: compiling test kernels (first run only, ~20-60 s; cached afterwards)" in cold)
     assert list((tmp_path / "__pycache__").glob("tinykernel.twice-*.nbi"))
     assert run() == "False False ''"  # warm: the on-disk cache is found, nothing printed
 
