@@ -517,8 +517,8 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         Below the physics rate, keep the wheel-rail forces (and the spatial model's lateral
         ones) at every physics step as well, in ``result.physics_rate`` (``t`` and the force
         channels; default: the scenario's ``numerics.record_forces_at_physics_rate``).
-        Memory: 8 (vertical) or 16 (spatial) columns of 8 bytes per physics step, 2.3 /
-        4.6 GB an hour at 1e-4 s.
+        Memory: 5 (vertical: t, 4 wheels) or 17 (spatial: t, 8 vertical, 8 lateral)
+        columns of 8 bytes per physics step, 1.4 / 4.9 GB an hour at 1e-4 s.
     """
     overrides = dict(overrides or {})
     if duration is not None:
