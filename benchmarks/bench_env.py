@@ -1,6 +1,7 @@
 """Environment speed: control steps per second for batches of 1, 8, 64 at the default
 control step (2 ms = 20 physics steps), the share of the physics kernel in it (the rest is
-the env's overhead: actuator, reward, observation, autoreset), and reset costs.
+the env's overhead: actuator, reward, observation, autoreset), and reset costs (the median
+of five resets, each on new seeds).
 
 Run: ``python benchmarks/bench_env.py [--model spatial] [--sizes 1,8]``.
 """
@@ -13,6 +14,8 @@ import time
 import numpy as np
 
 from vtgym.envs import ENV_IDS, ActiveSuspensionEnv, ActiveSuspensionVectorEnv
+
+RESETS = 5
 
 
 def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
@@ -58,9 +61,15 @@ def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
         t_env.append(t1 - t0)
         t_kernel.append(t2 - t1)
     ratio = np.array(t_kernel) / np.array(t_env)
-    t0 = time.perf_counter()
-    core.reset_envs(range(n_envs), [np.random.default_rng(i) for i in range(n_envs)])
-    t_reset = time.perf_counter() - t0
+    # reset: the median of a few (each with new seeds, so each builds new profiles; one
+    # sample alone is at the mercy of the machine's load)
+    t_resets = []
+    for r in range(RESETS):
+        rngs = [np.random.default_rng(r * n_envs + i) for i in range(n_envs)]
+        t0 = time.perf_counter()
+        core.reset_envs(range(n_envs), rngs)
+        t_resets.append(time.perf_counter() - t0)
+    t_reset = float(np.median(t_resets))
     return {"env_steps_per_s": n_envs * steps / best_env,
             "overhead": 1 - float(np.median(ratio)),
             "overhead_range": (1 - float(np.percentile(ratio, 75)),

@@ -33,7 +33,8 @@ def main() -> None:
             print(f"{name:10s} {length / 1e3:4.0f} km ({n} points at {gen.dx * 100:.1f} cm, "
                   f"{gen.amp.size} harmonics): {t * 1e3:7.1f} ms, "
                   f"{n * gen.amp.size / t / 1e9:.2f} G terms/s (a term: one harmonic at "
-                  f"one point; 2 multiply-adds each since 2026-12-23, 4 before)")
+                  f"one point: 1 multiply-add in the centred rows, 2 in the complex product "
+                  f"of 93aa610, 4 in the recurrence before)")
     sc = vtgym.load_scenario("default", duration_s=10.0)
     m = vtgym.VerticalModel(sc)
     seed = iter(range(10**6))

@@ -68,12 +68,14 @@ def test_chunked_generation_equals_one_shot():
 
 
 def test_the_blocked_evaluation_is_the_harmonic_sum():
-    """The blocked product (row phasors advanced by recurrence times within-row phasors)
-    equals the harmonic sum evaluated term by term with numpy's cos, to 1e-13 of the sum
-    of the amplitudes, across block boundaries and at negative indices; far out (80 km)
+    """The blocked product (row phasors at each row's centre, advanced by recurrence, times
+    within-row phasors; the points either side of the centre from one pair of sums) equals
+    the harmonic sum evaluated term by term with numpy's cos, to 1e-13 of the sum of the
+    amplitudes, at every position in a row, across row and block boundaries, from windows
+    that start and end inside a row, and at negative indices; far out (80 km)
     to the rounding of the phase itself (a few ulp of theta = 2 pi f x, in either form)."""
     gen = RandomProfile(get_spectrum("china_hsr"), seed=11)
-    for i0, n in ((-700, 1500), (1_600_000, 1100)):
+    for i0, n in ((-700, 1500), (37, 9), (1_600_000, 1100)):
         j = np.arange(i0, i0 + n)
         theta = 2 * np.pi * gen.freq[None, :] * (j[:, None] * gen.dx) + gen.phase[None, :]
         direct = np.cos(theta) @ gen.amp

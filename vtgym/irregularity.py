@@ -6,9 +6,10 @@ with the frequencies n_k log-spaced over the wavelength band and jittered unifor
 their bins (no exact period, however long the track), so E[z^2] = sum G(n_k) dn_k, the
 integral of G over the band. The profile is a function of absolute position: it is evaluated
 on the absolute grid x_j = j dx, with the phasors recomputed exactly every ``BLOCK`` grid
-points (and within a block as a product of row and within-row phasors, see
-:func:`_evaluate`), so any chunking of the grid gives bit-identical values and kilometres
-cost only memory for the part asked for. Every draw comes from ``numpy.random.SeedSequence(seed)``.
+points (and within a block as row phasors times within-row phasors, two points per pair of
+multiply-adds, see :func:`_evaluate`), so any chunking of the grid gives bit-identical
+values and kilometres cost only memory for the part asked for. Every draw comes from
+``numpy.random.SeedSequence(seed)``.
 """
 
 from __future__ import annotations
@@ -23,19 +24,21 @@ from .spectra import COMPONENTS, Spectrum, get_spectrum
 __all__ = ["RandomProfile", "random_profile", "random_rails", "compose_rails", "BLOCK"]
 
 BLOCK = 512
-# points per row of the block's product (a divisor of BLOCK; a multiple of 4)
+# points per row of the block's product (a divisor of BLOCK; a multiple of 8): each row is
+# evaluated about its centre, HALF points either side
 SUB = 32
+HALF = SUB // 2
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @njit(cache=True)
 def _sub_phasors(freq, dx):
-    """The within-row phasors of each harmonic: ``(cos, sin)(2 pi f_k dx r)`` for r < SUB
-    as (SUB, n_k) arrays (rows contiguous in k), and ``(cos, sin)(2 pi f_k dx SUB)``, the
-    step from one row to the next."""
+    """The within-row phasors of each harmonic: ``(cos, sin)(2 pi f_k dx r)`` for
+    r = 0 .. HALF as (HALF + 1, n_k) arrays (rows contiguous in k), and
+    ``(cos, sin)(2 pi f_k dx SUB)``, the step from one row to the next."""
     nk = freq.shape[0]
-    sub_c = np.empty((SUB, nk))
-    sub_s = np.empty((SUB, nk))
+    half_c = np.empty((HALF + 1, nk))
+    half_s = np.empty((HALF + 1, nk))
     step_c = np.empty(nk)
     step_s = np.empty(nk)
     for k in range(nk):
@@ -44,26 +47,30 @@ def _sub_phasors(freq, dx):
         sd = math.sin(d)
         c = 1.0
         s = 0.0
-        for r in range(SUB):  # a recurrence of SUB - 1 rotations (~1e-15)
-            sub_c[r, k] = c
-            sub_s[r, k] = s
+        for r in range(HALF + 1):  # a recurrence of HALF rotations (~1e-15)
+            half_c[r, k] = c
+            half_s[r, k] = s
             c, s = c * cd - s * sd, s * cd + c * sd
         step_c[k] = math.cos(d * SUB)
         step_s[k] = math.sin(d * SUB)
-    return sub_c, sub_s, step_c, step_s
+    return half_c, half_s, step_c, step_s
 
 
 @njit(cache=True, fastmath=_FASTMATH)
-def _evaluate(amp, freq, phase, dx, sub_c, sub_s, step_c, step_s, i0, n, out):
+def _evaluate(amp, freq, phase, dx, half_c, half_s, step_c, step_s, i0, n, out):
     """z_j = sum_k a_k cos(2 pi f_k j dx + phi_k) at j = i0 .. i0 + n - 1 into ``out``.
 
-    Within an absolute block of BLOCK points, the point j = block + SUB m + r is
-    Re sum_k B_k(m) e^{i 2 pi f_k dx r} with B_k(m) = a_k e^{i theta_k(block + SUB m)}:
-    the row's phasors B (exact at the block's start, then advanced a row at a time) times
-    exact within-row phasors, four points r at a time as four dot products over the
-    harmonics (vectorised; the point-by-point recurrence it replaces, one rotation per
-    harmonic and point, ran at half the speed). Values depend only on the absolute index,
-    never on where a chunk starts."""
+    Within an absolute block of BLOCK points, row m holds the points j = c_m + r,
+    r = -HALF .. HALF - 1, about its centre c_m = block + SUB m + HALF. With the row's
+    phasors B_k = a_k e^{i theta_k(c_m)} (exact at the block's first row, then advanced a
+    row at a time) and w_k = 2 pi f_k dx,
+
+        z(c_m +- r) = P_r -+ Q_r,   P_r = sum_k Re B_k cos(r w_k),  Q_r = sum_k Im B_k sin(r w_k),
+
+    so one pair of dot products over the harmonics gives two points: one multiply-add per
+    harmonic and point, half the complex product's two (and the dense lower bound for
+    harmonics at arbitrary frequencies). Four r at a time (eight sums, vectorised over the
+    harmonics). Values depend only on the absolute index, never on where a chunk starts."""
     nk = amp.shape[0]
     rows = BLOCK // SUB
     bc = np.empty(nk)
@@ -72,8 +79,8 @@ def _evaluate(amp, freq, phase, dx, sub_c, sub_s, step_c, step_s, i0, n, out):
     end = i0 + n
     block = (i0 // BLOCK) * BLOCK
     while block < end:
-        for k in range(nk):
-            th = 2.0 * math.pi * freq[k] * (block * dx) + phase[k]
+        for k in range(nk):  # the first row's phasors, at its centre
+            th = 2.0 * math.pi * freq[k] * ((block + HALF) * dx) + phase[k]
             bc[k] = amp[k] * math.cos(th)
             bs[k] = amp[k] * math.sin(th)
         for m in range(rows):
@@ -81,24 +88,45 @@ def _evaluate(amp, freq, phase, dx, sub_c, sub_s, step_c, step_s, i0, n, out):
             if j0 >= end:
                 break
             if j0 + SUB > i0:
-                for r in range(0, SUB, 4):
-                    c0, c1, c2, c3 = sub_c[r], sub_c[r + 1], sub_c[r + 2], sub_c[r + 3]
-                    s0, s1, s2, s3 = sub_s[r], sub_s[r + 1], sub_s[r + 2], sub_s[r + 3]
-                    z0 = 0.0
-                    z1 = 0.0
-                    z2 = 0.0
-                    z3 = 0.0
+                for r in range(0, HALF, 4):
+                    c0, c1, c2, c3 = half_c[r], half_c[r + 1], half_c[r + 2], half_c[r + 3]
+                    s0, s1, s2, s3 = half_s[r], half_s[r + 1], half_s[r + 2], half_s[r + 3]
+                    p0 = 0.0
+                    p1 = 0.0
+                    p2 = 0.0
+                    p3 = 0.0
+                    q0 = 0.0
+                    q1 = 0.0
+                    q2 = 0.0
+                    q3 = 0.0
                     for k in range(nk):
                         a = bc[k]
                         b = bs[k]
-                        z0 += a * c0[k] - b * s0[k]
-                        z1 += a * c1[k] - b * s1[k]
-                        z2 += a * c2[k] - b * s2[k]
-                        z3 += a * c3[k] - b * s3[k]
-                    z[r] = z0
-                    z[r + 1] = z1
-                    z[r + 2] = z2
-                    z[r + 3] = z3
+                        p0 += a * c0[k]
+                        p1 += a * c1[k]
+                        p2 += a * c2[k]
+                        p3 += a * c3[k]
+                        q0 += b * s0[k]
+                        q1 += b * s1[k]
+                        q2 += b * s2[k]
+                        q3 += b * s3[k]
+                    z[HALF + r] = p0 - q0
+                    z[HALF - r] = p0 + q0  # r = 0: q0 = 0, the same point
+                    z[HALF + r + 1] = p1 - q1
+                    z[HALF - r - 1] = p1 + q1
+                    z[HALF + r + 2] = p2 - q2
+                    z[HALF - r - 2] = p2 + q2
+                    z[HALF + r + 3] = p3 - q3
+                    z[HALF - r - 3] = p3 + q3
+                # the row's first point, c_m - HALF (its mirror belongs to the next row)
+                c_half = half_c[HALF]
+                s_half = half_s[HALF]
+                p = 0.0
+                q = 0.0
+                for k in range(nk):
+                    p += bc[k] * c_half[k]
+                    q += bs[k] * s_half[k]
+                z[0] = p + q
                 for r in range(SUB):
                     j = j0 + r
                     if i0 <= j < end:
