@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import vtgym  # noqa: F401  (registers the id)
 from vtgym.envs import (
     ENV_ID,
+    ActiveSuspensionEnv,
     ActiveSuspensionVectorEnv,
     VerticalActiveSuspensionEnv,
     VerticalActiveSuspensionVectorEnv,
@@ -427,3 +428,33 @@ def test_next_step_autoreset_follows_the_single_env_across_episodes(kwargs):
     assert n_resets >= 2 * n
     with pytest.raises(ValueError, match="autoreset_mode = 'sometimes'"):
         VerticalActiveSuspensionVectorEnv(num_envs=1, autoreset_mode="sometimes")
+
+
+@pytest.mark.parametrize("kw", [SHORT, {"model": "spatial", "scenario": "spatial_rigid",
+                                        "episode_s": 0.1}], ids=["vertical", "spatial"])
+def test_single_env_info_is_the_batch_row_as_python_values(kw):
+    """The single env's info (built by one generated dict display) is the one-run vector
+    env's info row: the same keys in the same order, scalars as Python floats, flags as
+    bools, arrays equal to the row and their own (a later step leaves them as they were)."""
+    single = ActiveSuspensionEnv(**kw)
+    batch = ActiveSuspensionVectorEnv(num_envs=1, **kw)
+    single.reset(seed=3)
+    batch.reset(seed=3)
+    rng = np.random.default_rng(0)
+    kept = []
+    for _ in range(8):
+        a = rng.uniform(-1, 1, single.action_space.shape).astype(np.float32)
+        *_, info = single.step(a)
+        *_, info_b = batch.step(a[None])
+        assert list(info) == list(info_b)
+        for key, value in info.items():
+            row = info_b[key][0]
+            if isinstance(value, np.ndarray):
+                assert value.shape == row.shape and np.array_equal(value, row), key
+            else:
+                assert type(value) is (bool if row.dtype == np.bool_ else float), key
+                assert value == row.item(), key
+        kept.append((info, {k: np.copy(v) for k, v in info.items()}))
+    for info, copy in kept:
+        for key, value in info.items():
+            assert np.array_equal(value, copy[key]), key

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 import math
-import operator
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -357,6 +356,34 @@ def task_settings(cfg: EnvConfig, task: TaskSpec) -> dict:
                               f"{', '.join(sorted(used))}")
     return {n: (getattr(cfg, n) if getattr(cfg, n) is not None else task.defaults[n])
             for n in sorted(used)}
+
+
+class InfoBuilder:
+    """One run's info dict from its info row, as a single dict display: ``build(row,
+    values, force_shape)`` with ``row`` an array the dict may keep views of and ``values``
+    the row as Python floats; scalars and flags from ``values``, arrays as views of
+    ``row``, keys in the order of ``info_cols`` ((key, first column, last column + 1, kind:
+    0 scalar, 1 vector, 2 shaped, 3 flag)). The function is generated once per layout (the
+    generic loop over the columns cost ~3 us a step, a quarter of the single env's Python)
+    and again after unpickling."""
+
+    __slots__ = ("info_cols", "build")
+
+    def __init__(self, info_cols):
+        self.info_cols = list(info_cols)
+        items = []
+        for key, lo, hi, kind in self.info_cols:
+            value = {0: f"values[{lo}]", 1: f"row[{lo}:{hi}]",
+                     2: f"row[{lo}:{hi}].reshape(force_shape)", 3: f"values[{lo}] > 0"}[kind]
+            items.append(f"{key!r}: {value}")
+        source = ("def info_of_row(row, values, force_shape):\n"
+                  "    return {" + ", ".join(items) + "}\n")
+        namespace: dict = {}
+        exec(compile(source, "<vtgym info row>", "exec"), namespace)  # noqa: S102
+        self.build = namespace["info_of_row"]
+
+    def __reduce__(self):
+        return InfoBuilder, (self.info_cols,)
 
 
 class SuspensionCore:
@@ -758,11 +785,7 @@ class SuspensionCore:
         kinds = {"scalar": 0, "vector": 1, "shaped": 2, "flag": 3}  # compared per step
         self._info_cols = [(key, lo, hi, kinds[kind]) for key, lo, hi, kind in
                            sorted(cols, key=lambda c: order.index(c[0]))]
-        # a single run's info: every key with its first column's value, then the arrays
-        # and flags put in place (_info_of_run)
-        self._info_keys = [c[0] for c in self._info_cols]
-        self._info_first_values = operator.itemgetter(*[c[1] for c in self._info_cols])
-        self._info_special = [c for c in self._info_cols if c[3] != 0]
+        self._info_of_row = InfoBuilder(self._info_cols)
         self._info_last_idx = np.concatenate(last_idx).astype(np.int64)
         self._info_signal_idx = np.array([i for i, _, _ in sig], dtype=np.int64)
         self._info_row = np.zeros((self.n_envs, width))
@@ -772,18 +795,8 @@ class SuspensionCore:
     def _info_of_run(self, b: int) -> dict:
         """Run b's info dict from its info row (what the single env returns): scalars as
         Python floats and bools (one conversion of the row), arrays as views of one copy."""
-        r = self._info_row[b].copy()
-        values = r.tolist()
-        # keys and getter come from the same column list (_plan_info): no strict zip
-        info = dict(zip(self._info_keys, self._info_first_values(values)))  # noqa: B905
-        for key, lo, hi, kind in self._info_special:
-            if kind == 1:
-                info[key] = r[lo:hi]
-            elif kind == 2:
-                info[key] = r[lo:hi].reshape(self._force_shape)
-            else:
-                info[key] = values[lo] > 0
-        return info
+        row = self._info_row[b].copy()
+        return self._info_of_row.build(row, row.tolist(), self._force_shape)
 
     def _info_views(self, row: np.ndarray) -> dict:
         """The info dict over the batch's info rows ``row`` (n_envs, width), as views."""
@@ -944,8 +957,9 @@ class SuspensionCore:
             a = a.reshape(self.n_envs, self.n_actuators)
         if self._compiled_step(a) >= 0:
             self._check_actions(a)  # raises; nothing was stepped
-        self._profile_steps_left -= 1
-        if self._profile_steps_left <= 0:
+        # an unbundled counter: set past __setattr__'s check of the bundled arguments
+        left = self.__dict__["_profile_steps_left"] = self._profile_steps_left - 1
+        if left <= 0:
             self._extend_profiles()
         if self._base is not None:
             self._update_base_command(self._all)
@@ -967,9 +981,10 @@ class SuspensionCore:
         """:meth:`step` of a batch of one, as the single env returns it: (obs (obs_dim,),
         reward, terminated, truncated, info) with Python scalars."""
         obs = self._advance(action)
-        reward = self._out[0, 0].item()
-        return (obs[0].copy(), reward, self._terminated[0].item(), self._truncated[0].item(),
-                self._info_of_run(0))
+        # ndarray.item(0): a Python scalar straight from the buffer (a numpy scalar's
+        # .item() costs ~0.4 us more, a tenth of the step's Python)
+        return (obs[0].copy(), self._out.item(0), self._terminated.item(0),
+                self._truncated.item(0), self._info_of_run(0))
 
     def observation_names(self) -> list[str]:
         names = list(self.obs_layout.names)
