@@ -198,20 +198,26 @@ def test_the_construction_stability_check_is_remembered_per_structure():
                                               "control.control_rate_hz": 250.0}))
 
 
+def _recorded_twice(sc, seed, n_steps, decimation, *step_kwargs):
+    """The same run stepped by one model per ``step_kwargs``: (models, records)."""
+    models, recs = [], []
+    for kw in step_kwargs:
+        m = vtgym.make_model(sc, n_envs=1)
+        m.set_excitation(sc, seed=seed)
+        m.reset()
+        recs.append(m.step(n_steps, decimation, **kw))
+        models.append(m)
+    return models, recs
+
+
 @pytest.mark.parametrize("scenario", ["default", "spatial"])
 def test_vehicle_only_recording_leaves_the_physics_and_other_channels_as_they_are(scenario):
     """model.step(..., vehicle_only=True) (what an env whose task reads no track channel
     asks for): the same states and the same channels bit for bit, but the model's
     TRACK_CHANNELS left NaN in the record; the last state's channels always complete."""
-    sc = vtgym.load_scenario(scenario)
-    recs, models = [], []
-    for vehicle_only in (False, True):
-        m = vtgym.make_model(sc, n_envs=1)
-        m.set_excitation(sc, seed=2)
-        m.reset()
-        recs.append(m.step(40, 2, vehicle_only=vehicle_only))
-        models.append(m)
-    full, light = recs
+    models, (full, light) = _recorded_twice(vtgym.load_scenario(scenario), 2, 40, 2,
+                                            {"vehicle_only": False}, {"vehicle_only": True})
+    m = models[0]
     track = m.channels.indices(*m.TRACK_CHANNELS)
     vehicle = np.setdiff1d(np.arange(m.channels.size), track)
     assert np.array_equal(full[..., vehicle], light[..., vehicle])
@@ -220,3 +226,21 @@ def test_vehicle_only_recording_leaves_the_physics_and_other_channels_as_they_ar
     assert np.array_equal(models[0].last, models[1].last)
     if scenario == "default":  # the vertical model's rail and pad channels are left out
         assert {"rail_disp", "pad_force_lead"} <= set(m.TRACK_CHANNELS)
+
+
+def test_track_channels_every_kth_row_and_the_rest_as_before():
+    """model.step(n, 1, track_every=k) (what vtgym.simulate asks for below the physics
+    rate): the same states and every channel of every k-th row bit for bit, the vehicle's
+    on the other rows, the track's NaN there; a bad k is refused by name."""
+    models, (full, sparse) = _recorded_twice(vtgym.load_scenario("default"), 5, 40, 1,
+                                             {"track_every": 1}, {"track_every": 4})
+    m = models[0]
+    track = m.channels.indices(*m.TRACK_CHANNELS)
+    vehicle = np.setdiff1d(np.arange(m.channels.size), track)
+    assert np.array_equal(full[:, 3::4], sparse[:, 3::4])
+    assert np.array_equal(full[..., vehicle], sparse[..., vehicle])
+    others = np.setdiff1d(np.arange(40), np.arange(3, 40, 4))
+    assert np.isnan(sparse[:, others][..., track]).all()
+    assert np.array_equal(models[0].X, models[1].X)
+    with pytest.raises(ValueError, match="track_every"):
+        m.step(4, 1, track_every=0)

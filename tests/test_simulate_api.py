@@ -271,13 +271,37 @@ def test_record_hz_keeps_every_nth_sample_of_the_same_run():
     assert low.metadata["sample_rate_hz"] == pytest.approx(2000.0)
     n = len(low.arrays["t"])
     assert n == len(full.arrays["t"]) // 5
-    for k in ("t", "carbody_acc", "wheel_rail_force", "secondary_stroke"):
-        assert np.array_equal(low.arrays[k], full.arrays[k][4::5][:n])
+    # every channel, the track's too (computed only on the kept rows: track_every)
+    timed = [k for k, v in full.arrays.items() if np.ndim(v) and len(v) == len(full.arrays["t"])]
+    assert {"rail_disp", "pad_force_lead", "carbody_acc", "wheel_rail_force"} <= set(timed)
+    for k in timed:
+        assert np.isfinite(low.arrays[k]).all(), k
+        assert np.array_equal(low.arrays[k], full.arrays[k][4::5][:n]), k
     with pytest.raises(vtgym.ConfigError, match=r"record_hz = 3000 must divide the physics "
                                                 r"rate 10000 Hz"):
         vtgym.simulate("default", duration=0.01, record_hz=3000.0)
     with pytest.raises(vtgym.ConfigError, match=r"record_hz = 20000.0 must be in \(0, 10000\]"):
         vtgym.simulate("default", duration=0.01, record_hz=20000.0)
+
+
+@pytest.mark.parametrize("control_rate_hz", [500.0, 2500.0])
+def test_a_decimated_record_under_a_controller_has_every_channel(control_rate_hz):
+    """With a controller the run goes in control steps: at 500 Hz (20 physics steps, whole
+    samples of a 2 kHz record) the track's channels are computed on the kept rows alone, at
+    2.5 kHz (4 steps: chunks that start inside a sample) on every row; either way the
+    record is the physics-rate run's every fifth row, every channel."""
+    sc = vtgym.load_scenario("default").replace(**{"control.control_rate_hz": control_rate_hz})
+
+    def push(measurement):
+        return np.array([300.0, -200.0])
+
+    full = vtgym.simulate(sc, duration=0.05, seed=1, controller=push, record_hz="physics")
+    low = vtgym.simulate(sc, duration=0.05, seed=1, controller=push, record_hz=2000.0)
+    n = len(low.arrays["t"])
+    for k in ("rail_disp", "rail_acc", "pad_force_lead", "support_disp_lead",
+              "carbody_acc", "wheel_rail_force", "actuator_force"):
+        assert np.isfinite(low.arrays[k]).all(), k
+        assert np.array_equal(low.arrays[k], full.arrays[k][4::5][:n]), k
 
 
 def test_indices_on_the_fly_match_the_physics_rate_record(tmp_path):

@@ -573,6 +573,10 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     unit = math.lcm(chunk, dec)
     buf = (np.zeros((1, unit * max(1, int(round(BUFFER_S / dt)) // unit), model.channels.size))
            if stream is not None else None)
+    # the buffer's rows need the track's channels (a modal sum per wheel) only where the
+    # record keeps them, every dec-th: where each chunk starts on such a row (chunks of
+    # whole samples), the kernel computes them there alone
+    track_every = dec if chunk % dec == 0 else 1
     n_buf = 0
     n_kept = 0
     # the wheel-rail forces at every physics step beside a record below it (an option)
@@ -610,7 +614,7 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
                 raise ValueError(f"controller returned non-finite forces {u}")
             model.actuator_force[0] = np.clip(u, -limit, limit)
         if stream is not None:
-            model.step(n, 1, buf[:, n_buf:n_buf + n])
+            model.step(n, 1, buf[:, n_buf:n_buf + n], track_every=track_every)
             n_buf += n
             if n_buf + chunk > buf.shape[1] or done + n == n_total:
                 flush()

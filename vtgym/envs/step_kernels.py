@@ -154,7 +154,7 @@ def env_step(task, physics, action, n_sub, record_every):
         return bad
     actuator_args, after_args, info_args = task.args
     apply_actions(action, *actuator_args)
-    run_model(physics.args, n_sub, record_every, after_args[0])
+    run_model(physics.args, n_sub, 1, 1 if record_every > 0 else 0, after_args[0])
     after_physics(*after_args)
     episode_info(*info_args)
     return -1
@@ -169,7 +169,7 @@ def env_step_parallel(task, physics, action, n_sub, record_every):
         return bad
     actuator_args, after_args, info_args = task.args
     apply_actions(action, *actuator_args)
-    run_model_parallel(physics.args, n_sub, record_every, after_args[0])
+    run_model_parallel(physics.args, n_sub, 1, 1 if record_every > 0 else 0, after_args[0])
     after_physics(*after_args)
     episode_info(*info_args)
     return -1

@@ -476,13 +476,14 @@ class CoupledModel:
 
         return n_runs >= _num_threads() and parallel_allowed()
 
-    def _run_own(self, n_steps: int, decimation: int, rec: np.ndarray) -> None:
+    def _run_own(self, n_steps: int, decimation: int, track_every: int,
+                 rec: np.ndarray) -> None:
         """The batch kernel on the model's own runs, through its bundled arguments: one
         compiled call that unboxes a pointer, not the ~40 arrays of the arguments."""
         bundle = self.args_bundle()
         run = run_bundled_parallel if self.parallel_for(self.n_envs) else run_bundled
         self._kernel_call(run)((rec.flags.c_contiguous, bundle._type), bundle, int(n_steps),
-                               int(decimation), rec)
+                               int(decimation), int(track_every), rec)
 
     def _kernel_call(self, kernel):
         """The model's :class:`vtgym.runtime.KernelCall` of ``kernel`` (its batch kernels
@@ -509,19 +510,27 @@ class CoupledModel:
     TRACK_CHANNELS: tuple = ()
 
     def step(self, n_steps: int, decimation: int = 0, rec: np.ndarray | None = None,
-             vehicle_only: bool = False) -> np.ndarray:
+             vehicle_only: bool = False, track_every: int = 1) -> np.ndarray:
         """Advance every run by ``n_steps`` physics steps with the current
         ``actuator_force``. With ``decimation > 0`` every ``decimation``-th step's channels
         are written into ``rec`` (allocated if None: (n_envs, n_steps // decimation,
         channels.size)); ``vehicle_only``: the model's ``TRACK_CHANNELS`` left NaN there
-        (what a task that needs only the vehicle's channels asks for). The last state's
-        channels are always in ``self.last``, all of them."""
+        (what a task that needs only the vehicle's channels asks for); ``track_every`` k:
+        the track's channels only on the rows of steps (counted from 1 in this call) that
+        are multiples of k, NaN on the others (what ``vtgym.simulate`` asks for when it
+        keeps every k-th row of a physics-rate buffer; a model whose track channels cost
+        nothing extra may record them everywhere). The last state's channels are always in
+        ``self.last``, all of them."""
+        if not (isinstance(track_every, int | np.integer) and track_every >= 1):
+            raise ValueError(f"step(track_every = {track_every!r}): must be an integer >= 1 "
+                             f"(vehicle_only=True for no track channels)")
         if decimation > 0:
             if rec is None:
                 rec = np.zeros((self.n_envs, n_steps // decimation, self.channels.size))
         else:
             rec = np.zeros((self.n_envs, 0, self.channels.size))
-        self._run_own(n_steps, -decimation if vehicle_only else decimation, rec)
+        self._run_own(n_steps, max(int(decimation), 0), 0 if vehicle_only else track_every,
+                      rec)
         return rec
 
     # ------------------------------------------------------------------ pre-roll

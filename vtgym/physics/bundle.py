@@ -9,15 +9,15 @@ as one pointer instead. It holds the arrays themselves (references, not copies),
 bundle stays right while its owner changes the arrays in place and must be rebuilt when the
 owner rebinds one (:class:`BundleSlot`).
 
-The models' batch kernels share one signature, ``kernel(n_steps, decimation, dt, state,
-vehicle, geometry_or_contact, track, excitation, rec)``; each kernels module registers its
-serial and parallel kernels by its ``BatchState`` class (:func:`register_batch_kernels`),
-and :func:`run_model` / :func:`run_model_parallel` (usable in compiled code) pick them by
-the bundled state's type, so the env's compiled step calls whichever model it is given
-without the env naming it. The serial and parallel callers are separate functions: a cached
-function that holds a parallel region crashes when loaded into a process whose threads
-numba has not started, and only the parallel ones need them (started by
-``numba.get_num_threads()``).
+The models' batch kernels share one signature, ``kernel(n_steps, decimation, track_every,
+dt, state, vehicle, geometry_or_contact, track, excitation, rec)``; each kernels module
+registers its serial and parallel kernels by its ``BatchState`` class
+(:func:`register_batch_kernels`), and :func:`run_model` / :func:`run_model_parallel`
+(usable in compiled code) pick them by the bundled state's type, so the env's compiled step
+calls whichever model it is given without the env naming it. The serial and parallel
+callers are separate functions: a cached function that holds a parallel region crashes
+when loaded into a process whose threads numba has not started, and only the parallel ones
+need them (started by ``numba.get_num_threads()``).
 
 numba's on-disk cache checks a cached function against its own source file only, so a
 cached caller here (or in ``vtgym.envs.step_kernels``) keeps the kernels it was compiled
@@ -109,14 +109,15 @@ def register_batch_kernels(state_class, serial, parallel) -> None:
     _BATCH_KERNELS[state_class] = (serial, parallel)
 
 
-def run_model(args, n_steps, decimation, rec):
+def run_model(args, n_steps, decimation, track_every, rec):
     """(compiled code only) The serial batch kernel of the model whose kernel arguments are
     ``args`` = (dt, state, vehicle, geometry_or_contact, track, excitation): ``n_steps``
-    steps, every ``decimation``-th recorded into ``rec``."""
+    steps, every ``decimation``-th recorded into ``rec``, the track's channels on the rows
+    of every ``track_every``-th step (0: none)."""
     raise TypeError("run_model is called from compiled code (numba)")
 
 
-def run_model_parallel(args, n_steps, decimation, rec):
+def run_model_parallel(args, n_steps, decimation, track_every, rec):
     """(compiled code only) :func:`run_model` with the runs over threads. A function
     calling it holds a parallel region, and numba starts its threads only for functions
     compiled parallel themselves: call ``numba.get_num_threads()`` (it starts them) before
@@ -130,38 +131,40 @@ def _kernels_for(args, which: int):
 
 
 @overload(run_model)
-def _run_model(args, n_steps, decimation, rec):
+def _run_model(args, n_steps, decimation, track_every, rec):
     kernel = _kernels_for(args, 0)
     if kernel is None:
         return None
 
-    def impl(args, n_steps, decimation, rec):
+    def impl(args, n_steps, decimation, track_every, rec):
         dt, state, vehicle, geometry, track, excitation = args
-        kernel(n_steps, decimation, dt, state, vehicle, geometry, track, excitation, rec)
+        kernel(n_steps, decimation, track_every, dt, state, vehicle, geometry, track,
+               excitation, rec)
 
     return impl
 
 
 @overload(run_model_parallel)
-def _run_model_parallel(args, n_steps, decimation, rec):
+def _run_model_parallel(args, n_steps, decimation, track_every, rec):
     kernel = _kernels_for(args, 1)
     if kernel is None:
         return None
 
-    def impl(args, n_steps, decimation, rec):
+    def impl(args, n_steps, decimation, track_every, rec):
         dt, state, vehicle, geometry, track, excitation = args
-        kernel(n_steps, decimation, dt, state, vehicle, geometry, track, excitation, rec)
+        kernel(n_steps, decimation, track_every, dt, state, vehicle, geometry, track,
+               excitation, rec)
 
     return impl
 
 
 @njit(cache=True)
-def run_bundled(bundle, n_steps, decimation, rec):
+def run_bundled(bundle, n_steps, decimation, track_every, rec):
     """:func:`run_model` on a model's bundled kernel arguments."""
-    run_model(bundle.args, n_steps, decimation, rec)
+    run_model(bundle.args, n_steps, decimation, track_every, rec)
 
 
 @njit(cache=True)
-def run_bundled_parallel(bundle, n_steps, decimation, rec):
+def run_bundled_parallel(bundle, n_steps, decimation, track_every, rec):
     """:func:`run_model_parallel` on a model's bundled kernel arguments."""
-    run_model_parallel(bundle.args, n_steps, decimation, rec)
+    run_model_parallel(bundle.args, n_steps, decimation, track_every, rec)

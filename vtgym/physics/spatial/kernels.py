@@ -861,9 +861,10 @@ def run_contact(con, j):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
+def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, exc, rec):
     """Advance kernel run b on its own vehicle and contact (``run_vehicle``,
-    ``run_contact``)."""
+    ``run_contact``). Every channel is recorded on every row whatever ``track_every`` (the
+    rail under the wheels is the contact's own state here: nothing to save)."""
     out_wheel = np.zeros((N_WHEELSETS, 2, 3))
     rail_state = np.zeros((N_WHEELSETS, 2, 10))
     wheel_basis = np.zeros((N_WHEELSETS, trk.mode_omega2.shape[1]))
@@ -877,7 +878,6 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
                             exc.curve[b], exc.x0, exc.dx)
     P0 = state.P0[b]
     t, x_lead, first, speed = state.t, state.x_lead, state.first, state.speed
-    every = abs(decimation)  # < 0 asks for the vehicle's channels only: here all are cheap
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first[b])
         first[b] = False
@@ -886,9 +886,9 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
         accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
         update_yaw_dampers(Vb, veh, dfb, dt)
-        if every > 0 and (n + 1) % every == 0:
+        if decimation > 0 and (n + 1) % decimation == 0:
             record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, veh, out_wheel, rail_state,
-                            state.stroke_ref[b], P0, rec[b, (n + 1) // every - 1])
+                            state.stroke_ref[b], P0, rec[b, (n + 1) // decimation - 1])
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
@@ -897,12 +897,12 @@ def advance_run(b, n_steps, decimation, dt, state, veh, con, trk, exc, rec):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def run_batch(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
+def run_batch(n_steps, decimation, track_every, dt, state, veh, con, trk, exc, rec):
     """Advance every run by ``n_steps`` Zhai steps, runs spread over threads; ``veh`` a
     BatchVehicle, ``con`` a BatchContact (each run its own vehicle and contact variant)."""
     for b in prange(state.X.shape[0]):
-        advance_run(b, n_steps, decimation, dt, state, run_vehicle(veh, b), run_contact(con, b),
-                    trk, exc, rec)
+        advance_run(b, n_steps, decimation, track_every, dt, state, run_vehicle(veh, b),
+                    run_contact(con, b), trk, exc, rec)
 
 
 @njit(cache=True)
@@ -939,11 +939,11 @@ def fd_jacobian(X, V, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_
             J[i, j] = (Ap[i] * mass[i] - Am[i] * mass[i]) / (2 * h)
 
 @njit(cache=True, fastmath=FASTMATH)
-def run_batch_serial(n_steps, decimation, dt, state, veh, con, trk, exc, rec):
+def run_batch_serial(n_steps, decimation, track_every, dt, state, veh, con, trk, exc, rec):
     """``run_batch`` on one thread."""
     for b in range(state.X.shape[0]):
-        advance_run(b, n_steps, decimation, dt, state, run_vehicle(veh, b), run_contact(con, b),
-                    trk, exc, rec)
+        advance_run(b, n_steps, decimation, track_every, dt, state, run_vehicle(veh, b),
+                    run_contact(con, b), trk, exc, rec)
 
 # the batch kernels for compiled callers of vtgym.physics.bundle.run_model
 register_batch_kernels(BatchState, run_batch_serial, run_batch)

@@ -927,7 +927,7 @@ class SpatialModel(CoupledModel):
             idx = np.ascontiguousarray(envs, dtype=np.int64)
             veh = veh._replace(run=idx)
             con = con._replace(run=np.ascontiguousarray(self.contact_variant[idx]))
-        kernel(int(n_steps), int(decimation), self.dt, state, veh, con,
+        kernel(int(n_steps), int(decimation), 1, self.dt, state, veh, con,
                self._track_arrays, self._batch_excitation(envs, n_profile), rec)
 
     def static_wheel_forces(self, x_lead: float = 0.0, env: int = 0) -> np.ndarray:

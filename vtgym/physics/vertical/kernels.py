@@ -708,7 +708,7 @@ def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, 
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
+def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec):
     """Advance run ``b`` of the batch by ``n_steps`` Zhai steps (see :func:`run_batch`).
 
     ``veh`` is (n_envs, N_VEH_PARAMS): each run may carry its own vehicle parameters;
@@ -727,16 +727,17 @@ def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
     t, x_lead, first = state.t, state.x_lead, state.first
     run_exc = RunExcitation(exc.profile_down[b], exc.x0, exc.dx, exc.flat_table[b],
                             exc.flat_circumference, exc.support_first, exc.support_table[b])
-    every = abs(decimation)  # < 0: the vehicle's channels only (record_channels, track)
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first[b])
         first[b] = False
         t[b] += dt
         x_lead[b] += state.speed[b] * dt
         accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
-        if every > 0 and (n + 1) % every == 0:
+        if decimation > 0 and (n + 1) % decimation == 0:
+            # the track's channels (a modal sum per wheel) only where asked for
+            track = track_every > 0 and (n + 1) % track_every == 0
             record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, vb, geo, trk, state.stroke_ref[b],
-                            Yw, P, rec[b, (n + 1) // every - 1], decimation > 0)
+                            Yw, P, rec[b, (n + 1) // decimation - 1], track)
     # the scratch (mode shapes, contact forces) is current unless no step was taken
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
@@ -745,7 +746,7 @@ def advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def run_batch(n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
+def run_batch(n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec):
     """Advance every run of the batch by ``n_steps`` Zhai steps, runs spread over threads.
 
     Zhai's explicit two-step method (psi = phi = 1/2; the first step of a run uses
@@ -753,20 +754,22 @@ def run_batch(n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
       X+ = X + V dt + (1/2 + psi) A dt^2 - psi A- dt^2
       V+ = V + (1 + phi) A dt - phi A- dt
     ``state``: :data:`BatchState`; ``exc``: :data:`BatchExcitation`. Every
-    ``decimation``-th step's channels go to ``rec[b, n // decimation]`` (``decimation`` < 0:
-    every -``decimation``-th, the track's channels left NaN); the final state's channels
-    always go to ``state.last[b]``, all of them. Runs never synchronise inside.
+    ``decimation``-th step's channels go to ``rec[b, n // decimation]`` (0: none), the
+    track's (:data:`TRACK_CHANNELS`) on the rows of steps n (counted from 1 in this call)
+    that are multiples of ``track_every``, left NaN on the others (``track_every`` 1: every
+    row; 0: none, the vehicle's channels alone); the final state's channels always go to
+    ``state.last[b]``, all of them. Runs never synchronise inside.
     """
     for b in prange(state.X.shape[0]):
-        advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec)
+        advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec)
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def run_batch_serial(n_steps, decimation, dt, state, veh, geo, trk, exc, rec):
+def run_batch_serial(n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec):
     """:func:`run_batch` on the calling thread (no parallel-region launch: for one run and
     short calls, e.g. a control step)."""
     for b in range(state.X.shape[0]):
-        advance_run(b, n_steps, decimation, dt, state, veh, geo, trk, exc, rec)
+        advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec)
 
 
 @njit(cache=True)

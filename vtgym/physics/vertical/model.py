@@ -731,7 +731,7 @@ class VerticalModel(CoupledModel):
         idx = np.array(envs)
         n_profile = min(self.n_grid, self._grid_index(1.0) + 2) if self.grid_i0 == 0 else None
         kernel = self._pick_kernel(K, len(envs))
-        kernel(int(n_steps), 0, self.dt, state, np.ascontiguousarray(self.veh[idx]),
+        kernel(int(n_steps), 0, 0, self.dt, state, np.ascontiguousarray(self.veh[idx]),
                self._geometry, self._track_arrays, self._batch_excitation(idx, n_profile),
                np.zeros((len(envs), 0, K.N_CHANNELS)))
 
