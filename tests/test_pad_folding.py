@@ -164,3 +164,35 @@ def test_spatial_banded_substructure_product_equals_the_element_loop(defects):
     assert np.allclose(banded[sub], by_element[sub], rtol=0,
                        atol=1e-12 * np.abs(by_element[sub]).max())
     assert np.allclose(banded, by_element, rtol=1e-9, atol=1e-12 * np.abs(by_element).max())
+
+
+def test_element_diagonals_are_the_assembled_matrices():
+    """track.element_diagonals of elements over 1, 2 or 3 DOFs (random CSR combinations)
+    holds K = sum_e k_e c_e c_e^T and C likewise, entry (r, r + offset) in row r, against a
+    dense assembly element by element."""
+    from vtgym.physics.track import element_diagonals
+
+    rng = np.random.default_rng(3)
+    n_sub, n_el = 30, 60
+    m = rng.integers(1, 4, n_el)
+    ptr = np.concatenate([[0], np.cumsum(m)])
+    idx = np.concatenate([
+        np.sort(rng.choice(np.arange(max(0, s - 3), min(n_sub, s + 3)), size, replace=False))
+        for s, size in zip(rng.integers(0, n_sub, n_el), m, strict=True)])
+    coef = rng.standard_normal(ptr[-1])
+    k, c = rng.uniform(1.0, 2.0, n_el), rng.uniform(0.0, 1.0, n_el)
+    offsets, K, C = element_diagonals(n_sub, ptr, idx, coef, k, c, max_diagonals=40)
+    dense_K, dense_C = np.zeros((n_sub, n_sub)), np.zeros((n_sub, n_sub))
+    for e in range(n_el):
+        v = np.zeros(n_sub)
+        v[idx[ptr[e]:ptr[e + 1]]] = coef[ptr[e]:ptr[e + 1]]
+        dense_K += k[e] * np.outer(v, v)
+        dense_C += c[e] * np.outer(v, v)
+    for diag, dense in ((K, dense_K), (C, dense_C)):
+        rebuilt = np.zeros((n_sub, n_sub))
+        for d, off in enumerate(offsets):
+            r = np.arange(max(0, -off), min(n_sub, n_sub - off))
+            rebuilt[r, r + off] = diag[d, r]
+        assert np.allclose(rebuilt, dense, rtol=1e-13, atol=1e-13)
+    # too many distances: empty, the kernels' element loop instead
+    assert element_diagonals(n_sub, ptr, idx, coef, k, c, max_diagonals=2)[0].size == 0

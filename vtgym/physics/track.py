@@ -418,20 +418,20 @@ def element_diagonals(n_sub: int, ptr, idx, coef, k, c, max_diagonals: int = MAX
     the assembled K = sum_e k_e c_e c_e^T, and C likewise."""
     ptr, idx = np.asarray(ptr, np.int64), np.asarray(idx, np.int64)
     coef, k, c = np.asarray(coef, float), np.asarray(k, float), np.asarray(c, float)
-    rows, cols, kv, cv = [], [], [], []
-    for e in range(k.size):
-        q = slice(ptr[e], ptr[e + 1])
-        ii, cc = idx[q], coef[q]
-        rows.append(np.repeat(ii, ii.size))
-        cols.append(np.tile(ii, ii.size))
-        outer = np.outer(cc, cc).ravel()
-        kv.append(k[e] * outer)
-        cv.append(c[e] * outer)
     empty = np.zeros(0, np.int64), np.zeros((0, n_sub)), np.zeros((0, n_sub))
-    if not rows or n_sub == 0:
+    if k.size == 0 or n_sub == 0:
         return empty
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    kv, cv = np.concatenate(kv), np.concatenate(cv)
+    # every element's m x m entry pairs (a, b), element by element and row-major within
+    # one (one set of array operations, not a loop over the elements)
+    m = np.diff(ptr[:k.size + 1])
+    element = np.repeat(np.arange(k.size), m * m)
+    first_pair = np.concatenate([[0], np.cumsum(m * m)[:-1]])
+    pair = np.arange(element.size) - first_pair[element]
+    a = ptr[element] + pair // m[element]
+    b = ptr[element] + pair % m[element]
+    rows, cols = idx[a], idx[b]
+    outer = coef[a] * coef[b]
+    kv, cv = k[element] * outer, c[element] * outer
     offsets = np.unique(cols - rows)
     if offsets.size > max_diagonals:
         return empty
