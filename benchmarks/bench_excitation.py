@@ -43,6 +43,18 @@ def main() -> None:
     print(f"default scenario, 10 s episode ({m.grid_x.size} grid points): new profile + "
           f"defect tables {t_exc * 1e3:.1f} ms; reset to the moving steady state "
           f"(static solve, pre-roll of {sc.numerics.preroll_s} s) {t_reset * 1e3:.1f} ms")
+    # a study builds a model per run: the first in a process pays for its tables (and the
+    # kernels' cache load), the later ones what the process has not kept
+    for name in ("default", "spatial"):
+        scn = vtgym.load_scenario(name)
+        t0 = time.perf_counter()
+        vtgym.make_model(scn, n_envs=1)
+        t_first = time.perf_counter() - t0
+        t_next = best_of(lambda scn=scn: vtgym.make_model(scn, n_envs=1), n=3)
+        first = ("" if name == "default"  # (its first was built above)
+                 else f"; the first in the process {t_first:.2f} s")
+        print(f"{name} scenario's model built again in the process: {t_next * 1e3:.1f} ms"
+              f"{first}")
 
 
 if __name__ == "__main__":

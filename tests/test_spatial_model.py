@@ -370,3 +370,33 @@ def test_more_rail_modes_change_nothing_that_matters():
 def test_zero_friction_is_refused_with_the_allowed_range():
     with pytest.raises(vtgym.ConfigError, match=r"contact.friction_coefficient = 0.*\(0, 1\]"):
         load_scenario("spatial_rigid", **{"contact.friction_coefficient": 0.0})
+
+
+def test_a_second_model_reuses_the_pairs_tables_and_runs_the_same(tmp_path):
+    """The wheel-rail pair's geometry and contact table and the track's residual
+    flexibility are built once per process: a second model of the scenario shares the
+    pair (the same WheelsetOnTrack), holds its own copy of the table for its kernels, and
+    runs bit for bit as the first; a profile given as a file is read again once edited."""
+    from vtgym.physics.spatial import model as spatial_model
+    from vtgym.physics.spatial.track import _RESIDUAL_CACHE
+
+    sc = load_scenario("spatial_rigid")
+    first, second = make_model(sc, n_envs=1), make_model(sc, n_envs=1)
+    assert first.wheelset_geometry is second.wheelset_geometry
+    a, b = first._batch_contact.values, second._batch_contact.values
+    assert np.array_equal(a, b, equal_nan=True) and not np.shares_memory(a, b)
+    runs = []
+    for m in (first, second):
+        m.set_excitation(sc, seed=3)
+        m.reset()
+        runs.append(m.step(200, 10))
+    assert np.array_equal(runs[0], runs[1], equal_nan=True)
+    assert make_model(load_scenario("spatial"), n_envs=1).track.residual_flexibility.size
+    assert len(_RESIDUAL_CACHE) >= 1  # the elastic track's, kept
+    # a profile file: stamped by size and time, so an edit is a new key
+    profile = tmp_path / "wheel.txt"
+    profile.write_text("1 2\n")
+    stamp = spatial_model._file_stamp(str(profile))
+    profile.write_text("1 2\n3 4\n")
+    assert spatial_model._file_stamp(str(profile)) != stamp
+    assert spatial_model._file_stamp("LMA") is None

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections import OrderedDict
 
 import numpy as np
@@ -47,6 +48,47 @@ from .vehicle import (
 
 ACC_VERTICAL_SCALE = ACC_LATERAL_SCALE = ACC_CARBODY_SCALE  # m/s^2
 ANGULAR_ACC_SCALE = 0.1  # rad/s^2
+
+
+# A wheel-rail pair's geometry and contact table are pure functions of its resolved
+# variant, the nominal wheel radius and, for a profile given as a file, that file's contents:
+# kept per process (a table is ~1.4 s to build and 8 MB), shared by the models that use them.
+_CONTACT_TABLES: OrderedDict = OrderedDict()
+CONTACT_TABLES_KEPT = 8
+
+
+def _file_stamp(name: str):
+    """(size, mtime) of a profile given as a file (a preset name: None), so that an edited
+    file is read again."""
+    try:
+        st = os.stat(name)
+    except (OSError, ValueError):
+        return None
+    return (st.st_size, st.st_mtime_ns)
+
+
+def _shared_contact_tables(key: tuple, names: tuple, nominal_radius_m: float):
+    """(WheelsetOnTrack, WheelContactTable) of resolved contact variant ``key`` (values in
+    the order of ``names``), from the process's cache where the same pair was built before."""
+    f = dict(zip(names, key, strict=True))
+    cache_key = (key, nominal_radius_m, _file_stamp(f["wheel_profile"]),
+                 _file_stamp(f["rail_profile"]))
+    hit = _CONTACT_TABLES.get(cache_key)
+    if hit is None:
+        from ...contact import build_wheel_table, make_wheelset
+
+        kw = {} if f["gauge_depth_m"] is None else {"gauge_depth_m": f["gauge_depth_m"]}
+        ws = make_wheelset(f["wheel_profile"], f["rail_profile"],
+                           inclination=f["rail_inclination"], track_gauge_m=f["track_gauge_m"],
+                           back_to_back_m=f["back_to_back_m"],
+                           nominal_radius_m=nominal_radius_m, **kw)
+        hit = (ws, build_wheel_table(ws))
+        while len(_CONTACT_TABLES) >= CONTACT_TABLES_KEPT:
+            _CONTACT_TABLES.popitem(last=False)
+        _CONTACT_TABLES[cache_key] = hit
+    else:
+        _CONTACT_TABLES.move_to_end(cache_key)
+    return hit
 
 
 class SpatialModel(CoupledModel):
@@ -620,18 +662,11 @@ class SpatialModel(CoupledModel):
         return tuple(full[k] for k in self.CONTACT_VARIANT_KEYS)
 
     def _contact_tables(self, key: tuple):
-        """(WheelsetOnTrack, WheelContactTable) of a resolved variant (built once)."""
+        """(WheelsetOnTrack, WheelContactTable) of a resolved variant (built once per
+        process: :func:`_shared_contact_tables`)."""
         if key not in self._contact_cache:
-            from ...contact import build_wheel_table, make_wheelset
-
-            f = dict(zip(self.CONTACT_VARIANT_KEYS, key, strict=True))
-            kw = {} if f["gauge_depth_m"] is None else {"gauge_depth_m": f["gauge_depth_m"]}
-            ws = make_wheelset(f["wheel_profile"], f["rail_profile"],
-                               inclination=f["rail_inclination"],
-                               track_gauge_m=f["track_gauge_m"],
-                               back_to_back_m=f["back_to_back_m"],
-                               nominal_radius_m=self.scenario.vehicle.wheel_radius_m, **kw)
-            self._contact_cache[key] = (ws, build_wheel_table(ws))
+            self._contact_cache[key] = _shared_contact_tables(
+                key, self.CONTACT_VARIANT_KEYS, float(self.scenario.vehicle.wheel_radius_m))
         return self._contact_cache[key]
 
     def set_contact_variants(self, variants) -> None:
@@ -662,7 +697,8 @@ class SpatialModel(CoupledModel):
         geometry = np.array([[t.y0, t.dy, t.phi0, t.dphi, t.nominal_radius_m,
                               t.wheel_reference_y_m, *map(float, ws.rail_reference)]
                              for ws, t in built], dtype=np.float64)
-        values = (np.ascontiguousarray(t0.values[None]) if len(tabs) == 1
+        # the kernels' own copy (the tables are shared between models: _shared_contact_tables)
+        values = (t0.values[None].copy() if len(tabs) == 1
                   else np.ascontiguousarray(np.stack([t.values for t in tabs])))
         shared = self._contact_shared
         self._batch_contact = K.BatchContact(geometry, values, *shared, self.contact_variant)

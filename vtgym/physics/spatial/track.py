@@ -621,6 +621,23 @@ def residual_flexibility_table(track_cfg, ts: SpatialTrackSystem, points_per_bay
     [0, 1], [0, 2] (and transposes) change sign. Diagonal entries are clipped at 0."""
     if ts.kind == "rigid" or ts.n_pads == 0:
         return np.zeros((3, 3, 0))
+    # a pure function of the track's config and its modal truncation: kept per process (a
+    # fine track's statics, ~1.5 s of a spatial model's construction)
+    key = (repr(track_cfg), float(ts.length_m), int(ts.basis), int(ts.n_modes),
+           int(points_per_bay), fine_half_wavelength)
+    hit = _RESIDUAL_CACHE.get(key)
+    if hit is None:
+        hit = _residual_flexibility_table(track_cfg, ts, points_per_bay, fine_half_wavelength)
+        if len(_RESIDUAL_CACHE) >= 32:
+            _RESIDUAL_CACHE.pop(next(iter(_RESIDUAL_CACHE)))
+        _RESIDUAL_CACHE[key] = hit
+    return hit.copy()
+
+
+_RESIDUAL_CACHE: dict = {}
+
+
+def _residual_flexibility_table(track_cfg, ts, points_per_bay, fine_half_wavelength):
     ls = ts.support_spacing_m
     h_fine = fine_half_wavelength or min(0.1, ls / 6.0)
     fine = build_spatial_track(track_cfg, ts.length_m - 1e-9, ts.basis, h_fine)
