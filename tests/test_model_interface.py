@@ -244,3 +244,20 @@ def test_track_channels_every_kth_row_and_the_rest_as_before():
     assert np.array_equal(models[0].X, models[1].X)
     with pytest.raises(ValueError, match="track_every"):
         m.step(4, 1, track_every=0)
+
+
+def test_process_cache_builds_once_and_drops_the_least_recently_used():
+    from vtgym.runtime import ProcessCache
+
+    built = []
+    cache = ProcessCache(2)
+
+    def build(k):
+        return lambda: built.append(k) or k
+
+    assert cache.get("a", build("a")) == "a" and cache.get("b", build("b")) == "b"
+    assert cache.get("a", build("a")) == "a"  # kept: no build, and now the most recent
+    cache.get("c", build("c"))  # drops b, the least recently used
+    cache.get("a", build("a"))
+    cache.get("b", build("b"))
+    assert built == ["a", "b", "c", "b"] and len(cache) == 2

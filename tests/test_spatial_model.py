@@ -378,7 +378,7 @@ def test_a_second_model_reuses_the_pairs_tables_and_runs_the_same(tmp_path):
     pair (the same WheelsetOnTrack), holds its own copy of the table for its kernels, and
     runs bit for bit as the first; a profile given as a file is read again once edited."""
     from vtgym.physics.spatial import model as spatial_model
-    from vtgym.physics.spatial.track import _RESIDUAL_CACHE
+    from vtgym.physics.spatial.track import RESIDUAL_TABLES
 
     sc = load_scenario("spatial_rigid")
     first, second = make_model(sc, n_envs=1), make_model(sc, n_envs=1)
@@ -392,7 +392,7 @@ def test_a_second_model_reuses_the_pairs_tables_and_runs_the_same(tmp_path):
         runs.append(m.step(200, 10))
     assert np.array_equal(runs[0], runs[1], equal_nan=True)
     assert make_model(load_scenario("spatial"), n_envs=1).track.residual_flexibility.size
-    assert len(_RESIDUAL_CACHE) >= 1  # the elastic track's, kept
+    assert len(RESIDUAL_TABLES) >= 1  # the elastic track's, kept
     # a profile file: stamped by size and time, so an edit is a new key
     profile = tmp_path / "wheel.txt"
     profile.write_text("1 2\n")

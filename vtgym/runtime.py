@@ -26,9 +26,10 @@ from __future__ import annotations
 import os
 import sys
 import threading
+from collections import OrderedDict
 
 __all__ = ["configure_threading", "parallel_allowed", "compile_notice", "cache_is_cold",
-           "one_blas_thread", "single_blas_thread"]
+           "one_blas_thread", "single_blas_thread", "ProcessCache"]
 
 _lock = threading.Lock()
 _notice_shown = False
@@ -252,3 +253,28 @@ class KernelCall:
     def signature(self, *args) -> tuple:
         """The argument types the dispatcher would resolve ``args`` to (for checks)."""
         return tuple(self.kernel.typeof_pyval(a) for a in args)
+
+
+class ProcessCache:
+    """A process's store of set-up results that are pure functions of their key (tables a
+    model is built from), the least recently used dropped beyond ``max_entries``. What it
+    returns is the stored object itself: a caller that lets its user change it copies it."""
+
+    def __init__(self, max_entries: int):
+        self.max_entries = int(max_entries)
+        self._entries: OrderedDict = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def get(self, key, build):
+        """The result for ``key``: kept, or ``build()`` now and kept."""
+        hit = self._entries.get(key)
+        if hit is None:
+            hit = build()
+            while len(self._entries) >= self.max_entries:
+                self._entries.popitem(last=False)
+            self._entries[key] = hit
+        else:
+            self._entries.move_to_end(key)
+        return hit

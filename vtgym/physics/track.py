@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import BallastedTrackConfig, ConfigError, RigidTrackConfig, SlabTrackConfig
+from ..runtime import ProcessCache
 
 ELEM_OTHER, ELEM_UNDER_SLEEPER, ELEM_FOUNDATION = 0, 1, 2
 
@@ -356,16 +357,11 @@ def residual_flexibility_table(cfg, tr: TrackSystem, points_per_bay: int = 32,
     # fine track's statics, ~12 ms of a default model's construction)
     key = (repr(cfg), float(tr.length_m), int(tr.basis), int(tr.n_modes),
            int(points_per_bay), fine_half_wavelength)
-    hit = _RESIDUAL_CACHE.get(key)
-    if hit is None:
-        hit = _residual_flexibility_table(cfg, tr, points_per_bay, fine_half_wavelength)
-        if len(_RESIDUAL_CACHE) >= 32:
-            _RESIDUAL_CACHE.pop(next(iter(_RESIDUAL_CACHE)))
-        _RESIDUAL_CACHE[key] = hit
-    return hit.copy()
+    return RESIDUAL_TABLES.get(key, lambda: _residual_flexibility_table(
+        cfg, tr, points_per_bay, fine_half_wavelength)).copy()
 
 
-_RESIDUAL_CACHE: dict = {}
+RESIDUAL_TABLES = ProcessCache(32)
 
 
 def _residual_flexibility_table(cfg, tr, points_per_bay, fine_half_wavelength):

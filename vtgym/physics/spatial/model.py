@@ -20,7 +20,7 @@ from collections import OrderedDict
 import numpy as np
 
 from ...config import GRAVITY_M_PER_S2, ConfigError, RigidTrackConfig, ScenarioConfig
-from ...runtime import single_blas_thread
+from ...runtime import ProcessCache, single_blas_thread
 from ..base import (
     ACC_BOGIE_SCALE,
     ACC_CARBODY_SCALE,
@@ -53,8 +53,7 @@ ANGULAR_ACC_SCALE = 0.1  # rad/s^2
 # A wheel-rail pair's geometry and contact table are pure functions of its resolved
 # variant, the nominal wheel radius and, for a profile given as a file, that file's contents:
 # kept per process (a table is ~1.4 s to build and 8 MB), shared by the models that use them.
-_CONTACT_TABLES: OrderedDict = OrderedDict()
-CONTACT_TABLES_KEPT = 8
+CONTACT_TABLES = ProcessCache(8)
 
 
 def _file_stamp(name: str):
@@ -73,8 +72,8 @@ def _shared_contact_tables(key: tuple, names: tuple, nominal_radius_m: float):
     f = dict(zip(names, key, strict=True))
     cache_key = (key, nominal_radius_m, _file_stamp(f["wheel_profile"]),
                  _file_stamp(f["rail_profile"]))
-    hit = _CONTACT_TABLES.get(cache_key)
-    if hit is None:
+
+    def build():
         from ...contact import build_wheel_table, make_wheelset
 
         kw = {} if f["gauge_depth_m"] is None else {"gauge_depth_m": f["gauge_depth_m"]}
@@ -82,13 +81,9 @@ def _shared_contact_tables(key: tuple, names: tuple, nominal_radius_m: float):
                            inclination=f["rail_inclination"], track_gauge_m=f["track_gauge_m"],
                            back_to_back_m=f["back_to_back_m"],
                            nominal_radius_m=nominal_radius_m, **kw)
-        hit = (ws, build_wheel_table(ws))
-        while len(_CONTACT_TABLES) >= CONTACT_TABLES_KEPT:
-            _CONTACT_TABLES.popitem(last=False)
-        _CONTACT_TABLES[cache_key] = hit
-    else:
-        _CONTACT_TABLES.move_to_end(cache_key)
-    return hit
+        return ws, build_wheel_table(ws)
+
+    return CONTACT_TABLES.get(cache_key, build)
 
 
 class SpatialModel(CoupledModel):

@@ -108,6 +108,7 @@ import numpy as np
 from numba import njit
 
 from ...config import BallastedTrackConfig, ConfigError, RigidTrackConfig, SlabTrackConfig
+from ...runtime import ProcessCache
 from ..track import (
     _FREE_FREE_BETA_L,
     ELEM_FOUNDATION,
@@ -625,16 +626,11 @@ def residual_flexibility_table(track_cfg, ts: SpatialTrackSystem, points_per_bay
     # fine track's statics, ~1.5 s of a spatial model's construction)
     key = (repr(track_cfg), float(ts.length_m), int(ts.basis), int(ts.n_modes),
            int(points_per_bay), fine_half_wavelength)
-    hit = _RESIDUAL_CACHE.get(key)
-    if hit is None:
-        hit = _residual_flexibility_table(track_cfg, ts, points_per_bay, fine_half_wavelength)
-        if len(_RESIDUAL_CACHE) >= 32:
-            _RESIDUAL_CACHE.pop(next(iter(_RESIDUAL_CACHE)))
-        _RESIDUAL_CACHE[key] = hit
-    return hit.copy()
+    return RESIDUAL_TABLES.get(key, lambda: _residual_flexibility_table(
+        track_cfg, ts, points_per_bay, fine_half_wavelength)).copy()
 
 
-_RESIDUAL_CACHE: dict = {}
+RESIDUAL_TABLES = ProcessCache(32)
 
 
 def _residual_flexibility_table(track_cfg, ts, points_per_bay, fine_half_wavelength):
