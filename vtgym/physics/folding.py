@@ -7,7 +7,8 @@ mirror-image pads shares one row of that matrix up to the signs of four mode cla
 and sin of even and odd harmonics; :class:`vtgym.physics.track.PadModeFolding`, the first
 two radix-2 stages of the real DFT the products are): a quarter of the multiply-adds. The
 classes sit side by side as four SIMD lanes (``PadModeFolding.lanes``), so a group's four
-class sums are one four-wide multiply-add per class slot, without reductions.
+class sums are one four-wide multiply-add per class slot, without reductions
+(:mod:`vtgym.physics.lanes` writes those loops as vector instructions).
 
 A kernel uses these per group g of its pads:
 
@@ -28,6 +29,8 @@ from collections import namedtuple
 
 import numpy as np
 from numba import njit
+
+from .lanes import lane_axpy, lane_sums
 
 # reassociation lets LLVM vectorise (as the models' kernels)
 FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
@@ -83,26 +86,10 @@ def gather_lanes_combined(X, V, base, idx4, ws, fam, k, c):
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def class_sums_pair(block4, g, q4, fam):
-    """Groups g and g + 1's four class sums of ``q4`` (a0..a3, then b0..b3): two groups'
-    eight independent sums keep both multiply-add units busy."""
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    a3 = 0.0
-    b0 = 0.0
-    b1 = 0.0
-    b2 = 0.0
-    b3 = 0.0
-    h = g + 1
-    for j in range(block4.shape[1]):
-        a0 += block4[g, j, 0] * q4[fam, j, 0]
-        a1 += block4[g, j, 1] * q4[fam, j, 1]
-        a2 += block4[g, j, 2] * q4[fam, j, 2]
-        a3 += block4[g, j, 3] * q4[fam, j, 3]
-        b0 += block4[h, j, 0] * q4[fam, j, 0]
-        b1 += block4[h, j, 1] * q4[fam, j, 1]
-        b2 += block4[h, j, 2] * q4[fam, j, 2]
-        b3 += block4[h, j, 3] * q4[fam, j, 3]
+    """Groups g and g + 1's four class sums of ``q4`` (a0..a3, then b0..b3)."""
+    n_rows = block4.shape[1]
+    a0, a1, a2, a3 = lane_sums(block4, g * n_rows * 4, q4, fam * n_rows * 4, n_rows)
+    b0, b1, b2, b3 = lane_sums(block4, (g + 1) * n_rows * 4, q4, fam * n_rows * 4, n_rows)
     return a0, a1, a2, a3, b0, b1, b2, b3
 
 
@@ -110,34 +97,17 @@ def class_sums_pair(block4, g, q4, fam):
 def class_sums(block4, g, q4, v4, fam):
     """Group g's four class sums of displacement (a0..a3) and rate (b0..b3) of family
     ``fam`` (q4, v4: the scratch's (n_fam, L, 4) lanes)."""
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    a3 = 0.0
-    b0 = 0.0
-    b1 = 0.0
-    b2 = 0.0
-    b3 = 0.0
-    for j in range(block4.shape[1]):
-        a0 += block4[g, j, 0] * q4[fam, j, 0]
-        a1 += block4[g, j, 1] * q4[fam, j, 1]
-        a2 += block4[g, j, 2] * q4[fam, j, 2]
-        a3 += block4[g, j, 3] * q4[fam, j, 3]
-        b0 += block4[g, j, 0] * v4[fam, j, 0]
-        b1 += block4[g, j, 1] * v4[fam, j, 1]
-        b2 += block4[g, j, 2] * v4[fam, j, 2]
-        b3 += block4[g, j, 3] * v4[fam, j, 3]
+    n_rows = block4.shape[1]
+    a0, a1, a2, a3 = lane_sums(block4, g * n_rows * 4, q4, fam * n_rows * 4, n_rows)
+    b0, b1, b2, b3 = lane_sums(block4, g * n_rows * 4, v4, fam * n_rows * 4, n_rows)
     return a0, a1, a2, a3, b0, b1, b2, b3
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def add_class_forces(block4, g, g4, fam, f0, f1, f2, f3):
     """Family ``fam``'s force lanes += the group's class force sums f_c times its shapes."""
-    for j in range(block4.shape[1]):
-        g4[fam, j, 0] += f0 * block4[g, j, 0]
-        g4[fam, j, 1] += f1 * block4[g, j, 1]
-        g4[fam, j, 2] += f2 * block4[g, j, 2]
-        g4[fam, j, 3] += f3 * block4[g, j, 3]
+    n_rows = block4.shape[1]
+    lane_axpy(g4, fam * n_rows * 4, f0, f1, f2, f3, block4, g * n_rows * 4, n_rows)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
