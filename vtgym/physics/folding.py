@@ -40,21 +40,26 @@ FoldScratch = namedtuple("FoldScratch", [
     "g4",  # (n_fam, L, 4) modal pad forces in lane order
     "cls",  # (3, n_fam, 4) a group's class sums: displacement, rate, force
     "img",  # (3, n_fam) one image pad's rail displacement, rate and generalised force
+    # (3, 4, G) every group's class sums, its images' forces and their class sums, the
+    # groups contiguous (a kernel's loops over the groups then vectorise)
+    "grp",
 ])
 
 
-def fold_scratch(n_fam: int, n_lanes_rows: int) -> FoldScratch:
+def fold_scratch(n_fam: int, n_lanes_rows: int, n_groups: int = 0) -> FoldScratch:
     shape = (n_fam, n_lanes_rows, 4)
     return FoldScratch(np.zeros(shape), np.zeros(shape), np.zeros(shape),
-                       np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)))
+                       np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)),
+                       np.zeros((3, 4, n_groups)))
 
 
 @njit(cache=True)
-def new_fold_scratch(n_fam, n_lanes_rows):
+def new_fold_scratch(n_fam, n_lanes_rows, n_groups):
     """:func:`fold_scratch` inside compiled code (each run's own, in the batch kernels)."""
     shape = (n_fam, n_lanes_rows, 4)
     return FoldScratch(np.zeros(shape), np.zeros(shape), np.zeros(shape),
-                       np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)))
+                       np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)),
+                       np.zeros((3, 4, n_groups)))
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")

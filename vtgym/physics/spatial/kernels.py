@@ -870,7 +870,7 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     wheel_basis = np.zeros((N_WHEELSETS, trk.mode_omega2.shape[1]))
     scratch = np.zeros((2, 3, N_FIELDS))
     frames = new_frames()
-    ws = new_fold_scratch(6, trk.fold_idx4.shape[0])
+    ws = new_fold_scratch(6, trk.fold_idx4.shape[0], trk.fold_block4.shape[0])
     Xb, Vb, Ab, Apb = state.X[b], state.V[b], state.A[b], state.Aprev[b]
     ub = state.actuator_force[b]
     dfb = state.damper_force[b]

@@ -298,7 +298,8 @@ class SpatialModel(CoupledModel):
                                 tr.elem_k, tr.elem_c) if not rigid
               else (np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0)))),
             *lane_arrays(fo))
-        self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0])
+        self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0],
+                                          self._track_arrays.fold_block4.shape[0])
         self.n_dof = N_VEHICLE_DOF + 6 * nm + sub_mass.size
         self.dof_names = (list(DOF_NAMES)
                           + [f"rail{r}_{fam}_mode_{k}" for r in ("left", "right")

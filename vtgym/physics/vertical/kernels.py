@@ -36,6 +36,7 @@ from ..folding import (
     scatter_lanes,
 )
 from ..integrator import zhai_step
+from ..lanes import lane_axpy, lane_sums
 
 VEHICLE_DOF_NAMES = ("carbody_z", "carbody_pitch", "bogie1_z", "bogie1_pitch", "bogie2_z",
                      "bogie2_pitch", "wheelset1_z", "wheelset2_z", "wheelset3_z",
@@ -130,6 +131,9 @@ TrackArrays = namedtuple("TrackArrays", [
     "dia_offset", "dia_k", "dia_c",
     # the pad <-> mode projections folded by the supports' symmetry (track.PadModeFolding)
     "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
+    # (4, G): the substructure DOF under image m of group g, where every pad rests on one
+    # DOF with coefficient 1 (pad_one_dof) and the pads fold; else (4, 0)
+    "fold_image_dof",
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "profile_down",  # (n_grid,) rail irregularity, m, DOWN positive
@@ -502,6 +506,46 @@ def _uniform_pads(g, w0, w1, w2, w3, kp, cp, X, V, A, s0, trk, g4):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def _uniform_sleeper_pads(X, V, A, s0, kp, cp, trk, ws):
+    """Alike, intact pads, each on one substructure DOF (a sleeper), folded: every group's
+    four class sums of the rail's k q + c q' (its share of the pad forces) first, then the
+    images' forces and their class sums with the groups as the contiguous, vectorised
+    dimension (one loop per image, where a group's four images took scalar code each), then
+    each group's forces onto the rail lanes. The arithmetic of :func:`_uniform_pads`."""
+    block4, sign, image_dof = trk.fold_block4, trk.fold_sign, trk.fold_image_dof
+    n_groups, n_rows = block4.shape[0], block4.shape[1]
+    w, f_img, f_cls = ws.grp[0], ws.grp[1], ws.grp[2]
+    for g in range(n_groups):
+        a0, a1, a2, a3 = lane_sums(block4, g * n_rows * 4, ws.q4, 0, n_rows)
+        w[0, g] = a0
+        w[1, g] = a1
+        w[2, g] = a2
+        w[3, g] = a3
+    w0, w1, w2, w3 = w[0], w[1], w[2], w[3]
+    for m in range(4):
+        # image m of every group: the rail's share minus the sleeper's, onto the sleeper
+        s_0, s_1, s_2, s_3 = sign[m, 0], sign[m, 1], sign[m, 2], sign[m, 3]
+        dof = image_dof[m]
+        f_m = f_img[m]
+        for g in range(n_groups):
+            i = s0 + dof[g]
+            f_m[g] = (s_0 * w0[g] + s_1 * w1[g] + s_2 * w2[g] + s_3 * w3[g]
+                      - (kp * X[i] + cp * V[i]))
+        for g in range(n_groups):
+            A[s0 + dof[g]] += f_m[g]
+    f0, f1, f2, f3 = f_img[0], f_img[1], f_img[2], f_img[3]
+    for c in range(4):
+        # the images' forces, signed by class (the fold's transpose)
+        s_0, s_1, s_2, s_3 = sign[0, c], sign[1, c], sign[2, c], sign[3, c]
+        f_c = f_cls[c]
+        for g in range(n_groups):
+            f_c[g] = s_0 * f0[g] + s_1 * f1[g] + s_2 * f2[g] + s_3 * f3[g]
+    for g in range(n_groups):
+        lane_axpy(ws.g4, 0, f_cls[0, g], f_cls[1, g], f_cls[2, g], f_cls[3, g], block4,
+                  g * n_rows * 4, n_rows)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _track_forces(X, V, A, trk, exc, sup_row, ws):
     """Rail bending, pads (rail <-> substructure) and substructure elements into A."""
     # the arrays as locals: LLVM then keeps their pointers and extents out of the loops
@@ -525,11 +569,14 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
         g4 = ws.g4
         gather_lanes_combined(X, V, r0, trk.fold_idx4, ws, 0, kp, cp)
         n_groups = rows.shape[0]
+        if trk.fold_image_dof.shape[1] == n_groups:  # each pad on one DOF (sleepers)
+            _uniform_sleeper_pads(X, V, A, s0, kp, cp, trk, ws)
+            n_groups = 0
         for g in range(0, n_groups - 1, 2):  # two groups at a time (class_sums_pair)
             a0, a1, a2, a3, b0, b1, b2, b3 = class_sums_pair(block4, g, ws.q4, 0)
             _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
             _uniform_pads(g + 1, b0, b1, b2, b3, kp, cp, X, V, A, s0, trk, g4)
-        if n_groups % 2:
+        if n_groups % 2 == 1:
             g = n_groups - 1
             # an odd count's last group alone (class_sums of q4 twice: once a step)
             a0, a1, a2, a3, _, _, _, _ = class_sums(block4, g, ws.q4, ws.q4, 0)
@@ -717,7 +764,7 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
     Yw = np.zeros((N_WHEELS, nm))
     P = np.zeros(N_WHEELS)
     sup_row = np.full(trk.pad_k.shape[0], -1, dtype=np.int64)
-    ws = new_fold_scratch(1, trk.fold_idx4.shape[0])
+    ws = new_fold_scratch(1, trk.fold_idx4.shape[0], trk.fold_block4.shape[0])
     Xb = state.X[b]
     Vb = state.V[b]
     Ab = state.A[b]

@@ -48,6 +48,22 @@ PROFILE_CHUNK = 1 << 20
 PRIVILEGED_SIGN = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
 
 
+def _pads_each_on_one_dof(tr) -> bool:
+    """Every pad rests on one substructure DOF with coefficient 1 (a sleeper)."""
+    return bool(tr.n_pads and np.array_equal(np.diff(tr.pad_sub_ptr),
+                                             np.ones(tr.n_pads, np.int64))
+                and np.all(tr.pad_sub_coef == 1.0))
+
+
+def _image_dofs(tr, fold_rows: np.ndarray) -> np.ndarray:
+    """``TrackArrays.fold_image_dof``: (4, G) the substructure DOF under each group's image
+    pads where every pad rests on one DOF with coefficient 1 and the pads fold in groups of
+    four; (4, 0) otherwise (the kernel's general pad loops)."""
+    if not _pads_each_on_one_dof(tr) or fold_rows.shape[0] == 0:
+        return np.zeros((4, 0), np.int64)
+    return np.ascontiguousarray(tr.pad_sub_idx[tr.pad_sub_ptr[fold_rows.T]], dtype=np.int64)
+
+
 class VerticalModel(CoupledModel):
     """Half vehicle (10 DOF) on a discretely supported elastic track, Hertz-coupled.
 
@@ -254,6 +270,7 @@ class VerticalModel(CoupledModel):
         self.pad_folding = fold_pad_modes(
             tr.pad_phi, tr.basis, 2 if scenario.numerics.pad_projection == "folded" else 0)
         fo = self.pad_folding
+        lanes = _lane_arrays(fo)
         self._track_arrays = K.TrackArrays(
             tr.mode_omega2, tr.pad_k, tr.pad_c, tr.pad_phi, tr.pad_sub_ptr, tr.pad_sub_idx,
             tr.pad_sub_coef, 1.0 / tr.sub_mass if tr.n_sub else tr.sub_mass, tr.elem_i,
@@ -262,12 +279,11 @@ class VerticalModel(CoupledModel):
             # the pads' common stiffness and damping (a cheaper fold), when they have one
             (np.array([tr.pad_k[0], tr.pad_c[0]]) if tr.n_pads and np.all(tr.pad_k == tr.pad_k[0])
              and np.all(tr.pad_c == tr.pad_c[0]) else np.zeros(0)),
-            np.ones(1) if (tr.n_pads and np.array_equal(np.diff(tr.pad_sub_ptr),
-                                                        np.ones(tr.n_pads, np.int64))
-                           and np.all(tr.pad_sub_coef == 1.0)) else np.zeros(0),
+            np.ones(1) if _pads_each_on_one_dof(tr) else np.zeros(0),
             *substructure_diagonals(tr.n_sub, tr.elem_i, tr.elem_j, tr.elem_k, tr.elem_c),
-            *_lane_arrays(fo))
-        self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0])
+            *lanes, _image_dofs(tr, lanes[0]))
+        self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0],
+                                          self._track_arrays.fold_block4.shape[0])
         self.stability = None
         if check_stability:
             self.stability = self.check_time_step_at_construction()
