@@ -10,7 +10,7 @@ from numba import njit
 from numba.core.errors import TypingError
 
 from vtgym.physics.folding import FASTMATH
-from vtgym.physics.lanes import lane_axpy, lane_sums
+from vtgym.physics.lanes import lane_axpy, lane_sums, lane_sums_many
 
 
 @njit(fastmath=FASTMATH)
@@ -30,6 +30,11 @@ def _scalar_sums(a, a_off, b, b_off, n):
         s2 += fa[a_off + 4 * j + 2] * fb[b_off + 4 * j + 2]
         s3 += fa[a_off + 4 * j + 3] * fb[b_off + 4 * j + 3]
     return s0, s1, s2, s3
+
+
+@njit(fastmath=FASTMATH)
+def _sums_many(a, a_off, a_stride, b, b_off, n, n_sums, out, out_off, out_stride):
+    lane_sums_many(a, a_off, a_stride, b, b_off, n, n_sums, out, out_off, out_stride)
 
 
 @njit(fastmath=FASTMATH)
@@ -59,6 +64,22 @@ def test_lane_sums_are_the_scalar_loops_sums_bit_for_bit(n_rows, a_row, b_row):
     assert np.allclose(got, want, rtol=1e-14, atol=1e-14)
 
 
+@pytest.mark.parametrize("n_sums", [0, 1, 7, 8, 9, 17, 20])
+def test_many_lane_sums_are_each_blocks_lane_sums_bit_for_bit_lane_major(n_sums):
+    """Eight sums side by side, then the rest side by side (every remainder width 1..7):
+    each the lone sum of its block, in the same order, at out[c * stride + s]."""
+    rng = np.random.default_rng(n_sums)
+    n_rows = 18
+    a = rng.standard_normal((max(n_sums, 1), n_rows, 4))  # (groups, rows, lanes)
+    b = rng.standard_normal((2, n_rows, 4))
+    out = np.full((3, 4, 21), 7.0)  # (.., lane, sum), more room than the sums take
+    _sums_many(a, 0, n_rows * 4, b, n_rows * 4, n_rows, n_sums, out, 4 * 21, 21)
+    want = np.full_like(out, 7.0)
+    for s in range(n_sums):
+        want[1, :, s] = _sums(a, s * n_rows * 4, b, n_rows * 4, n_rows)
+    assert np.array_equal(out, want)
+
+
 @pytest.mark.parametrize("n_rows, y_off, x_off", [(18, 0, 160), (5, 12, 0), (0, 0, 0)])
 def test_lane_axpy_is_the_scalar_loop_bit_for_bit_and_touches_only_its_rows(n_rows, y_off,
                                                                              x_off):
@@ -82,7 +103,8 @@ def test_lanes_compile_to_four_wide_vector_instructions():
     a = np.ones((2, 18, 4))
     _sums(a, 0, a, 0, 18)
     _axpy(a, 0, np.ones(4), a, 72, 18)
-    for fn in (_sums, _axpy):
+    _sums_many(a, 0, 72, a, 0, 18, 2, np.zeros((4, 2)), 0, 2)
+    for fn in (_sums, _axpy, _sums_many):
         asm = "\n".join(fn.inspect_asm().values())
         # four doubles at once: a 256-bit (ymm) register, or two 128-bit (xmm) halves of
         # packed-double instructions on a machine without AVX

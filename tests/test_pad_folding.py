@@ -166,6 +166,57 @@ def test_spatial_banded_substructure_product_equals_the_element_loop(defects):
     assert np.allclose(banded, by_element, rtol=1e-9, atol=1e-12 * np.abs(by_element).max())
 
 
+@pytest.mark.parametrize("defects", [False, True])
+def test_spatial_grouped_fasteners_equal_the_pad_loop(defects):
+    """The folded pads' fasteners as spring slots for all groups at once
+    (TrackArrays.fold_spring_*: six springs a pad, alike on every pad) against the pad loop
+    one image at a time, at a random state; with the supports' pad factors (and foundation
+    factors and gaps) of defective supports."""
+    sc = vtgym.load_scenario("spatial")
+    m = vtgym.make_model(sc)
+    fast = m._track_arrays
+    assert fast.fold_spring_slots.shape[0] == 6 and fast.fold_rows.shape[0] == 17
+    m.reset()
+    rng = np.random.default_rng(6)
+    X = m.X[0] + 1e-5 * rng.standard_normal(m.n_dof)
+    V = 1e-3 * rng.standard_normal(m.n_dof)
+    if defects:  # the 10 supports under the leading bogie
+        table = np.ones((10, 5))
+        table[:, 0:4] = rng.uniform(0.3, 1.0, (10, 4))
+        table[:, 4] = rng.uniform(0.0, 2e-4, 10)
+        m.sup_i0 = -10
+        m.sup_tab = np.ascontiguousarray(table[None])
+    grouped = m.accelerations(X, V, 0.0).copy()
+    m._track_arrays = fast._replace(fold_spring_slots=np.zeros((0, 2), np.int64))
+    pad_loop = m.accelerations(X, V, 0.0)
+    m._track_arrays = fast
+    assert np.allclose(grouped, pad_loop, rtol=0, atol=1e-12 * np.abs(pad_loop).max())
+    rails = slice(m.n_dof - fast.sub_inv_mass.size - 6 * fast.mode_omega2.shape[1],
+                  m.n_dof)  # the rails and the supports: what the fasteners act on
+    assert np.abs(pad_loop[rails]).max() > 0
+
+
+def test_fasteners_unlike_from_pad_to_pad_take_the_pad_loop():
+    """A pad whose springs differ in a coefficient (or in the entries they reach) leaves
+    the spring slots empty: the kernel then runs the pad loop, which takes each pad's own."""
+    import dataclasses
+
+    from vtgym.physics.spatial.model import _fastener_slots
+
+    m = vtgym.make_model(vtgym.load_scenario("spatial"))
+    tr, rows = m.track, m._track_arrays.fold_rows
+    assert _fastener_slots(tr, rows, False)[0].shape == (6, 2)
+    coef = tr.spring_coef.copy()
+    coef[6 * 5 + 1, 2] *= 1.01  # pad 5's second spring: another lever
+    assert _fastener_slots(dataclasses.replace(tr, spring_coef=coef), rows, False)[0].size == 0
+    sub_coef = tr.spring_sub_coef.copy()
+    sub_coef[tr.spring_sub_ptr[6 * 7] + 1] *= 1.01  # pad 7's first spring, support side
+    assert _fastener_slots(dataclasses.replace(tr, spring_sub_coef=sub_coef), rows,
+                           False)[0].size == 0
+    assert _fastener_slots(tr, rows, True)[0].size == 0  # rigid: no pads
+    assert _fastener_slots(tr, rows[:0], False)[0].size == 0  # unfolded
+
+
 def test_element_diagonals_are_the_assembled_matrices():
     """track.element_diagonals of elements over 1, 2 or 3 DOFs (random CSR combinations)
     holds K = sum_e k_e c_e c_e^T and C likewise, entry (r, r + offset) in row r, against a

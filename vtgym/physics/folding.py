@@ -40,17 +40,21 @@ FoldScratch = namedtuple("FoldScratch", [
     "g4",  # (n_fam, L, 4) modal pad forces in lane order
     "cls",  # (3, n_fam, 4) a group's class sums: displacement, rate, force
     "img",  # (3, n_fam) one image pad's rail displacement, rate and generalised force
-    # (3, 4, G) every group's class sums, its images' forces and their class sums, the
-    # groups contiguous (a kernel's loops over the groups then vectorise)
-    "grp",
+    # the same for every group at once, the groups contiguous (a kernel's loops over the
+    # groups then vectorise): (3, n_fam, 4, G) every group's class sums of displacement,
+    # rate and force; (3, n_fam, G) one image's rail displacement, rate and generalised
+    # force; (N_ROWS, G) the kernels' own per-group work rows
+    "grp", "img_g", "rows",
 ])
+N_ROWS = 8
 
 
 def fold_scratch(n_fam: int, n_lanes_rows: int, n_groups: int = 0) -> FoldScratch:
     shape = (n_fam, n_lanes_rows, 4)
     return FoldScratch(np.zeros(shape), np.zeros(shape), np.zeros(shape),
                        np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)),
-                       np.zeros((3, 4, n_groups)))
+                       np.zeros((3, n_fam, 4, n_groups)), np.zeros((3, n_fam, n_groups)),
+                       np.zeros((N_ROWS, n_groups)))
 
 
 @njit(cache=True)
@@ -59,7 +63,8 @@ def new_fold_scratch(n_fam, n_lanes_rows, n_groups):
     shape = (n_fam, n_lanes_rows, 4)
     return FoldScratch(np.zeros(shape), np.zeros(shape), np.zeros(shape),
                        np.zeros((3, n_fam, 4)), np.zeros((3, n_fam)),
-                       np.zeros((3, 4, n_groups)))
+                       np.zeros((3, n_fam, 4, n_groups)), np.zeros((3, n_fam, n_groups)),
+                       np.zeros((N_ROWS, n_groups)))
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")

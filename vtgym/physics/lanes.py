@@ -26,9 +26,13 @@ from numba.core import cgutils
 from numba.core.errors import TypingError
 from numba.extending import intrinsic
 
-__all__ = ["lane_sums", "lane_axpy"]
+__all__ = ["lane_sums", "lane_sums_many", "lane_axpy"]
 
 _V4 = ir.VectorType(ir.DoubleType(), 4)
+# sums computed side by side in :func:`lane_sums_many`: independent multiply-add chains
+# (a chain waits ~4 cycles per row; eight keep both multiply-add units busy) that, with the
+# row they share, fit the 16 vector registers of AVX2
+_BLOCK = 8
 _I64 = ir.IntType(64)
 # the kernels' fast-math set: fusing and reassociation allowed, NaN and inf kept
 _FLAGS = ("contract", "reassoc", "nsz", "arcp")
@@ -78,6 +82,64 @@ def lane_sums(typingctx, a, a_offset, b, b_offset, n_rows):
         lanes = [builder.extract_element(total, ir.Constant(ir.IntType(32), c))
                  for c in range(4)]
         return context.make_tuple(builder, signature.return_type, lanes)
+
+    return sig, codegen
+
+
+@intrinsic
+def lane_sums_many(typingctx, a, a_offset, a_stride, b, b_offset, n_rows, n_sums, out,
+                   out_offset, out_stride):
+    """:func:`lane_sums` of ``n_sums`` blocks of ``a`` (block s from element
+    a_offset + s a_stride) against the same rows of ``b``, written lane-major:
+    out.flat[out_offset + c out_stride + s] = lane c of block s's sum. The same sums, each
+    in the same order; computed eight at a time, so their chains of multiply-adds overlap
+    where one sum after another waits on each (measured: the spatial model's 204 class
+    sums a step 3.2 -> 0.6 us)."""
+    _require_lanes("lane_sums_many", a=a, b=b, out=out)
+    sig = types.void(a, a_offset, a_stride, b, b_offset, n_rows, n_sums, out, out_offset,
+                     out_stride)
+
+    def codegen(context, builder, signature, args):
+        a_type, b_type, out_type = signature.args[0], signature.args[3], signature.args[7]
+        a_val, a_off, a_str, b_val, b_off, n, n_s, out_val, out_off, out_str = args
+        a_str, n, n_s, out_str = (_index(builder, v) for v in (a_str, n, n_s, out_str))
+        pa = _element_ptr(context, builder, a_type, a_val, a_off)
+        pb = _element_ptr(context, builder, b_type, b_val, b_off)
+        po = _element_ptr(context, builder, out_type, out_val, out_off)
+        accs = [cgutils.alloca_once(builder, _V4) for _ in range(_BLOCK)]
+        zero = ir.Constant(_V4, [0.0] * 4)
+
+        def sums_from(first, width):
+            """Sums first .. first + width - 1 (width known here, first at run time)."""
+            bases = [builder.gep(pa, [builder.mul(builder.add(first, ir.Constant(_I64, k)),
+                                                  a_str)]) for k in range(width)]
+            for k in range(width):
+                builder.store(zero, accs[k])
+            with cgutils.for_range(builder, n) as loop:
+                row_b = builder.load(_row(builder, pb, loop.index), align=8)
+                for k in range(width):
+                    row_a = builder.load(_row(builder, bases[k], loop.index), align=8)
+                    product = builder.fmul(row_a, row_b, flags=_FLAGS)
+                    builder.store(builder.fadd(builder.load(accs[k]), product, flags=_FLAGS),
+                                  accs[k])
+            for k in range(width):
+                total = builder.load(accs[k])
+                s_k = builder.add(first, ir.Constant(_I64, k))
+                for c in range(4):
+                    at = builder.add(builder.mul(ir.Constant(_I64, c), out_str), s_k)
+                    builder.store(builder.extract_element(total, ir.Constant(ir.IntType(32), c)),
+                                  builder.gep(po, [at]))
+
+        n_blocks = builder.udiv(n_s, ir.Constant(_I64, _BLOCK))
+        with cgutils.for_range(builder, n_blocks) as block:
+            sums_from(builder.mul(block.index, ir.Constant(_I64, _BLOCK)), _BLOCK)
+        # the rest side by side too (a lone sum's chain would wait as long as a block)
+        rest_first = builder.mul(n_blocks, ir.Constant(_I64, _BLOCK))
+        rest = builder.sub(n_s, rest_first)
+        for width in range(1, _BLOCK):
+            with builder.if_then(builder.icmp_unsigned("==", rest, ir.Constant(_I64, width))):
+                sums_from(rest_first, width)
+        return context.get_dummy_value()
 
     return sig, codegen
 

@@ -45,6 +45,7 @@ from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
+from ..lanes import lane_axpy, lane_sums_many
 from ..integrator import zhai_step
 from ..vertical.kernels import (
     _contact_force,
@@ -192,6 +193,13 @@ TrackArrays = namedtuple("TrackArrays", [
     "dia_offset", "dia_k", "dia_c",
     # the pad <-> mode products folded by the supports' symmetry (track.PadModeFolding)
     "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
+    # the folded pads' fasteners where every pad has the same springs (each spring slot j
+    # on the same rail, with the same coefficients and support-side entry count; see
+    # SpatialModel's _fastener_slots): (J, 2) [rail, entries], (J, 3 + Q) [rail-side
+    # coefficients, support-side coefficients], (J, Q, 4, G) the support-side DOFs of slot
+    # j's entry q at image m of group g, (2, J, 4, G) those springs' stiffness and
+    # damping; J = 0: the pad loop
+    "fold_spring_slots", "fold_spring_coef", "fold_spring_dof", "fold_spring_kc",
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "support_first",  # absolute support number of support_table's first row
@@ -604,6 +612,92 @@ def _support_row(p, x_lead, trk, exc):
     return row if 0 <= row < n_sup else -1
 
 
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws):
+    """The folded pads' fastener springs where every pad has the same springs
+    (``fold_spring_*``), the groups as the contiguous, vectorised dimension: every group's
+    class sums of each family first, then, image by image and spring slot by slot, the
+    springs' deformation, force and generalised forces for all groups in one loop each
+    (where each pad's springs took scalar code of their own), then each group's forces
+    onto the rail lanes. The arithmetic of the pad loop in :func:`_track_forces`."""
+    block4, sign, rows = trk.fold_block4, trk.fold_sign, trk.fold_rows
+    n_groups, n_rows = block4.shape[0], block4.shape[1]
+    lane = n_rows * 4
+    norm = trk.family_norm
+    slots, pattern = trk.fold_spring_slots, trk.fold_spring_coef
+    spring_dof, spring_kc = trk.fold_spring_dof, trk.fold_spring_kc
+    sup = exc.support_table
+    zc, vc, fc = ws.grp[0], ws.grp[1], ws.grp[2]  # (6, 4, G)
+    z, zd, gen = ws.img_g[0], ws.img_g[1], ws.img_g[2]  # (6, G)
+    d, dv, force, k_fac, c_fac = ws.rows[0], ws.rows[1], ws.rows[2], ws.rows[3], ws.rows[4]
+    for fam in range(6):  # into grp[0, fam] and grp[1, fam], (4, G) each
+        lane_sums_many(block4, 0, lane, ws.q4, fam * lane, n_rows, n_groups, ws.grp,
+                       fam * 4 * n_groups, n_groups)
+        lane_sums_many(block4, 0, lane, ws.v4, fam * lane, n_rows, n_groups, ws.grp,
+                       (6 + fam) * 4 * n_groups, n_groups)
+        for c in range(4):
+            f_c = fc[fam, c]
+            for g in range(n_groups):
+                f_c[g] = 0.0
+    for m in range(4):
+        # image m's rails' modal motion (unnormalised), per family, for every group
+        s_0, s_1, s_2, s_3 = sign[m, 0], sign[m, 1], sign[m, 2], sign[m, 3]
+        for fam in range(6):
+            z_f, zd_f, gen_f = z[fam], zd[fam], gen[fam]
+            z0, z1, z2, z3 = zc[fam, 0], zc[fam, 1], zc[fam, 2], zc[fam, 3]
+            v0, v1, v2, v3 = vc[fam, 0], vc[fam, 1], vc[fam, 2], vc[fam, 3]
+            for g in range(n_groups):
+                z_f[g] = s_0 * z0[g] + s_1 * z1[g] + s_2 * z2[g] + s_3 * z3[g]
+                zd_f[g] = s_0 * v0[g] + s_1 * v1[g] + s_2 * v2[g] + s_3 * v3[g]
+                gen_f[g] = 0.0
+        # its pads' support factors (the run's support defects)
+        for g in range(n_groups):
+            row = _support_row(rows[g, m], x_lead, trk, exc) if sup.shape[0] > 0 else -1
+            k_fac[g] = sup[row, 0] if row >= 0 else 1.0
+            c_fac[g] = sup[row, 1] if row >= 0 else 1.0
+        for j in range(slots.shape[0]):
+            r3 = 3 * slots[j, 0]
+            n_entries = slots[j, 1]
+            c0, c1, c2 = pattern[j, 0], pattern[j, 1], pattern[j, 2]
+            n0, n1, n2 = c0 * norm[0], c1 * norm[1], c2 * norm[2]
+            za, zb, zc_ = z[r3], z[r3 + 1], z[r3 + 2]
+            va, vb, vc_ = zd[r3], zd[r3 + 1], zd[r3 + 2]
+            for g in range(n_groups):  # the rail side of spring j at every group's image
+                d[g] = n0 * za[g] + n1 * zb[g] + n2 * zc_[g]
+                dv[g] = n0 * va[g] + n1 * vb[g] + n2 * vc_[g]
+            for q in range(n_entries):  # minus its support side
+                sq = pattern[j, 3 + q]
+                dof = spring_dof[j, q, m]
+                for g in range(n_groups):
+                    i = s0 + dof[g]
+                    d[g] -= sq * X[i]
+                    dv[g] -= sq * V[i]
+            k_j, c_j = spring_kc[0, j, m], spring_kc[1, j, m]
+            ga, gb, gc = gen[r3], gen[r3 + 1], gen[r3 + 2]
+            for g in range(n_groups):
+                f = k_fac[g] * k_j[g] * d[g] + c_fac[g] * c_j[g] * dv[g]
+                force[g] = f
+                ga[g] -= f * c0
+                gb[g] -= f * c1
+                gc[g] -= f * c2
+            for q in range(n_entries):
+                sq = pattern[j, 3 + q]
+                dof = spring_dof[j, q, m]
+                for g in range(n_groups):
+                    A[s0 + dof[g]] += force[g] * sq
+        for fam in range(6):  # the image's forces, signed by class
+            gen_f = gen[fam]
+            for c in range(4):
+                s_c = sign[m, c]
+                f_c = fc[fam, c]
+                for g in range(n_groups):
+                    f_c[g] += s_c * gen_f[g]
+    for fam in range(6):
+        for g in range(n_groups):
+            lane_axpy(ws.g4, fam * lane, fc[fam, 0, g], fc[fam, 1, g], fc[fam, 2, g],
+                      fc[fam, 3, g], block4, g * lane, n_rows)
+
+
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _track_forces(X, V, A, trk, exc, x_lead, ws):
     """Rail bending and torsion, fastener springs (rail <-> supports), substructure; the
@@ -640,7 +734,10 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
     if folded:
         for fam in range(6):  # family r * 3 + f
             gather_lanes(X, V, r0 + fam * nm, trk.fold_idx4, ws, fam)
-    for g in range(rows.shape[0] if folded else n_pads):
+    grouped = folded and trk.fold_spring_slots.shape[0] > 0
+    if grouped:
+        _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws)
+    for g in range(0 if grouped else rows.shape[0] if folded else n_pads):
         if folded:
             for fam in range(6):
                 a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, q4, v4, fam)

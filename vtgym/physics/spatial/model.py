@@ -86,6 +86,46 @@ def _shared_contact_tables(key: tuple, names: tuple, nominal_radius_m: float):
     return CONTACT_TABLES.get(cache_key, build)
 
 
+def _fastener_slots(tr, fold_rows: np.ndarray, rigid: bool) -> tuple:
+    """``TrackArrays.fold_spring_*`` (kernels.py): the fasteners of the folded pads as
+    spring slots, where every pad has the same springs (slot j of each pad on the same
+    rail, with the same rail-side and support-side coefficients and entry count; only the
+    DOFs they reach and their stiffness and damping differ). Empty (J = 0) otherwise, and
+    on an unfolded or rigid track: the kernel's pad loop then."""
+    empty = (np.zeros((0, 2), np.int64), np.zeros((0, 3)), np.zeros((0, 0, 4, 0), np.int64),
+             np.zeros((2, 0, 4, 0)))
+    n_pads = 0 if rigid else tr.pad_basis.shape[0]
+    if n_pads == 0 or fold_rows.shape[0] == 0 or tr.spring_k.shape[0] % n_pads:
+        return empty
+    n_slots = tr.spring_k.shape[0] // n_pads
+    spring = np.arange(n_pads * n_slots).reshape(n_pads, n_slots)  # pad p's slot j
+    rail, coef = tr.spring_rail[spring], tr.spring_coef[spring]
+    entries = np.diff(tr.spring_sub_ptr)[spring]
+    if not (np.array_equal(tr.spring_pad[spring], np.repeat(np.arange(n_pads)[:, None],
+                                                            n_slots, axis=1))
+            and (rail == rail[0]).all() and (coef == coef[0]).all()
+            and (entries == entries[0]).all()):
+        return empty
+    n_q = int(entries[0].max()) if n_slots else 0
+    sub_coef = np.zeros((n_pads, n_slots, n_q))
+    sub_dof = np.zeros((n_pads, n_slots, n_q), np.int64)
+    for j in range(n_slots):
+        for q in range(entries[0, j]):
+            at = tr.spring_sub_ptr[spring[:, j]] + q
+            sub_coef[:, j, q] = tr.spring_sub_coef[at]
+            sub_dof[:, j, q] = tr.spring_sub_idx[at]
+    if not (sub_coef == sub_coef[0]).all():
+        return empty
+    image_pad = fold_rows.T  # (4, G): the pad of image m of group g
+    slots = np.stack([rail[0], entries[0]], axis=1).astype(np.int64)
+    pattern = np.concatenate([coef[0], sub_coef[0]], axis=1)
+    dof = np.ascontiguousarray(sub_dof[image_pad].transpose(2, 3, 0, 1))  # (J, Q, 4, G)
+    kc = np.stack([tr.spring_k[spring][image_pad].transpose(2, 0, 1),
+                   tr.spring_c[spring][image_pad].transpose(2, 0, 1)])  # (2, J, 4, G)
+    return (np.ascontiguousarray(slots), np.ascontiguousarray(pattern), dof,
+            np.ascontiguousarray(kc))
+
+
 class SpatialModel(CoupledModel):
     """35-DOF vehicle on two rails with wheel-rail creep.
 
@@ -272,6 +312,7 @@ class SpatialModel(CoupledModel):
         self.pad_folding = fo = fold_pad_modes(
             tr.pad_basis if not rigid else np.zeros((0, 0)), int(tr.basis) if not rigid else 0,
             2 if scenario.numerics.pad_projection == "folded" else 0)
+        lanes = lane_arrays(fo)
         self._track_arrays = K.TrackArrays(
             int(tr.basis) if not rigid else 0, int(tr.n_harmonics) if not rigid else 0,
             float(tr.length_m) if not rigid else 1.0, float(self.s_offset),
@@ -297,7 +338,7 @@ class SpatialModel(CoupledModel):
             *(element_diagonals(sub_mass.size, tr.elem_ptr, tr.elem_idx, tr.elem_coef,
                                 tr.elem_k, tr.elem_c) if not rigid
               else (np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0)))),
-            *lane_arrays(fo))
+            *lanes, *_fastener_slots(tr, lanes[0], rigid))
         self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0],
                                           self._track_arrays.fold_block4.shape[0])
         self.n_dof = N_VEHICLE_DOF + 6 * nm + sub_mass.size

@@ -36,7 +36,7 @@ from ..folding import (
     scatter_lanes,
 )
 from ..integrator import zhai_step
-from ..lanes import lane_axpy, lane_sums
+from ..lanes import lane_axpy, lane_sums_many
 
 VEHICLE_DOF_NAMES = ("carbody_z", "carbody_pitch", "bogie1_z", "bogie1_pitch", "bogie2_z",
                      "bogie2_pitch", "wheelset1_z", "wheelset2_z", "wheelset3_z",
@@ -514,13 +514,8 @@ def _uniform_sleeper_pads(X, V, A, s0, kp, cp, trk, ws):
     each group's forces onto the rail lanes. The arithmetic of :func:`_uniform_pads`."""
     block4, sign, image_dof = trk.fold_block4, trk.fold_sign, trk.fold_image_dof
     n_groups, n_rows = block4.shape[0], block4.shape[1]
-    w, f_img, f_cls = ws.grp[0], ws.grp[1], ws.grp[2]
-    for g in range(n_groups):
-        a0, a1, a2, a3 = lane_sums(block4, g * n_rows * 4, ws.q4, 0, n_rows)
-        w[0, g] = a0
-        w[1, g] = a1
-        w[2, g] = a2
-        w[3, g] = a3
+    w, f_img, f_cls = ws.grp[0, 0], ws.rows, ws.grp[2, 0]  # (4, G): classes; images
+    lane_sums_many(block4, 0, n_rows * 4, ws.q4, 0, n_rows, n_groups, w, 0, n_groups)
     w0, w1, w2, w3 = w[0], w[1], w[2], w[3]
     for m in range(4):
         # image m of every group: the rail's share minus the sleeper's, onto the sleeper
