@@ -247,3 +247,27 @@ def test_element_diagonals_are_the_assembled_matrices():
         assert np.allclose(rebuilt, dense, rtol=1e-13, atol=1e-13)
     # too many distances: empty, the kernels' element loop instead
     assert element_diagonals(n_sub, ptr, idx, coef, k, c, max_diagonals=2)[0].size == 0
+
+
+def test_diagonal_spans_hold_every_nonzero_and_trim_the_rest():
+    """track.diagonal_spans: each diagonal's rows [lo, hi) hold all its nonzero entries
+    and lie inside the rows its offset leaves; on the ballasted ring the sleepers' shear
+    (+-1) spans half the DOFs and the ring's closure (+-67) one row."""
+    from vtgym.physics.track import diagonal_spans
+
+    m = vtgym.VerticalModel(vtgym.load_scenario("default"))
+    trk = m._track_arrays
+    spans = diagonal_spans(trk.dia_offset, trk.dia_k, trk.dia_c)
+    assert np.array_equal(spans, trk.dia_span)
+    n_sub = trk.dia_k.shape[1]
+    for (lo, hi), o, k, c in zip(spans, trk.dia_offset, trk.dia_k, trk.dia_c, strict=True):
+        assert max(0, -o) <= lo <= hi <= min(n_sub, n_sub - o)
+        outside = np.ones(n_sub, bool)
+        outside[lo:hi] = False
+        assert not k[outside].any() and not c[outside].any()
+        assert hi == lo or (k[lo] or c[lo]) and (k[hi - 1] or c[hi - 1])
+    length = dict(zip(trk.dia_offset.tolist(), (spans[:, 1] - spans[:, 0]).tolist(),
+                      strict=True))
+    assert length == {-68: 68, -67: 1, -1: 67, 0: 136, 1: 67, 67: 1, 68: 68}
+    empty = diagonal_spans(np.array([0, 3]), np.zeros((2, 5)), np.zeros((2, 5)))
+    assert (empty[:, 0] == empty[:, 1]).all()

@@ -157,7 +157,8 @@ def lane_axpy(typingctx, y, y_offset, f0, f1, f2, f3, x, x_offset, n_rows):
         py = _element_ptr(context, builder, y_type, y_val, y_off)
         px = _element_ptr(context, builder, x_type, x_val, x_off)
         factors = ir.Constant(_V4, ir.Undefined)
-        for c, (g, g_type) in enumerate(zip((g0, g1, g2, g3), signature.args[2:6])):
+        for c, (g, g_type) in enumerate(zip((g0, g1, g2, g3), signature.args[2:6],
+                                            strict=True)):
             g = context.cast(builder, g, g_type, types.float64)
             factors = builder.insert_element(factors, g, ir.Constant(ir.IntType(32), c))
         with cgutils.for_range(builder, _index(builder, n)) as loop:

@@ -407,6 +407,22 @@ def substructure_diagonals(n_sub: int, i, j, k, c, max_diagonals: int = MAX_DIAG
     return element_diagonals(n_sub, ptr, idx, coef, k, c, max_diagonals)
 
 
+def diagonal_spans(offsets: np.ndarray, K: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """(n_diagonals, 2): the rows [lo, hi) that hold diagonal d's nonzero entries (of K or
+    C), inside the rows its offset leaves (lo = hi: none). The kernels' banded product
+    runs over these alone: on the ballasted ring the sleepers' shear (offset +-1) couples
+    half the DOFs and the ring's closure (+-67) one pair, 57 % of the full diagonals'
+    length."""
+    n_sub = K.shape[1] if K.ndim == 2 else 0
+    spans = np.zeros((len(offsets), 2), np.int64)
+    for d, o in enumerate(offsets):
+        rows = np.flatnonzero((K[d] != 0.0) | (C[d] != 0.0))
+        rows = rows[(rows >= max(0, -o)) & (rows < min(n_sub, n_sub - o))]
+        if rows.size:
+            spans[d] = rows[0], rows[-1] + 1
+    return spans
+
+
 def element_diagonals(n_sub: int, ptr, idx, coef, k, c, max_diagonals: int = MAX_DIAGONALS):
     """:func:`substructure_diagonals` of elements whose deformation is a combination of
     DOFs (CSR: element e's deformation ``sum coef[q] X[idx[q]]`` over q in

@@ -45,8 +45,8 @@ from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
-from ..lanes import lane_axpy, lane_sums_many
 from ..integrator import zhai_step
+from ..lanes import lane_axpy, lane_sums_many
 from ..vertical.kernels import (
     _contact_force,
     _foundation_defect,
@@ -191,6 +191,7 @@ TrackArrays = namedtuple("TrackArrays", [
     # the elements' assembled stiffness and damping as diagonals (track.element_diagonals;
     # no offsets: the element loop)
     "dia_offset", "dia_k", "dia_c",
+    "dia_span",  # (n_diagonals, 2): the rows holding each diagonal's nonzeros
     # the pad <-> mode products folded by the supports' symmetry (track.PadModeFolding)
     "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
     # the folded pads' fasteners where every pad has the same springs (each spring slot j
@@ -806,7 +807,7 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
         # their nominal forces as a banded product (slices: provably non-negative indices,
         # so the loops vectorise); then, under defective supports, each affected element's
         # defective force in place of its nominal one
-        banded_forces(X, V, A, s0, dia_off, trk.dia_k, trk.dia_c)
+        banded_forces(X, V, A, s0, dia_off, trk.dia_span, trk.dia_k, trk.dia_c)
         if sup.shape[0] > 0:
             for e in range(trk.elem_k.shape[0]):
                 owner = trk.elem_owner[e]

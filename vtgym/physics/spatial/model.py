@@ -33,7 +33,7 @@ from ..base import (
 )
 from ..bundle import run_bundled
 from ..folding import fold_scratch, lane_arrays
-from ..track import element_diagonals, fold_pad_modes
+from ..track import diagonal_spans, element_diagonals, fold_pad_modes
 from . import kernels as K
 from .vehicle import (
     CARBODY,
@@ -313,6 +313,9 @@ class SpatialModel(CoupledModel):
             tr.pad_basis if not rigid else np.zeros((0, 0)), int(tr.basis) if not rigid else 0,
             2 if scenario.numerics.pad_projection == "folded" else 0)
         lanes = lane_arrays(fo)
+        diagonals = (element_diagonals(sub_mass.size, tr.elem_ptr, tr.elem_idx, tr.elem_coef,
+                                       tr.elem_k, tr.elem_c) if not rigid
+                     else (np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0))))
         self._track_arrays = K.TrackArrays(
             int(tr.basis) if not rigid else 0, int(tr.n_harmonics) if not rigid else 0,
             float(tr.length_m) if not rigid else 1.0, float(self.s_offset),
@@ -335,9 +338,7 @@ class SpatialModel(CoupledModel):
             residual, float(period), float(tr.support_spacing_m) if not rigid else 1.0, span,
             np.ascontiguousarray(tr.elem_owner) if not rigid else np.zeros(0, np.int64),
             np.ascontiguousarray(tr.elem_kind) if not rigid else np.zeros(0, np.int64),
-            *(element_diagonals(sub_mass.size, tr.elem_ptr, tr.elem_idx, tr.elem_coef,
-                                tr.elem_k, tr.elem_c) if not rigid
-              else (np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0)))),
+            *diagonals, diagonal_spans(*diagonals),
             *lanes, *_fastener_slots(tr, lanes[0], rigid))
         self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0],
                                           self._track_arrays.fold_block4.shape[0])

@@ -129,6 +129,7 @@ TrackArrays = namedtuple("TrackArrays", [
     # the elements' assembled stiffness and damping as diagonals (track.substructure_diagonals;
     # no offsets: the element loop)
     "dia_offset", "dia_k", "dia_c",
+    "dia_span",  # (n_diagonals, 2): the rows holding each diagonal's nonzeros
     # the pad <-> mode projections folded by the supports' symmetry (track.PadModeFolding)
     "fold_rows", "fold_sign", "fold_idx4", "fold_block4",
     # (4, G): the substructure DOF under image m of group g, where every pad rests on one
@@ -440,17 +441,18 @@ def _pad_force(p_i, zr, vr, X, V, s0, trk, sup_tab, sup_row):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def banded_forces(X, V, A, s0, offsets, dk, dc):
+def banded_forces(X, V, A, s0, offsets, spans, dk, dc):
     """A[s0 + r] -= sum_d dk[d, r] X[s0 + r + offsets[d]] + dc[d, r] V[...]: a substructure's
     spring-dampers as the diagonals of their assembled matrices
-    (:func:`vtgym.physics.track.element_diagonals`); shared by the vertical and spatial
-    kernels. Through slices, so every index is provably >= 0: numba's negative-index wrap
-    per element kept the loop from vectorising (measured 1.15 -> 0.24 us, vertical)."""
-    n_sub = dk.shape[1]
+    (:func:`vtgym.physics.track.element_diagonals`), each over the rows that hold its
+    nonzeros (``spans``, :func:`vtgym.physics.track.diagonal_spans`); shared by the
+    vertical and spatial kernels. Through slices, so every index is provably >= 0: numba's
+    negative-index wrap per element kept the loop from vectorising (measured 1.15 -> 0.24
+    us, vertical)."""
     for d in range(offsets.shape[0]):
         o = offsets[d]
-        lo = max(0, -o)
-        hi = min(n_sub, n_sub - o)
+        lo = spans[d, 0]
+        hi = spans[d, 1]
         x = X[s0 + lo + o:s0 + hi + o]
         v = V[s0 + lo + o:s0 + hi + o]
         a = A[s0 + lo:s0 + hi]
@@ -618,7 +620,7 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
     if dia_off.shape[0] > 0:
         # their nominal forces as a banded product; then, under defective supports, each
         # affected element's defective force in place of its nominal one
-        banded_forces(X, V, A, s0, dia_off, trk.dia_k, trk.dia_c)
+        banded_forces(X, V, A, s0, dia_off, trk.dia_span, trk.dia_k, trk.dia_c)
         if n_sup > 0:
             for e in range(ei.shape[0]):
                 if eo[e] < 0 or ekind[e] == 0 or sup_row[eo[e]] < 0:

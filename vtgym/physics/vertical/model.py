@@ -35,6 +35,7 @@ from ..track import (
     RAIL_BASIS_SPAN,
     TrackSystem,
     build_track,
+    diagonal_spans,
     fold_pad_modes,
     residual_flexibility_table,
     substructure_diagonals,
@@ -271,6 +272,7 @@ class VerticalModel(CoupledModel):
             tr.pad_phi, tr.basis, 2 if scenario.numerics.pad_projection == "folded" else 0)
         fo = self.pad_folding
         lanes = _lane_arrays(fo)
+        diagonals = substructure_diagonals(tr.n_sub, tr.elem_i, tr.elem_j, tr.elem_k, tr.elem_c)
         self._track_arrays = K.TrackArrays(
             tr.mode_omega2, tr.pad_k, tr.pad_c, tr.pad_phi, tr.pad_sub_ptr, tr.pad_sub_idx,
             tr.pad_sub_coef, 1.0 / tr.sub_mass if tr.n_sub else tr.sub_mass, tr.elem_i,
@@ -280,7 +282,7 @@ class VerticalModel(CoupledModel):
             (np.array([tr.pad_k[0], tr.pad_c[0]]) if tr.n_pads and np.all(tr.pad_k == tr.pad_k[0])
              and np.all(tr.pad_c == tr.pad_c[0]) else np.zeros(0)),
             np.ones(1) if _pads_each_on_one_dof(tr) else np.zeros(0),
-            *substructure_diagonals(tr.n_sub, tr.elem_i, tr.elem_j, tr.elem_k, tr.elem_c),
+            *diagonals, diagonal_spans(*diagonals),
             *lanes, _image_dofs(tr, lanes[0]))
         self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0],
                                           self._track_arrays.fold_block4.shape[0])
