@@ -10,7 +10,7 @@ from numba import njit
 from numba.core.errors import TypingError
 
 from vtgym.physics.folding import FASTMATH
-from vtgym.physics.lanes import lane_axpy, lane_sums, lane_sums_many
+from vtgym.physics.lanes import lane_axpy, lane_axpy_many, lane_sums, lane_sums_many
 
 
 @njit(fastmath=FASTMATH)
@@ -35,6 +35,11 @@ def _scalar_sums(a, a_off, b, b_off, n):
 @njit(fastmath=FASTMATH)
 def _sums_many(a, a_off, a_stride, b, b_off, n, n_sums, out, out_off, out_stride):
     lane_sums_many(a, a_off, a_stride, b, b_off, n, n_sums, out, out_off, out_stride)
+
+
+@njit(fastmath=FASTMATH)
+def _axpy_many(y, y_off, f, f_off, f_stride, x, x_off, x_stride, n, n_terms):
+    lane_axpy_many(y, y_off, f, f_off, f_stride, x, x_off, x_stride, n, n_terms)
 
 
 @njit(fastmath=FASTMATH)
@@ -80,6 +85,23 @@ def test_many_lane_sums_are_each_blocks_lane_sums_bit_for_bit_lane_major(n_sums)
     assert np.array_equal(out, want)
 
 
+@pytest.mark.parametrize("n_terms", [0, 1, 6, 8, 9, 17])
+def test_many_lane_axpys_are_the_terms_one_by_one_bit_for_bit(n_terms):
+    """Eight terms a pass over the rows of y, then the rest (each remainder width): the
+    same sums, in the same order, as one lane_axpy per term; factors read lane-major."""
+    rng = np.random.default_rng(10 + n_terms)
+    n_rows = 18
+    x = rng.standard_normal((max(n_terms, 1), n_rows, 4))
+    f = rng.standard_normal((2, 4, 17))  # (.., lane, term)
+    y0 = rng.standard_normal((2, n_rows, 4))
+    y_many, y_each = y0.copy(), y0.copy()
+    _axpy_many(y_many, n_rows * 4, f, 4 * 17, 17, x, 0, n_rows * 4, n_rows, n_terms)
+    for s in range(n_terms):
+        _axpy(y_each, n_rows * 4, f[1, :, s].copy(), x, s * n_rows * 4, n_rows)
+    assert np.array_equal(y_many, y_each)
+    assert np.array_equal(y_many[0], y0[0])  # the rows before its offset untouched
+
+
 @pytest.mark.parametrize("n_rows, y_off, x_off", [(18, 0, 160), (5, 12, 0), (0, 0, 0)])
 def test_lane_axpy_is_the_scalar_loop_bit_for_bit_and_touches_only_its_rows(n_rows, y_off,
                                                                              x_off):
@@ -104,7 +126,8 @@ def test_lanes_compile_to_four_wide_vector_instructions():
     _sums(a, 0, a, 0, 18)
     _axpy(a, 0, np.ones(4), a, 72, 18)
     _sums_many(a, 0, 72, a, 0, 18, 2, np.zeros((4, 2)), 0, 2)
-    for fn in (_sums, _axpy, _sums_many):
+    _axpy_many(a, 0, np.ones((4, 2)), 0, 2, a, 0, 72, 18, 2)
+    for fn in (_sums, _axpy, _sums_many, _axpy_many):
         asm = "\n".join(fn.inspect_asm().values())
         # four doubles at once: a 256-bit (ymm) register, or two 128-bit (xmm) halves of
         # packed-double instructions on a machine without AVX

@@ -26,7 +26,7 @@ from numba.core import cgutils
 from numba.core.errors import TypingError
 from numba.extending import intrinsic
 
-__all__ = ["lane_sums", "lane_sums_many", "lane_axpy"]
+__all__ = ["lane_sums", "lane_sums_many", "lane_axpy", "lane_axpy_many"]
 
 _V4 = ir.VectorType(ir.DoubleType(), 4)
 # sums computed side by side in :func:`lane_sums_many`: independent multiply-add chains
@@ -167,6 +167,60 @@ def lane_axpy(typingctx, y, y_offset, f0, f1, f2, f3, x, x_offset, n_rows):
             product = builder.fmul(factors, row_x, flags=_FLAGS)
             builder.store(builder.fadd(builder.load(row_y, align=8), product, flags=_FLAGS),
                           row_y, align=8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def lane_axpy_many(typingctx, y, y_offset, f, f_offset, f_stride, x, x_offset, x_stride,
+                   n_rows, n_terms):
+    """``y`` row j += sum over terms s < n_terms of (f lanes of term s) times row j of
+    ``x``'s block s (from element x_offset + s x_stride), for rows j < n_rows; term s's
+    factors are lane-major, lane c at f.flat[f_offset + c f_stride + s]. The terms are
+    added in order, as :func:`lane_axpy` once per term would (the same results), but each
+    row of ``y`` is loaded and stored once per eight terms, not once per term."""
+    _require_lanes("lane_axpy_many", y=y, f=f, x=x)
+    sig = types.void(y, y_offset, f, f_offset, f_stride, x, x_offset, x_stride, n_rows,
+                     n_terms)
+
+    def codegen(context, builder, signature, args):
+        y_type, f_type, x_type = signature.args[0], signature.args[2], signature.args[5]
+        y_val, y_off, f_val, f_off, f_str, x_val, x_off, x_str, n, n_t = args
+        f_str, x_str, n, n_t = (_index(builder, v) for v in (f_str, x_str, n, n_t))
+        py = _element_ptr(context, builder, y_type, y_val, y_off)
+        pf = _element_ptr(context, builder, f_type, f_val, f_off)
+        px = _element_ptr(context, builder, x_type, x_val, x_off)
+
+        def terms_from(first, width):
+            """Terms first .. first + width - 1 (width known here, first at run time)."""
+            factors, bases = [], []
+            for k in range(width):
+                s_k = builder.add(first, ir.Constant(_I64, k))
+                vec = ir.Constant(_V4, ir.Undefined)
+                for c in range(4):
+                    at = builder.add(builder.mul(ir.Constant(_I64, c), f_str), s_k)
+                    vec = builder.insert_element(vec, builder.load(builder.gep(pf, [at])),
+                                                 ir.Constant(ir.IntType(32), c))
+                factors.append(vec)
+                bases.append(builder.gep(px, [builder.mul(s_k, x_str)]))
+            with cgutils.for_range(builder, n) as loop:
+                row_y = _row(builder, py, loop.index)
+                acc = builder.load(row_y, align=8)
+                for k in range(width):
+                    row_x = builder.load(_row(builder, bases[k], loop.index), align=8)
+                    acc = builder.fadd(acc, builder.fmul(factors[k], row_x, flags=_FLAGS),
+                                       flags=_FLAGS)
+                builder.store(acc, row_y, align=8)
+
+        n_blocks = builder.udiv(n_t, ir.Constant(_I64, _BLOCK))
+        with cgutils.for_range(builder, n_blocks) as block:
+            terms_from(builder.mul(block.index, ir.Constant(_I64, _BLOCK)), _BLOCK)
+        rest_first = builder.mul(n_blocks, ir.Constant(_I64, _BLOCK))
+        rest = builder.sub(n_t, rest_first)
+        for width in range(1, _BLOCK):
+            with builder.if_then(builder.icmp_unsigned("==", rest, ir.Constant(_I64, width))):
+                terms_from(rest_first, width)
         return context.get_dummy_value()
 
     return sig, codegen

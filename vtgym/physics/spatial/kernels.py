@@ -46,7 +46,7 @@ from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
 from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
 from ..integrator import zhai_step
-from ..lanes import lane_axpy, lane_sums_many
+from ..lanes import lane_axpy_many, lane_sums_many
 from ..vertical.kernels import (
     _contact_force,
     _foundation_defect,
@@ -693,10 +693,9 @@ def _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws):
                 f_c = fc[fam, c]
                 for g in range(n_groups):
                     f_c[g] += s_c * gen_f[g]
-    for fam in range(6):
-        for g in range(n_groups):
-            lane_axpy(ws.g4, fam * lane, fc[fam, 0, g], fc[fam, 1, g], fc[fam, 2, g],
-                      fc[fam, 3, g], block4, g * lane, n_rows)
+    for fam in range(6):  # the forces grp[2, fam] (4, G) onto the family's lanes
+        lane_axpy_many(ws.g4, fam * lane, ws.grp, (12 + fam) * 4 * n_groups, n_groups,
+                       block4, 0, lane, n_rows, n_groups)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)

@@ -36,7 +36,7 @@ from ..folding import (
     scatter_lanes,
 )
 from ..integrator import zhai_step
-from ..lanes import lane_axpy, lane_sums_many
+from ..lanes import lane_axpy_many, lane_sums_many
 
 VEHICLE_DOF_NAMES = ("carbody_z", "carbody_pitch", "bogie1_z", "bogie1_pitch", "bogie2_z",
                      "bogie2_pitch", "wheelset1_z", "wheelset2_z", "wheelset3_z",
@@ -537,9 +537,7 @@ def _uniform_sleeper_pads(X, V, A, s0, kp, cp, trk, ws):
         f_c = f_cls[c]
         for g in range(n_groups):
             f_c[g] = s_0 * f0[g] + s_1 * f1[g] + s_2 * f2[g] + s_3 * f3[g]
-    for g in range(n_groups):
-        lane_axpy(ws.g4, 0, f_cls[0, g], f_cls[1, g], f_cls[2, g], f_cls[3, g], block4,
-                  g * n_rows * 4, n_rows)
+    lane_axpy_many(ws.g4, 0, f_cls, 0, n_groups, block4, 0, n_rows * 4, n_rows, n_groups)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
