@@ -471,10 +471,11 @@ class PadModeFolding:
     ring with N even, 1 otherwise: the dense product). What remains is a dense DFT on the
     odd part of N, which no FFT makes cheaper at these sizes (the default ring's 68 = 4 x 17
     supports): the dense form vectorises, a radix-17 butterfly does not. Measured on the
-    default ring (one core): the dense pad loop 1.54 us, the 4-class fold with short
-    per-class loops 2.6 us, the fold with the classes as SIMD lanes (:meth:`lanes`, what the
-    kernels use) 0.99 us. Whatever the pads' individual stiffness, damping or defects: only
-    their positions enter.
+    default ring (one core, the Xeon): the dense pad loop 1.54 us, the 4-class fold with
+    short per-class loops 2.6 us, the fold with the classes as SIMD lanes (:meth:`lanes`,
+    what the kernels use) 0.99 us, which became vector instructions only with
+    :mod:`vtgym.physics.lanes` (numba leaves LLVM's SLP vectoriser off). Whatever the pads'
+    individual stiffness, damping or defects: only their positions enter.
 
     ``rows[g, m]``: the pad of image m of group g; ``sign[m, c]``: the sign of class c there;
     ``perm[i]``: the mode index of class-ordered column i; class c spans columns
