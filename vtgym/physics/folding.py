@@ -67,6 +67,18 @@ def new_fold_scratch(n_fam, n_lanes_rows, n_groups):
                        np.zeros((N_ROWS, n_groups)))
 
 
+# FoldScratch.grp's first index
+GRP_DISPLACEMENT, GRP_RATE, GRP_FORCE = 0, 1, 2
+
+
+@njit(cache=True, inline="always")
+def grp_offset(ws, kind, fam):
+    """Flat element offset of ``ws.grp[kind, fam]`` (a (4, G) block, lane-major), for the
+    lane intrinsics (:mod:`vtgym.physics.lanes`), which address arrays flat."""
+    n_fam, n_groups = ws.grp.shape[1], ws.grp.shape[3]
+    return (kind * n_fam + fam) * 4 * n_groups
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def gather_lanes(X, V, base, idx4, ws, fam):
     """Family ``fam``'s modal coordinates X[base + k], V[base + k] in lane order (padding

@@ -44,7 +44,17 @@ from ...contact.geometry import (
 from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
-from ..folding import add_class_forces, class_sums, gather_lanes, new_fold_scratch, scatter_lanes
+from ..folding import (
+    GRP_DISPLACEMENT,
+    GRP_FORCE,
+    GRP_RATE,
+    add_class_forces,
+    class_sums,
+    gather_lanes,
+    grp_offset,
+    new_fold_scratch,
+    scatter_lanes,
+)
 from ..integrator import zhai_step
 from ..lanes import lane_axpy_many, lane_sums_many
 from ..vertical.kernels import (
@@ -628,14 +638,14 @@ def _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws):
     slots, pattern = trk.fold_spring_slots, trk.fold_spring_coef
     spring_dof, spring_kc = trk.fold_spring_dof, trk.fold_spring_kc
     sup = exc.support_table
-    zc, vc, fc = ws.grp[0], ws.grp[1], ws.grp[2]  # (6, 4, G)
+    zc, vc, fc = ws.grp[GRP_DISPLACEMENT], ws.grp[GRP_RATE], ws.grp[GRP_FORCE]  # (6, 4, G)
     z, zd, gen = ws.img_g[0], ws.img_g[1], ws.img_g[2]  # (6, G)
     d, dv, force, k_fac, c_fac = ws.rows[0], ws.rows[1], ws.rows[2], ws.rows[3], ws.rows[4]
-    for fam in range(6):  # into grp[0, fam] and grp[1, fam], (4, G) each
+    for fam in range(6):
         lane_sums_many(block4, 0, lane, ws.q4, fam * lane, n_rows, n_groups, ws.grp,
-                       fam * 4 * n_groups, n_groups)
+                       grp_offset(ws, GRP_DISPLACEMENT, fam), n_groups)
         lane_sums_many(block4, 0, lane, ws.v4, fam * lane, n_rows, n_groups, ws.grp,
-                       (6 + fam) * 4 * n_groups, n_groups)
+                       grp_offset(ws, GRP_RATE, fam), n_groups)
         for c in range(4):
             f_c = fc[fam, c]
             for g in range(n_groups):
@@ -693,8 +703,8 @@ def _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws):
                 f_c = fc[fam, c]
                 for g in range(n_groups):
                     f_c[g] += s_c * gen_f[g]
-    for fam in range(6):  # the forces grp[2, fam] (4, G) onto the family's lanes
-        lane_axpy_many(ws.g4, fam * lane, ws.grp, (12 + fam) * 4 * n_groups, n_groups,
+    for fam in range(6):  # the groups' force sums onto the family's lanes
+        lane_axpy_many(ws.g4, fam * lane, ws.grp, grp_offset(ws, GRP_FORCE, fam), n_groups,
                        block4, 0, lane, n_rows, n_groups)
 
 
@@ -737,7 +747,9 @@ def _track_forces(X, V, A, trk, exc, x_lead, ws):
     grouped = folded and trk.fold_spring_slots.shape[0] > 0
     if grouped:
         _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws)
-    for g in range(0 if grouped else rows.shape[0] if folded else n_pads):
+    # otherwise each group of images (folded) or each pad (dense) in turn
+    n_turns = 0 if grouped else rows.shape[0] if folded else n_pads
+    for g in range(n_turns):
         if folded:
             for fam in range(6):
                 a0, a1, a2, a3, b0, b1, b2, b3 = class_sums(block4, g, q4, v4, fam)

@@ -27,6 +27,8 @@ from numba import njit, prange
 from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
 from ..folding import (
+    GRP_DISPLACEMENT,
+    GRP_FORCE,
     add_class_forces,
     class_sums,
     class_sums_pair,
@@ -516,7 +518,8 @@ def _uniform_sleeper_pads(X, V, A, s0, kp, cp, trk, ws):
     each group's forces onto the rail lanes. The arithmetic of :func:`_uniform_pads`."""
     block4, sign, image_dof = trk.fold_block4, trk.fold_sign, trk.fold_image_dof
     n_groups, n_rows = block4.shape[0], block4.shape[1]
-    w, f_img, f_cls = ws.grp[0, 0], ws.rows, ws.grp[2, 0]  # (4, G): classes; images
+    # (4, G) each: the groups' class sums, the images' forces, their class sums
+    w, f_img, f_cls = ws.grp[GRP_DISPLACEMENT, 0], ws.rows, ws.grp[GRP_FORCE, 0]
     lane_sums_many(block4, 0, n_rows * 4, ws.q4, 0, n_rows, n_groups, w, 0, n_groups)
     w0, w1, w2, w3 = w[0], w[1], w[2], w[3]
     for m in range(4):
@@ -566,16 +569,16 @@ def _track_forces(X, V, A, trk, exc, sup_row, ws):
         n_groups = rows.shape[0]
         if trk.fold_image_dof.shape[1] == n_groups:  # each pad on one DOF (sleepers)
             _uniform_sleeper_pads(X, V, A, s0, kp, cp, trk, ws)
-            n_groups = 0
-        for g in range(0, n_groups - 1, 2):  # two groups at a time (class_sums_pair)
-            a0, a1, a2, a3, b0, b1, b2, b3 = class_sums_pair(block4, g, ws.q4, 0)
-            _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
-            _uniform_pads(g + 1, b0, b1, b2, b3, kp, cp, X, V, A, s0, trk, g4)
-        if n_groups % 2 == 1:
-            g = n_groups - 1
-            # an odd count's last group alone (class_sums of q4 twice: once a step)
-            a0, a1, a2, a3, _, _, _, _ = class_sums(block4, g, ws.q4, ws.q4, 0)
-            _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
+        else:
+            for g in range(0, n_groups - 1, 2):  # two groups at a time (class_sums_pair)
+                a0, a1, a2, a3, b0, b1, b2, b3 = class_sums_pair(block4, g, ws.q4, 0)
+                _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
+                _uniform_pads(g + 1, b0, b1, b2, b3, kp, cp, X, V, A, s0, trk, g4)
+            if n_groups % 2:
+                g = n_groups - 1
+                # an odd count's last group alone (class_sums of q4 twice: once a step)
+                a0, a1, a2, a3, _, _, _, _ = class_sums(block4, g, ws.q4, ws.q4, 0)
+                _uniform_pads(g, a0, a1, a2, a3, kp, cp, X, V, A, s0, trk, g4)
         scatter_lanes(A, r0, trk.fold_idx4, g4, 0, -1.0)
     elif rows.shape[0] > 0:
         # pads in groups of four mirror images (vtgym.physics.folding)
