@@ -135,6 +135,19 @@ def test_the_kernels_fast_paths_equal_the_general_ones(overrides, defects):
     assert np.abs(banded).max() > 0
 
 
+def _defective_supports(m, rng, pad_factors: bool) -> None:
+    """The 10 supports under the leading bogie of spatial model ``m`` defective: random
+    foundation factors and hanging-sleeper gaps (some open, some closed), and with
+    ``pad_factors`` random fastener factors too."""
+    table = np.ones((10, 5))
+    if pad_factors:
+        table[:, 0:2] = rng.uniform(0.3, 1.0, (10, 2))
+    table[:, 2:4] = rng.uniform(0.3, 1.0, (10, 2))
+    table[:, 4] = rng.uniform(0.0, 2e-4, 10)
+    m.sup_i0 = -10
+    m.sup_tab = np.ascontiguousarray(table[None])
+
+
 @pytest.mark.parametrize("defects", [False, True])
 def test_spatial_banded_substructure_product_equals_the_element_loop(defects):
     """The spatial track's elements (vertical, lateral and roll couplings of sleepers and
@@ -148,12 +161,8 @@ def test_spatial_banded_substructure_product_equals_the_element_loop(defects):
     X = m.X[0] + 1e-5 * rng.standard_normal(m.n_dof)
     V = 1e-3 * rng.standard_normal(m.n_dof)
     intact = m.accelerations(X, V, 0.0).copy()
-    if defects:  # the 10 supports under the leading bogie
-        table = np.ones((10, 5))
-        table[:, 2:4] = rng.uniform(0.3, 1.0, (10, 2))
-        table[:, 4] = rng.uniform(0.0, 2e-4, 10)
-        m.sup_i0 = -10
-        m.sup_tab = np.ascontiguousarray(table[None])
+    if defects:
+        _defective_supports(m, rng, pad_factors=False)
     banded = m.accelerations(X, V, 0.0).copy()
     assert defects != np.array_equal(banded, intact)
     fast = m._track_arrays
@@ -180,12 +189,8 @@ def test_spatial_grouped_fasteners_equal_the_pad_loop(defects):
     rng = np.random.default_rng(6)
     X = m.X[0] + 1e-5 * rng.standard_normal(m.n_dof)
     V = 1e-3 * rng.standard_normal(m.n_dof)
-    if defects:  # the 10 supports under the leading bogie
-        table = np.ones((10, 5))
-        table[:, 0:4] = rng.uniform(0.3, 1.0, (10, 4))
-        table[:, 4] = rng.uniform(0.0, 2e-4, 10)
-        m.sup_i0 = -10
-        m.sup_tab = np.ascontiguousarray(table[None])
+    if defects:
+        _defective_supports(m, rng, pad_factors=True)
     grouped = m.accelerations(X, V, 0.0).copy()
     m._track_arrays = fast._replace(fold_spring_slots=np.zeros((0, 2), np.int64))
     pad_loop = m.accelerations(X, V, 0.0)

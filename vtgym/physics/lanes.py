@@ -60,6 +60,20 @@ def _row(builder, base, j):
                            _V4.as_pointer())
 
 
+def _in_blocks(builder, count, emit):
+    """``emit(first, width)`` for items first .. first + width - 1 over ``count`` items: in
+    blocks of ``_BLOCK``, then the rest side by side too, each rest width its own code
+    (a lone item's chain of multiply-adds would wait as long as a whole block's)."""
+    n_blocks = builder.udiv(count, ir.Constant(_I64, _BLOCK))
+    with cgutils.for_range(builder, n_blocks) as block:
+        emit(builder.mul(block.index, ir.Constant(_I64, _BLOCK)), _BLOCK)
+    rest_first = builder.mul(n_blocks, ir.Constant(_I64, _BLOCK))
+    rest = builder.sub(count, rest_first)
+    for width in range(1, _BLOCK):
+        with builder.if_then(builder.icmp_unsigned("==", rest, ir.Constant(_I64, width))):
+            emit(rest_first, width)
+
+
 @intrinsic
 def lane_sums(typingctx, a, a_offset, b, b_offset, n_rows):
     """The four lanes' sums over rows j < n_rows of ``a`` row j times ``b`` row j:
@@ -130,15 +144,7 @@ def lane_sums_many(typingctx, a, a_offset, a_stride, b, b_offset, n_rows, n_sums
                     builder.store(builder.extract_element(total, ir.Constant(ir.IntType(32), c)),
                                   builder.gep(po, [at]))
 
-        n_blocks = builder.udiv(n_s, ir.Constant(_I64, _BLOCK))
-        with cgutils.for_range(builder, n_blocks) as block:
-            sums_from(builder.mul(block.index, ir.Constant(_I64, _BLOCK)), _BLOCK)
-        # the rest side by side too (a lone sum's chain would wait as long as a block)
-        rest_first = builder.mul(n_blocks, ir.Constant(_I64, _BLOCK))
-        rest = builder.sub(n_s, rest_first)
-        for width in range(1, _BLOCK):
-            with builder.if_then(builder.icmp_unsigned("==", rest, ir.Constant(_I64, width))):
-                sums_from(rest_first, width)
+        _in_blocks(builder, n_s, sums_from)
         return context.get_dummy_value()
 
     return sig, codegen
@@ -213,14 +219,7 @@ def lane_axpy_many(typingctx, y, y_offset, f, f_offset, f_stride, x, x_offset, x
                                        flags=_FLAGS)
                 builder.store(acc, row_y, align=8)
 
-        n_blocks = builder.udiv(n_t, ir.Constant(_I64, _BLOCK))
-        with cgutils.for_range(builder, n_blocks) as block:
-            terms_from(builder.mul(block.index, ir.Constant(_I64, _BLOCK)), _BLOCK)
-        rest_first = builder.mul(n_blocks, ir.Constant(_I64, _BLOCK))
-        rest = builder.sub(n_t, rest_first)
-        for width in range(1, _BLOCK):
-            with builder.if_then(builder.icmp_unsigned("==", rest, ir.Constant(_I64, width))):
-                terms_from(rest_first, width)
+        _in_blocks(builder, n_t, terms_from)
         return context.get_dummy_value()
 
     return sig, codegen
