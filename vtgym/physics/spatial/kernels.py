@@ -986,22 +986,25 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     run_exc = RunExcitation(exc.support_first, exc.support_table[b], exc.rails[b],
                             exc.curve[b], exc.x0, exc.dx)
     P0 = state.P0[b]
-    t, x_lead, first, speed = state.t, state.x_lead, state.first, state.speed
+    # the run's clock, position and first-step flag in locals, stored once at the end (the
+    # runs share those arrays' cache lines: see the vertical kernels' advance_run)
+    t, x_lead, first, speed = state.t[b], state.x_lead[b], state.first[b], state.speed[b]
     for n in range(n_steps):
-        zhai_step(Xb, Vb, Ab, Apb, dt, first[b])
-        first[b] = False
-        t[b] += dt
-        x_lead[b] += speed[b] * dt
-        accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
+        zhai_step(Xb, Vb, Ab, Apb, dt, first)
+        first = False
+        t += dt
+        x_lead += speed * dt
+        accelerations(Xb, Vb, Ab, x_lead, speed, ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
         update_yaw_dampers(Vb, veh, dfb, dt)
         if decimation > 0 and (n + 1) % decimation == 0:
-            record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, veh, out_wheel, rail_state,
+            record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state,
                             state.stroke_ref[b], P0, rec[b, (n + 1) // decimation - 1])
+    state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     if n_steps == 0:
-        accelerations(Xb, Vb, Ab, x_lead[b], speed[b], ub, veh, con, trk, run_exc, P0,
+        accelerations(Xb, Vb, Ab, x_lead, speed, ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
-    record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, veh, out_wheel, rail_state,
+    record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state,
                     state.stroke_ref[b], P0, state.last[b])
 
 

@@ -769,24 +769,29 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
     Apb = state.Aprev[b]
     ub = state.actuator_force[b]
     vb = veh[b]
-    t, x_lead, first = state.t, state.x_lead, state.first
     run_exc = RunExcitation(exc.profile_down[b], exc.x0, exc.dx, exc.flat_table[b],
                             exc.flat_circumference, exc.support_first, exc.support_table[b])
+    # the run's clock, position and first-step flag in locals, stored once at the end: the
+    # batch's runs share the cache lines of state.t, x_lead and first, and a store there
+    # on every step by each thread would bounce those lines between the cores
+    t, x_lead, first = state.t[b], state.x_lead[b], state.first[b]
+    speed = state.speed[b]
     for n in range(n_steps):
-        zhai_step(Xb, Vb, Ab, Apb, dt, first[b])
-        first[b] = False
-        t[b] += dt
-        x_lead[b] += state.speed[b] * dt
-        accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
+        zhai_step(Xb, Vb, Ab, Apb, dt, first)
+        first = False
+        t += dt
+        x_lead += speed * dt
+        accelerations(Xb, Vb, Ab, x_lead, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
         if decimation > 0 and (n + 1) % decimation == 0:
             # the track's channels (a modal sum per wheel) only where asked for
             track = track_every > 0 and (n + 1) % track_every == 0
-            record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, vb, geo, trk, state.stroke_ref[b],
+            record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, state.stroke_ref[b],
                             Yw, P, rec[b, (n + 1) // decimation - 1], track)
+    state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     # the scratch (mode shapes, contact forces) is current unless no step was taken
     if n_steps == 0:
-        accelerations(Xb, Vb, Ab, x_lead[b], ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
-    record_channels(Xb, Vb, Ab, t[b], x_lead[b], ub, vb, geo, trk, state.stroke_ref[b], Yw, P,
+        accelerations(Xb, Vb, Ab, x_lead, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
+    record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, state.stroke_ref[b], Yw, P,
                     state.last[b])
 
 
