@@ -430,3 +430,40 @@ def test_indices_on_the_fly_at_a_time_step_that_is_no_divisor_of_1khz():
     assert ml["weighted_rms_Wb"].value == pytest.approx(mf["weighted_rms_Wb"].value, rel=1e-3)
     assert ml["wheel_rail_force_max"].value == mf["wheel_rail_force_max"].value
     assert np.median(np.diff(low.indices["ride_t"])) == pytest.approx(6 * 1.5e-4)
+
+
+@pytest.mark.parametrize("dt_s", [1e-4, 1.5e-3])
+def test_streamed_ride_record_is_scipys_filter_of_the_whole_signal(dt_s):
+    """The compiled low-pass of the streaming indices, fed in chunks of awkward sizes, gives
+    the decimated record that scipy.signal.sosfilt gives on the whole signal at once (the
+    same transposed direct form II, term by term), starting in the first sample's steady
+    state; a physics rate below RIDE_HZ keeps every sample unfiltered."""
+    from scipy import signal
+
+    from vtgym.streaming_indices import StreamingIndices
+
+    model = vtgym.make_model(vtgym.load_scenario("default"))
+    layout = model.channels
+    n = 4321
+    rng = np.random.default_rng(5)
+    rows = rng.normal(size=(n, layout.size))
+    rows[:, layout.offset("t")] = dt_s * np.arange(1, n + 1)
+    stream = StreamingIndices(layout, dt_s, n)
+    start = 0
+    for size in (1, 7, 500, 13, 1999, 2, 10000):
+        stream.add(rows[start:start + size])
+        start += size
+        if start >= n:
+            break
+    got = stream.arrays()
+    cols = np.concatenate([layout.indices(name) for name in stream.ride_names])
+    x = rows[:, cols]
+    if stream.decimation > 1:
+        zi = signal.sosfilt_zi(stream.sos)[:, :, None] * x[0]
+        x, _ = signal.sosfilt(stream.sos, x, axis=0, zi=zi)
+    keep = np.arange(stream.decimation - 1, n, stream.decimation)
+    streamed = np.concatenate([got[f"ride_{name}"].reshape(len(keep), -1)
+                               for name in stream.ride_names], axis=1)
+    np.testing.assert_array_equal(got["ride_t"], rows[keep, layout.offset("t")])
+    np.testing.assert_array_equal(streamed, x[keep])
+    assert stream.decimation == (10 if dt_s == 1e-4 else 1)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from scipy import signal
 
 from .metrics import (
@@ -55,7 +56,8 @@ class StreamingIndices:
         self.ride_hz = rate / self.decimation
         self.layout = layout
         self.ride_names = [n for n in RIDE_CHANNELS if n in layout]
-        self._ride_cols = np.concatenate([layout.indices(n) for n in self.ride_names])
+        self._ride_cols = np.concatenate([layout.indices(n) for n in self.ride_names]).astype(
+            np.int64)
         self._t, self._x = layout.offset("t"), layout.offset("x_lead")
         self._P = layout.indices("wheel_rail_force")
         self._Q = (layout.indices("lateral_wheel_rail_force")
@@ -68,11 +70,10 @@ class StreamingIndices:
             [[self._t], self._P] + [c for c in (self._Q, self._H) if c is not None]
         ).astype(np.int64)
         # anti-aliasing below the ride rate's Nyquist frequency (none needed when it is the
-        # physics rate itself)
+        # physics rate itself: no sections)
         self.sos = (signal.butter(8, 0.4 * self.ride_hz, fs=rate, output="sos")
-                    if self.decimation > 1 else None)
-        self._zi = (None if self.sos is None
-                    else np.zeros((self.sos.shape[0], 2, len(self._ride_cols))))
+                    if self.decimation > 1 else np.zeros((0, 6)))
+        self._zi = np.zeros((self.sos.shape[0], 2, len(self._ride_cols)))
         n_ride = n_rows_max // self.decimation + 1
         self._ride = np.zeros((n_ride, 2 + len(self._ride_cols)))
         self._n_ride = 0
@@ -83,21 +84,16 @@ class StreamingIndices:
         """The next physics-rate rows (n, layout.size) of the run."""
         if not len(rows):
             return
-        x = rows[:, self._ride_cols]
-        if self.sos is None:
-            acc = x
-        else:
-            if self._phase == 0 and self._n_ride == 0:  # start in the steady state of the
-                self._zi = signal.sosfilt_zi(self.sos)[:, :, None] * x[0]  # first sample
-            acc, self._zi = signal.sosfilt(self.sos, x, axis=0, zi=self._zi)
+        rows = np.ascontiguousarray(rows, dtype=np.float64)
+        if len(self.sos) and self._phase == 0 and self._n_ride == 0:
+            # start in the steady state of the first sample
+            self._zi = signal.sosfilt_zi(self.sos)[:, :, None] * rows[0, self._ride_cols]
         # keep every decimation-th sample, continuing the phase across chunks
         first = (self.decimation - 1 - self._phase) % self.decimation
-        keep = np.arange(first, len(rows), self.decimation)
-        n = len(keep)
+        n = len(range(first, len(rows), self.decimation))
         out = self._ride[self._n_ride:self._n_ride + n]
-        out[:, 0] = rows[keep, self._t]
-        out[:, 1] = rows[keep, self._x]
-        out[:, 2:] = acc[keep]
+        _lowpass_and_keep(rows, self._ride_cols, self._t, self._x, self.sos, self._zi, first,
+                          self.decimation, out)
         self._n_ride += n
         self._phase = (self._phase + len(rows)) % self.decimation
         self._force_rows.append(rows[self._extreme_samples(rows)][:, self._force_cols])
@@ -155,3 +151,30 @@ class StreamingIndices:
         if self._H is not None:
             out["peak_axle_lateral_force"] = f[:, col:]
         return out
+
+
+@njit(cache=True)
+def _lowpass_and_keep(rows, cols, t_col, x_col, sos, zi, first, decimation, out):
+    """Columns ``cols`` of ``rows`` through the cascade of second-order sections ``sos``
+    (n_sections, 6; none: unfiltered) with state ``zi`` (n_sections, 2, len(cols)), updated
+    in place; rows ``first``, ``first + decimation``, ... kept into ``out`` as [t, x_lead,
+    filtered columns]. The sections in transposed direct form II, the arithmetic of
+    ``scipy.signal.sosfilt`` term by term (so the same numbers), without its copies of the
+    columns and its per-call set-up."""
+    k = 0
+    for n in range(rows.shape[0]):
+        keep = n >= first and (n - first) % decimation == 0
+        if keep:
+            out[k, 0] = rows[n, t_col]
+            out[k, 1] = rows[n, x_col]
+        for c in range(cols.shape[0]):
+            x = rows[n, cols[c]]
+            for s in range(sos.shape[0]):
+                y = sos[s, 0] * x + zi[s, 0, c]
+                zi[s, 0, c] = sos[s, 1] * x - sos[s, 4] * y + zi[s, 1, c]
+                zi[s, 1, c] = sos[s, 2] * x - sos[s, 5] * y
+                x = y
+            if keep:
+                out[k, 2 + c] = x
+        if keep:
+            k += 1
