@@ -264,6 +264,15 @@ def test_a_broken_plugin_leaves_other_commands_working(plugins, capsys):
     assert "hello" in out.out and "broken" in out.out and out.err == ""
 
 
+def test_a_built_in_command_reads_no_plugins(monkeypatch, capsys):
+    def unreadable():
+        raise AssertionError("the plugins were read for a built-in command")
+
+    monkeypatch.setattr(cli, "_entry_points", unreadable)
+    assert main(["presets"]) == 0
+    assert "scenarios:" in capsys.readouterr().out
+
+
 def test_cli_does_not_import_agents():
     src = (ROOT / "vtgym" / "cli.py").read_text()
     assert "from agents" not in src and "import agents" not in src

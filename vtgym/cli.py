@@ -447,6 +447,19 @@ def _version() -> str:
         return str(getattr(vtgym, "__version__", "unknown"))
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for (the package
+    metadata costs ~1 ms a parser otherwise)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show program's version number and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"vtgym {_version()}")  # on stdout, as argparse's own version action
+        parser.exit()
+
+
 # ----------------------------------------------------------------------------- plugins
 def _entry_points():
     from importlib.metadata import entry_points
@@ -468,6 +481,8 @@ def _unavailable(name: str, value: str, exc: BaseException):
 
 
 def _add_plugins(sub, command: str | None) -> None:
+    if command in sub.choices:
+        return  # a built-in runs: no plugin can shadow it, none need be read (~2 ms)
     for ep in _entry_points():
         name = ep.name
         if name in sub.choices:
@@ -494,7 +509,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     imported (None: all, for the help)."""
     p = argparse.ArgumentParser(prog="vtgym", description=(
         "Railway vehicle-track coupled dynamics (Zhai's theory) for control studies."))
-    p.add_argument("--version", action="version", version=f"vtgym {_version()}")
+    p.add_argument("--version", action=_VersionAction)
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run a scenario and print a summary",
                        description="Run a scenario (default: the embedded default scenario).")
