@@ -177,7 +177,7 @@ def prudhomme_limit_N(axle_load_N) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- kernel
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _weight(sos, state, b, c, y):
     """One sample through the streaming weighting filter of run b, point c."""
     for k in range(sos.shape[0]):
