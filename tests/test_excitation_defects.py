@@ -333,3 +333,34 @@ def test_extend_profile_is_a_config_override():
     sc = vtgym.load_scenario("default", **{"excitation.extend_profile": True})
     assert sc.excitation.extend_profile is True
     assert vtgym.load_scenario("default").excitation.extend_profile is False
+
+
+@pytest.mark.parametrize("ramp_m", [0.0, 10.0])
+def test_random_profile_is_not_evaluated_behind_the_start_and_is_unchanged(ramp_m):
+    """The ramped random profile and rail geometry on a grid that starts behind the start
+    (as every model's does) equal the whole grid's harmonic sums times the ramp-in window,
+    bit for bit: ahead of the start the sums are a function of absolute position, behind it
+    (where the window is 0) they are left out and the result is exactly 0."""
+    from vtgym.config import ExcitationConfig
+    from vtgym.excitation import (
+        RAIL_GEOMETRY_KEYS,
+        build_rail_geometry,
+        ramp_in,
+        random_rail_geometry,
+        random_rail_profile,
+    )
+
+    exc = ExcitationConfig(spectrum="china_hsr", ramp_length_m=ramp_m,
+                           spatial_components=("vertical", "alignment", "cross_level", "gauge"))
+    x = -38.0 + 0.01 * np.arange(9000)  # 38 m behind the start, 52 m ahead
+    ramp = ramp_in(x, ramp_m)
+    xr, zr = random_rail_profile(exc, float(x[0]), float(x[-1]), 7)
+    np.testing.assert_array_equal(build_profile(exc, x, 0.45, seed=7),
+                                  np.interp(x, xr, zr) * ramp)
+    whole = random_rail_geometry(exc, x, 7)
+    got = build_rail_geometry(exc, x, 0.45, 7)
+    for k in RAIL_GEOMETRY_KEYS:
+        np.testing.assert_array_equal(got[k], 0.0 + whole[k] * ramp)
+    assert np.all(got["left_vertical_m"][x < 0] == 0.0) and np.any(got["gauge_m"] != 0.0)
+    behind = x[x <= 0] if ramp_m > 0 else x[x < 0]  # nothing behind it at all: all zero
+    assert np.all(build_profile(exc, behind, 0.45, seed=7) == 0.0)

@@ -84,6 +84,18 @@ def ramp_in(x: np.ndarray, ramp_length_m: float) -> np.ndarray:
     return out
 
 
+def _ramped(ramp: np.ndarray):
+    """Where the ramp-in window is nonzero (a mask; None: nowhere). Behind the start it is
+    0, and a random profile there would only be multiplied by it: the grid behind the start
+    (the pre-roll and the vehicle's length, 38 m of a reset's 138 m at 300 km/h) is not
+    evaluated. The profile is a function of absolute position, so the points ahead get the
+    same values either way, and those behind stay exactly 0."""
+    live = ramp > 0.0
+    if not live.any():
+        return None
+    return slice(None) if live.all() else live
+
+
 def defect_elevation(defect: DefectConfig, x: np.ndarray, wheel_radius_m: float) -> np.ndarray:
     """Rail-top elevation (m, positive up) that a wheel centre follows over one defect."""
     x = np.asarray(x, float)
@@ -201,8 +213,12 @@ def build_profile(excitation: ExcitationConfig, grid_x: np.ndarray, wheel_radius
     grid_x = np.asarray(grid_x, float)
     z = np.zeros_like(grid_x)
     if random and excitation.spectrum is not None:
-        xr, zr = random_rail_profile(excitation, float(grid_x[0]), float(grid_x[-1]), seed)
-        z += np.interp(grid_x, xr, zr) * ramp_in(grid_x, excitation.ramp_length_m)
+        ramp = ramp_in(grid_x, excitation.ramp_length_m)
+        live = _ramped(ramp)  # the harmonic sums only where the ramp lets them through
+        if live is not None:
+            x = grid_x[live]
+            xr, zr = random_rail_profile(excitation, float(x.min()), float(x.max()), seed)
+            z[live] += np.interp(x, xr, zr) * ramp[live]
     if profile is None and excitation.profile_file:
         profile = read_profile_csv(excitation.profile_file)
     if profile is not None:
@@ -530,9 +546,11 @@ def build_rail_geometry(exc_cfg: ExcitationConfig, grid_x, wheel_radius_m: float
     ramp = None
     if random and exc_cfg.spectrum is not None:
         ramp = ramp_in(grid_x, exc_cfg.ramp_length_m)
-        rg = random_rail_geometry(exc_cfg, grid_x, seed)
-        for k in RAIL_GEOMETRY_KEYS:
-            rails[k] += rg[k] * ramp
+        live = _ramped(ramp)  # the harmonic sums only where the ramp lets them through
+        if live is not None:
+            rg = random_rail_geometry(exc_cfg, grid_x[live], seed)
+            for k in RAIL_GEOMETRY_KEYS:
+                rails[k][live] += rg[k] * ramp[live]
     if profile is None and exc_cfg.profile_file:
         profile = read_geometry_csv(exc_cfg.profile_file)
     if profile is not None:
