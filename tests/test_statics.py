@@ -187,3 +187,26 @@ def test_vertical_compiled_jacobian_is_the_python_loops_bit_for_bit(over):
     for wrt in ("x", "v"):
         assert np.array_equal(m.jacobian(X, V, x, 0, wrt),
                               CoupledModel.jacobian(m, X, V, x, 0, wrt))
+
+
+def test_a_static_solve_reads_each_position_once_and_forgets_it_after(monkeypatch):
+    """The quantities under the wheels at the solve's position (rail mode shapes,
+    irregularity) are computed once per solve, not on every chord iteration, and the memo
+    ends with the solve: a new excitation, or a call outside a solve, sees fresh values."""
+    cfg = vtgym.load_scenario("default")
+    m = make_model(cfg, distance_m=100.0)
+    m.set_excitation(cfg, 3)
+    calls = []
+    shapes = m.track.mode_shapes
+    monkeypatch.setattr(m.track, "mode_shapes", lambda s: calls.append(1) or shapes(s))
+    x = 20.0  # on the irregularity, past the ramp-in
+    X1 = m.static_equilibrium(x)
+    assert len(calls) == 1 and "_static_memo" not in m.__dict__
+    m.contact_compressions(X1, x)
+    m.contact_compressions(X1, x)
+    assert len(calls) == 3  # outside a solve: computed each time
+    m.set_excitation(cfg, 4)  # another profile under the wheels: another equilibrium
+    X2 = m.static_equilibrium(x)
+    assert np.abs(X2 - X1).max() > 1e-7
+    d = m.contact_compressions(X2, x)
+    assert np.all(d > 0) and np.all(np.abs(d - d.mean()) < 0.5 * d.mean())

@@ -253,6 +253,21 @@ class CoupledModel:
         self.accelerations(X, V, x_lead, u, env, A, out_P)
         return A * self.mass
 
+    def at_static_position(self, what: str, x_lead: float, env: int, compute):
+        """``compute()``, kept while a static solve runs for the position (``x_lead``, run
+        ``env``) it solves at, under ``what``: its iterations ask again and again for the
+        same quantities under the wheels (rail mode shapes, irregularity: ~40 us each from
+        Python). Outside a solve it is computed every time. The value is shared: callers
+        must not modify it."""
+        memo = self.__dict__.get("_static_memo")
+        if memo is None:
+            return compute()
+        key = (what, float(x_lead), int(env))
+        value = memo.get(key)
+        if value is None:
+            value = memo[key] = compute()
+        return value
+
     def static_equilibrium(self, x_lead: float = 0.0, env: int = 0,
                            max_iter: int = 60) -> np.ndarray:
         """Static equilibrium under gravity (Newton on the full non-linear model).
@@ -263,6 +278,15 @@ class CoupledModel:
         iterations: the model is linear but for its contact springs and support gaps) and
         refreshed when progress stalls.
         """
+        # the memo of at_static_position: set in __dict__ (an attribute set would drop the
+        # model's bundled kernel arguments), gone when the solve ends
+        self.__dict__["_static_memo"] = {}
+        try:
+            return self._solve_statics(x_lead, env, max_iter)
+        finally:
+            self.__dict__.pop("_static_memo", None)
+
+    def _solve_statics(self, x_lead: float, env: int, max_iter: int) -> np.ndarray:
         X, scale = self._static_guess(x_lead, env)
         zero_v = np.zeros(self.n_dof)
         free = self.static_dofs

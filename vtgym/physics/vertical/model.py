@@ -607,6 +607,18 @@ class VerticalModel(CoupledModel):
 
     def irregularity_under_wheels(self, x_lead: float, env: int = 0) -> np.ndarray:
         """Internal (down-positive) rail irregularity plus wheel-flat drop at the wheels."""
+        return self.at_static_position("irregularity", x_lead, env,
+                                       lambda: self._irregularity_under_wheels(x_lead, env))
+
+    def _rail_modes_under_wheels(self, x_lead: float, env: int = 0):
+        """(positions on the modelled track, rail mode shapes there (4, n_modes); None
+        without rail modes)."""
+        def compute():
+            s = self._wheel_positions_on_track(x_lead)
+            return s, (self.track.mode_shapes(s) if self.n_modes else None)
+        return self.at_static_position("rail_modes", x_lead, env, compute)
+
+    def _irregularity_under_wheels(self, x_lead: float, env: int) -> np.ndarray:
         xw = x_lead - self.wheel_offsets
         z = self._on_grid(xw, env)
         ft = self.flat_tab[env]
@@ -618,9 +630,8 @@ class VerticalModel(CoupledModel):
 
     def contact_compressions(self, X, x_lead, env: int = 0) -> np.ndarray:
         """Hertz compressions of the modal rail (residual flexibility aside), m."""
-        s = self._wheel_positions_on_track(x_lead)
-        zr = (self.track.mode_shapes(s) @ X[self.rail_slice] if self.n_modes
-              else np.zeros(K.N_WHEELS))
+        zr = (self._rail_modes_under_wheels(x_lead, env)[1] @ X[self.rail_slice]
+              if self.n_modes else np.zeros(K.N_WHEELS))
         wheels = slice(K.WHEELSET_Z, K.WHEELSET_Z + K.N_WHEELS)
         return X[wheels] - zr - self.irregularity_under_wheels(x_lead, env)
 
@@ -629,12 +640,12 @@ class VerticalModel(CoupledModel):
         compression per DOF (+1 on its bounce, minus the rail mode shapes under it), kc_i
         = dP/d delta of the spring in series with the residual rail flexibility r:
         delta = G P^(2/3) + r P, so kc = 1 / ((2/3) G P^(-1/3) + r); 0 off the rail."""
-        s = self._wheel_positions_on_track(x_lead)
+        s, shapes = self._rail_modes_under_wheels(x_lead, env)
         U = np.zeros((self.n_dof, K.N_WHEELS))
         for i in range(K.N_WHEELS):
             U[K.WHEELSET_Z + i, i] = 1.0
         if self.n_modes:
-            U[self.rail_slice] = -self.track.mode_shapes(s).T
+            U[self.rail_slice] = -shapes.T
         delta = self.contact_compressions(X, x_lead, env)
         r = self.residual_flexibility_at(s)
         ch = float(self.veh[env][K.V_HERTZ])
