@@ -986,8 +986,8 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     run_exc = RunExcitation(exc.support_first, exc.support_table[b], exc.rails[b],
                             exc.curve[b], exc.x0, exc.dx)
     P0 = state.P0[b]
-    # the run's clock, position and first-step flag in locals, stored once at the end (the
-    # runs share those arrays' cache lines: see the vertical kernels' advance_run)
+    # the run's clock, position and first-step flag in locals, stored once at the end (see
+    # the vertical kernels' advance_run: aliasing and shared cache lines)
     t, x_lead, first, speed = state.t[b], state.x_lead[b], state.first[b], state.speed[b]
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first)

@@ -771,9 +771,10 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
     vb = veh[b]
     run_exc = RunExcitation(exc.profile_down[b], exc.x0, exc.dx, exc.flat_table[b],
                             exc.flat_circumference, exc.support_first, exc.support_table[b])
-    # the run's clock, position and first-step flag in locals, stored once at the end: the
-    # batch's runs share the cache lines of state.t, x_lead and first, and a store there
-    # on every step by each thread would bounce those lines between the cores
+    # the run's clock, position and first-step flag in locals, stored once at the end: a
+    # store to state.t/x_lead on every step kept LLVM from holding the run's other values
+    # in registers across it (arrays may alias), and the batch's runs share those arrays'
+    # cache lines (threads would bounce them between the cores)
     t, x_lead, first = state.t[b], state.x_lead[b], state.first[b]
     speed = state.speed[b]
     for n in range(n_steps):
