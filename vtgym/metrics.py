@@ -29,7 +29,8 @@ from numba import njit
 from scipy import signal
 
 __all__ = ["WEIGHTINGS", "weighting_response", "weighting_sos", "weighted", "weighted_rms",
-           "StreamingWeighting", "sos_step", "sperling", "sperling_weight", "sperling_harmonic",
+           "StreamingWeighting", "sos_sample", "sos_step", "sperling", "sperling_weight",
+           "sperling_harmonic",
            "carbody_acceleration_statistic", "wheel_load_reduction", "derailment_coefficient",
            "wheelset_lateral_force", "overturning_coefficient", "comfort_nmv", "Metric",
            "LIMITS", "WHEEL_LOAD_REDUCTION_LIMITS", "wheel_load_reduction_limit", "evaluate_run",
@@ -123,6 +124,20 @@ def weighted_rms(acc, fs: float, weighting: str = "Wb") -> float:
     return float(np.sqrt(np.mean(aw**2)))
 
 
+@njit(cache=True, inline="always")
+def sos_sample(sos, state, c, x):
+    """Sample ``x`` of channel ``c`` through the second-order sections ``sos`` (direct form
+    II transposed: scipy's sosfilt recursion term by term); ``state`` (n_sections,
+    n_channels, 2) updated in place; returns the output. Inlined into the loops that feed
+    it sample by sample (the env's reward, the on-the-fly ride record)."""
+    for k in range(sos.shape[0]):
+        y = sos[k, 0] * x + state[k, c, 0]
+        state[k, c, 0] = sos[k, 1] * x - sos[k, 4] * y + state[k, c, 1]
+        state[k, c, 1] = sos[k, 2] * x - sos[k, 5] * y
+        x = y
+    return x
+
+
 @njit(cache=True)
 def sos_step(sos, state, x):
     """One sample through second-order sections (direct form II transposed).
@@ -130,15 +145,9 @@ def sos_step(sos, state, x):
     ``state`` (n_sections, n_channels, 2) is updated in place; ``x`` (n_channels,) is the
     input; returns the output (n_channels,). The same recursion as scipy's sosfilt.
     """
-    y = x.copy()
-    for k in range(sos.shape[0]):
-        b0, b1, b2, a1, a2 = sos[k, 0], sos[k, 1], sos[k, 2], sos[k, 4], sos[k, 5]
-        for c in range(y.shape[0]):
-            xi = y[c]
-            yi = b0 * xi + state[k, c, 0]
-            state[k, c, 0] = b1 * xi - a1 * yi + state[k, c, 1]
-            state[k, c, 1] = b2 * xi - a2 * yi
-            y[c] = yi
+    y = np.empty(x.shape[0])
+    for c in range(x.shape[0]):
+        y[c] = sos_sample(sos, state, c, x[c])
     return y
 
 

@@ -32,6 +32,7 @@ from .metrics import (
     derailment_coefficient,
     outward_lateral_forces,
     overturning_coefficient,
+    sos_sample,
     wheelset_lateral_force,
 )
 
@@ -73,7 +74,8 @@ class StreamingIndices:
         # physics rate itself: no sections)
         self.sos = (signal.butter(8, 0.4 * self.ride_hz, fs=rate, output="sos")
                     if self.decimation > 1 else np.zeros((0, 6)))
-        self._zi = np.zeros((self.sos.shape[0], 2, len(self._ride_cols)))
+        # the sections' states, (n_sections, n_columns, 2) as metrics.sos_sample has them
+        self._zi = np.zeros((self.sos.shape[0], len(self._ride_cols), 2))
         n_ride = n_rows_max // self.decimation + 1
         self._ride = np.zeros((n_ride, 2 + len(self._ride_cols)))
         self._n_ride = 0
@@ -87,7 +89,8 @@ class StreamingIndices:
         rows = np.ascontiguousarray(rows, dtype=np.float64)
         if len(self.sos) and self._phase == 0 and self._n_ride == 0:
             # start in the steady state of the first sample
-            self._zi = signal.sosfilt_zi(self.sos)[:, :, None] * rows[0, self._ride_cols]
+            self._zi = np.ascontiguousarray(signal.sosfilt_zi(self.sos)[:, None, :]
+                                            * rows[0, self._ride_cols][None, :, None])
         # keep every decimation-th sample, continuing the phase across chunks
         first = (self.decimation - 1 - self._phase) % self.decimation
         n = len(range(first, len(rows), self.decimation))
@@ -156,25 +159,22 @@ class StreamingIndices:
 @njit(cache=True)
 def _lowpass_and_keep(rows, cols, t_col, x_col, sos, zi, first, decimation, out):
     """Columns ``cols`` of ``rows`` through the cascade of second-order sections ``sos``
-    (n_sections, 6; none: unfiltered) with state ``zi`` (n_sections, 2, len(cols)), updated
-    in place; rows ``first``, ``first + decimation``, ... kept into ``out`` as [t, x_lead,
-    filtered columns]. The sections in transposed direct form II, the arithmetic of
-    ``scipy.signal.sosfilt`` term by term (so the same numbers), without its copies of the
-    columns and its per-call set-up."""
+    (n_sections, 6; none: unfiltered) with state ``zi`` (n_sections, len(cols), 2), updated
+    in place (:func:`vtgym.metrics.sos_sample`: scipy's sosfilt arithmetic, so the same
+    numbers); rows ``first``, ``first + decimation``, ... kept into ``out`` as [t, x_lead,
+    filtered columns]. One pass, without sosfilt's copies of the columns and its per-call
+    set-up."""
     k = 0
+    next_kept = first
     for n in range(rows.shape[0]):
-        keep = n >= first and (n - first) % decimation == 0
+        keep = n == next_kept
         if keep:
             out[k, 0] = rows[n, t_col]
             out[k, 1] = rows[n, x_col]
         for c in range(cols.shape[0]):
-            x = rows[n, cols[c]]
-            for s in range(sos.shape[0]):
-                y = sos[s, 0] * x + zi[s, 0, c]
-                zi[s, 0, c] = sos[s, 1] * x - sos[s, 4] * y + zi[s, 1, c]
-                zi[s, 1, c] = sos[s, 2] * x - sos[s, 5] * y
-                x = y
+            y = sos_sample(sos, zi, c, rows[n, cols[c]])
             if keep:
-                out[k, 2 + c] = x
+                out[k, 2 + c] = y
         if keep:
             k += 1
+            next_kept += decimation

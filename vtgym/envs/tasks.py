@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ..metrics import sos_sample
+
 __all__ = ["RewardTerm", "TaskSpec", "TASKS", "task_for_model", "TaskChannels", "task_step",
            "nadal_limit", "prudhomme_limit_N", "SIGNALS", "FLAGS"]
 
@@ -177,18 +179,6 @@ def prudhomme_limit_N(axle_load_N) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- kernel
-@njit(cache=True, inline="always")
-def _weight(sos, state, b, c, y):
-    """One sample through the streaming weighting filter of run b, point c."""
-    for k in range(sos.shape[0]):
-        b0, b1, b2, a1, a2 = sos[k, 0], sos[k, 1], sos[k, 2], sos[k, 4], sos[k, 5]
-        yo = b0 * y + state[b, k, c, 0]
-        state[b, k, c, 0] = b1 * y - a1 * yo + state[b, k, c, 1]
-        state[b, k, c, 1] = b2 * y - a2 * yo
-        y = yo
-    return y
-
-
 @njit(cache=True)
 def task_signals(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, climb_qp,
                  out):
@@ -218,12 +208,13 @@ def task_signals(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limi
         h_max = 0.0
         bump = 0.0
         climb = 0.0
+        weighting_v, weighting_l = state_v[b], state_l[b]  # run b's filter states
         for n in range(n_sub):
             for c in range(n_rv):
-                y = _weight(sos_v, state_v, b, c, rec[b, n, ch.ride_vertical[c]])
+                y = sos_sample(sos_v, weighting_v, c, rec[b, n, ch.ride_vertical[c]])
                 ride_v += y * y
             for c in range(n_rl):
-                y = _weight(sos_l, state_l, b, c, rec[b, n, ch.ride_lateral[c]])
+                y = sos_sample(sos_l, weighting_l, c, rec[b, n, ch.ride_lateral[c]])
                 ride_l += y * y
             for i in range(n_wheel):
                 r = (rec[b, n, ch.wheel_force[i]] - P0[b, i]) / P0[b, i]
