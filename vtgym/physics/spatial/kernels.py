@@ -881,7 +881,11 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def record_channels(X, V, A, t, x_lead, u, veh, out_wheel, rail_state, stroke_ref, P0, out):
+def record_channels(X, V, A, t, x_lead, u, veh, out_wheel, rail_state, stroke_ref, P0, rows,
+                    row):
+    """The run's channels into ``rows[row]`` (the row taken here, where no reference is
+    counted: see the vertical kernels' advance_run)."""
+    out = rows[row]
     out[CH_T] = t
     out[CH_X_LEAD] = x_lead
     bx = veh.body_x
@@ -986,6 +990,9 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     run_exc = RunExcitation(exc.support_first, exc.support_table[b], exc.rails[b],
                             exc.curve[b], exc.x0, exc.dx)
     P0 = state.P0[b]
+    # views taken once, not on every step (see the vertical kernels' advance_run)
+    stroke_ref = state.stroke_ref[b]
+    run_rec = rec[b]
     # the run's clock, position and first-step flag in locals, stored once at the end (see
     # the vertical kernels' advance_run: aliasing and shared cache lines)
     t, x_lead, first, speed = state.t[b], state.x_lead[b], state.first[b], state.speed[b]
@@ -999,13 +1006,13 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
         update_yaw_dampers(Vb, veh, dfb, dt)
         if decimation > 0 and (n + 1) % decimation == 0:
             record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state,
-                            state.stroke_ref[b], P0, rec[b, (n + 1) // decimation - 1])
+                            stroke_ref, P0, run_rec, (n + 1) // decimation - 1)
     state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead, speed, ub, veh, con, trk, run_exc, P0,
                       out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
-    record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state,
-                    state.stroke_ref[b], P0, state.last[b])
+    record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state, stroke_ref, P0,
+                    state.last, b)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)

@@ -689,14 +689,16 @@ def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, out,
+def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, rows, row,
                     track=True):
-    """User-facing signals (up positive) of one run's current state into ``out``.
+    """User-facing signals (up positive) of one run's current state into ``rows[row]``
+    (the row taken here, where no reference is counted: see :func:`advance_run`).
 
     Secondary strokes are measured from ``stroke_ref`` (the static equilibrium). Without
     ``track`` the track's channels (:data:`TRACK_CHANNELS`: the rail under the wheels, the
     pad and support under the leading one) are left NaN: they cost a modal sum per wheel.
     """
+    out = rows[row]
     nm = trk.mode_omega2.shape[0]
     r0 = N_VEHICLE_DOF
     lc = veh[V_LC]
@@ -769,6 +771,11 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
     Apb = state.Aprev[b]
     ub = state.actuator_force[b]
     vb = veh[b]
+    # views taken once: one taken on every step (the record's row) would incref and decref
+    # the counter the whole batch shares, an atomic whose cache line the threads of a
+    # parallel batch bounce between the cores (record_channels takes the row)
+    stroke_ref = state.stroke_ref[b]
+    run_rec = rec[b]
     run_exc = RunExcitation(exc.profile_down[b], exc.x0, exc.dx, exc.flat_table[b],
                             exc.flat_circumference, exc.support_first, exc.support_table[b])
     # the run's clock, position and first-step flag in locals, stored once at the end: a
@@ -786,14 +793,14 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
         if decimation > 0 and (n + 1) % decimation == 0:
             # the track's channels (a modal sum per wheel) only where asked for
             track = track_every > 0 and (n + 1) % track_every == 0
-            record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, state.stroke_ref[b],
-                            Yw, P, rec[b, (n + 1) // decimation - 1], track)
+            record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, stroke_ref, Yw, P,
+                            run_rec, (n + 1) // decimation - 1, track)
     state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     # the scratch (mode shapes, contact forces) is current unless no step was taken
     if n_steps == 0:
         accelerations(Xb, Vb, Ab, x_lead, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
-    record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, state.stroke_ref[b], Yw, P,
-                    state.last[b])
+    record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, stroke_ref, Yw, P, state.last,
+                    b)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
