@@ -93,6 +93,15 @@ def test_batch_env_i_equals_the_single_env():
             else:
                 assert np.allclose(ov[i], os_, rtol=1e-9, atol=1e-9)
             assert rv[i] == pytest.approx(rs, rel=1e-9, abs=1e-12)
+            # the batch's info dict (views of its rows, flags from the compiled step's
+            # booleans) holds run i's single-env info (from its row as Python values)
+            batch_info = iv["final_info"] if trv[i] else iv
+            for key, value in is_.items():
+                if isinstance(value, bool):
+                    assert batch_info[key].dtype == np.bool_ and batch_info[key][i] == value
+                else:
+                    assert np.allclose(batch_info[key][i], value, rtol=1e-9, atol=1e-9), key
+        assert venv.core.n_done == int(np.count_nonzero(tv | trv))
 
 
 def test_reward_terms_on_a_perfect_track_with_zero_action():

@@ -158,7 +158,7 @@ def test_compiled_step_is_the_separate_calls(kw):
         after_physics(*after)
         episode_info(*info)
         for name in ("_out", "_raw", "_obs32", "_info_row", "_terminated", "_truncated",
-                     "u", "last_action"):
+                     "_info_flags", "_n_done", "u", "last_action"):
             assert np.array_equal(getattr(fused, name), getattr(separate, name)), name
         assert np.array_equal(fused.model.X, separate.model.X)
 

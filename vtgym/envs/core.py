@@ -359,31 +359,48 @@ def task_settings(cfg: EnvConfig, task: TaskSpec) -> dict:
 
 
 class InfoBuilder:
-    """One run's info dict from its info row, as a single dict display: ``build(row,
-    values, force_shape)`` with ``row`` an array the dict may keep views of and ``values``
-    the row as Python floats; scalars and flags from ``values``, arrays as views of
-    ``row``, keys in the order of ``info_cols`` ((key, first column, last column + 1, kind:
-    0 scalar, 1 vector, 2 shaped, 3 flag)). The function is generated once per layout (the
-    generic loop over the columns cost ~3 us a step, a quarter of the single env's Python)
-    and again after unpickling."""
+    """One run's info dict from its info row, or the batch's from its rows, as a single
+    dict display, keys in the order of ``info_cols`` ((key, first column, last column + 1,
+    kind: 0 scalar, 1 vector, 2 shaped, 3 flag)):
 
-    __slots__ = ("info_cols", "build")
+    * ``build(row, values, force_shape)``: ``row`` one run's row, an array the dict may keep
+      views of, ``values`` the row as Python floats; scalars and flags from ``values``,
+      arrays as views of ``row``;
+    * ``build_batch(rows, flags, force_shape)``: ``rows`` (n_envs, width), ``flags`` the
+      flag columns as booleans (``flag_cols``: each flag key's column of ``flags``), all as
+      views.
 
-    def __init__(self, info_cols):
+    The functions are generated once per layout (the generic loop over the columns cost
+    ~3 us a step, a quarter of the single env's Python; the batch's, with a numpy
+    comparison per flag, 6.7 us at 8 envs) and again after unpickling."""
+
+    __slots__ = ("info_cols", "flag_cols", "build", "build_batch")
+
+    def __init__(self, info_cols, flag_cols=None):
         self.info_cols = list(info_cols)
-        items = []
+        self.flag_cols = dict(flag_cols or {})
+        items, batch_items = [], []
         for key, lo, hi, kind in self.info_cols:
             value = {0: f"values[{lo}]", 1: f"row[{lo}:{hi}]",
                      2: f"row[{lo}:{hi}].reshape(force_shape)", 3: f"values[{lo}] > 0"}[kind]
             items.append(f"{key!r}: {value}")
+            if kind == 3:
+                batch_value = f"flags[:, {self.flag_cols[key]}]"
+            else:
+                batch_value = {0: f"rows[:, {lo}]", 1: f"rows[:, {lo}:{hi}]",
+                               2: f"rows[:, {lo}:{hi}].reshape(force_shape)"}[kind]
+            batch_items.append(f"{key!r}: {batch_value}")
         source = ("def info_of_row(row, values, force_shape):\n"
-                  "    return {" + ", ".join(items) + "}\n")
+                  "    return {" + ", ".join(items) + "}\n"
+                  "def info_of_rows(rows, flags, force_shape):\n"
+                  "    return {" + ", ".join(batch_items) + "}\n")
         namespace: dict = {}
         exec(compile(source, "<vtgym info row>", "exec"), namespace)  # noqa: S102
         self.build = namespace["info_of_row"]
+        self.build_batch = namespace["info_of_rows"]
 
     def __reduce__(self):
-        return InfoBuilder, (self.info_cols,)
+        return InfoBuilder, (self.info_cols, self.flag_cols)
 
 
 class SuspensionCore:
@@ -785,10 +802,14 @@ class SuspensionCore:
         kinds = {"scalar": 0, "vector": 1, "shaped": 2, "flag": 3}  # compared per step
         self._info_cols = [(key, lo, hi, kinds[kind]) for key, lo, hi, kind in
                            sorted(cols, key=lambda c: order.index(c[0]))]
-        self._info_of_row = InfoBuilder(self._info_cols)
+        # each flag's column of the booleans episode_info writes (one per signal of sig)
+        flag_cols = {key: k for k, (_, key, kind) in enumerate(sig) if kind == "flag"}
+        self._info_of_row = InfoBuilder(self._info_cols, flag_cols)
         self._info_last_idx = np.concatenate(last_idx).astype(np.int64)
         self._info_signal_idx = np.array([i for i, _, _ in sig], dtype=np.int64)
         self._info_row = np.zeros((self.n_envs, width))
+        self._info_flags = np.zeros((self.n_envs, len(sig)), dtype=np.bool_)
+        self._n_done = np.zeros(1, dtype=np.int64)  # runs that ended in the last step
         self._terminated = np.zeros(self.n_envs, dtype=np.bool_)
         self._truncated = np.zeros(self.n_envs, dtype=np.bool_)
 
@@ -798,20 +819,16 @@ class SuspensionCore:
         row = self._info_row[b].copy()
         return self._info_of_row.build(row, row.tolist(), self._force_shape)
 
-    def _info_views(self, row: np.ndarray) -> dict:
-        """The info dict over the batch's info rows ``row`` (n_envs, width), as views."""
-        info = {}
-        shaped = (self.n_envs,) + tuple(self._force_shape)
-        for key, lo, hi, kind in self._info_cols:
-            if kind == 0:
-                info[key] = row[:, lo]
-            elif kind == 1:
-                info[key] = row[:, lo:hi]
-            elif kind == 2:
-                info[key] = row[:, lo:hi].reshape(shaped)
-            else:
-                info[key] = row[:, lo] > 0
-        return info
+    def _info_views(self) -> dict:
+        """The info dict over the batch: views of one copy of its info rows (and of its
+        flags)."""
+        return self._info_of_row.build_batch(self._info_row.copy(), self._info_flags.copy(),
+                                             (self.n_envs,) + self._force_shape)
+
+    @property
+    def n_done(self) -> int:
+        """How many runs ended (terminated or truncated) in the last step."""
+        return self._n_done.item(0)
 
     def _extend_profiles(self) -> None:
         """Build the runs' profiles on (a no-op for a model holding them whole) and count
@@ -900,7 +917,8 @@ class SuspensionCore:
                 float(cfg.max_airborne_s), float(cfg.max_flange_climb_s),
                 F_BUMP if cfg.terminate_on_bump_stop else -1, self.episode_steps,
                 self._terminated, self._truncated, self._terms, m.last, self._info_last_idx,
-                self.u, self._info_signal_idx, m.x_lead, m.t, self._info_row)
+                self.u, self._info_signal_idx, m.x_lead, m.t, self._info_row,
+                self._info_flags, self._n_done)
         return actuator, after, info
 
     def step_bundles(self):
@@ -970,10 +988,10 @@ class SuspensionCore:
 
     def step(self, action: np.ndarray, info_of_run: int | None = None):
         """One control step of every run: (obs, reward, terminated, truncated, info), info
-        over the batch (arrays, one row per run), or run ``info_of_run``'s alone."""
+        over the batch (arrays, one row per run), or run ``info_of_run``'s alone; each
+        array a new one (reward float64)."""
         obs = self._advance(action)
-        info = (self._info_views(self._info_row.copy()) if info_of_run is None
-                else self._info_of_run(info_of_run))
+        info = self._info_views() if info_of_run is None else self._info_of_run(info_of_run)
         return (obs.copy(), self._out[:, 0].copy(), self._terminated.copy(),
                 self._truncated.copy(), info)
 

@@ -107,19 +107,25 @@ def after_physics(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_lim
 @njit(cache=True)
 def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_climb_s,
                  bump_index, episode_steps, terminated, truncated, terms, last, last_idx,
-                 force, signal_idx, x_lead, t, info):
+                 force, signal_idx, x_lead, t, info, signal_flags, n_done):
     """Each run's episode flags and its step's info row, after :func:`after_physics`.
 
     ``terminated``: a non-finite state (``out[:, 2] == 0``), airborne or flange climbing
     beyond their time limits, or (``bump_index >= 0``) a bump-stop contact;
-    ``truncated``: the episode's last step otherwise. ``info[b]`` = [reward terms, cost,
-    ``last[b, last_idx]``, actuator forces, ``signals[b, signal_idx]``, x_lead, t], the
-    columns the env's info dict is a view of."""
+    ``truncated``: the episode's last step otherwise; ``n_done[0]``: how many runs ended.
+    ``info[b]`` = [reward terms, cost, ``last[b, last_idx]``, actuator forces,
+    ``signals[b, signal_idx]``, x_lead, t], the columns the env's info dict is a view of;
+    ``signal_flags[b]`` = ``signals[b, signal_idx] > 0`` (the info's flags, for the batch's
+    dict: a numpy comparison per flag cost ~1 us a step)."""
+    done = 0
     for b in range(out.shape[0]):
         term = (out[b, 2] <= 0 or airborne_s[b] > max_airborne_s or climb_s[b] > max_climb_s
                 or (bump_index >= 0 and signals[b, bump_index] > 0))
         terminated[b] = term
         truncated[b] = steps[b] >= episode_steps and not term
+        done += term or truncated[b]
+        for k in range(signal_idx.shape[0]):
+            signal_flags[b, k] = signals[b, signal_idx[k]] > 0
         j = 0
         for k in range(terms.shape[1]):
             info[b, j] = terms[b, k]
@@ -137,6 +143,7 @@ def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_c
             j += 1
         info[b, j] = x_lead[b]
         info[b, j + 1] = t[b]
+    n_done[0] = done
 
 
 @njit(cache=True)

@@ -177,8 +177,8 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             return self._step_next_step(actions)
         obs, reward, term, trunc, info = self.core.step(np.asarray(actions))
-        done = term | trunc
-        if done.any():
+        if self.core.n_done:  # counted by the compiled step (term | trunc, any(): ~2 us)
+            done = term | trunc
             idx = np.nonzero(done)[0]
             final_obs = np.empty(self.num_envs, dtype=object)
             for i in idx:
@@ -190,7 +190,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
             info["_final_info"] = done.copy()
             obs = obs.copy()
             obs[idx] = self.core.reset_envs(idx, None, None)
-        return obs, reward.astype(np.float64), term, trunc, info
+        return obs, reward, term, trunc, info  # reward: a float64 copy (core.step)
 
     def _step_next_step(self, actions):
         core = self.core
@@ -198,8 +198,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         if idx.size:
             reset_obs = core.reset_envs(idx, None, None)
             snapshots = [core.get_state(int(i)) for i in idx]
-        obs, reward, term, trunc, info = core.step(np.asarray(actions))
-        reward = reward.astype(np.float64)
+        obs, reward, term, trunc, info = core.step(np.asarray(actions))  # reward: a copy
         if idx.size:
             for i, state in zip(idx, snapshots, strict=True):
                 core.set_state(int(i), state)  # the reset state, as if not stepped
