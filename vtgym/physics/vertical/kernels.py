@@ -26,6 +26,7 @@ from numba import njit, prange
 
 from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
+from ..byref import by_reference, dereference
 from ..folding import (
     GRP_DISPLACEMENT,
     GRP_FORCE,
@@ -678,6 +679,16 @@ def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)
     wheels (left filled on return); P: (4,) wheel-rail forces (output); sup_row: (n_pads,)
     scratch, each pad's support-table row; ws: this run's :data:`vtgym.physics.folding.FoldScratch`.
     """
+    run_accelerations(by_reference((X, V, A, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)),
+                      x_lead)
+
+
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
+def run_accelerations(run, x_lead):
+    """:func:`accelerations` on its other arguments by reference (``run``: a
+    :func:`vtgym.physics.byref.by_reference` of them, in their order): the loops' form, one
+    pointer passed a step instead of ~390 words."""
+    X, V, A, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws = dereference(run)
     for i in range(X.shape[0]):
         A[i] = 0.0
     _vehicle_forces(X, V, A, u_up, veh)
@@ -689,15 +700,17 @@ def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def record_channels(X, V, A, t, x_lead, u_up, veh, geo, trk, stroke_ref, Yw, P, rows, row,
-                    track=True):
+def record_channels(run, t, x_lead, stroke_ref, rows, row, track=True):
     """User-facing signals (up positive) of one run's current state into ``rows[row]``
-    (the row taken here, where no reference is counted: see :func:`advance_run`).
+    (the row taken here, where no reference is counted: see :func:`advance_run`); ``run``:
+    the run's arguments of :func:`run_accelerations` (the state, mode shapes and forces
+    after it).
 
     Secondary strokes are measured from ``stroke_ref`` (the static equilibrium). Without
     ``track`` the track's channels (:data:`TRACK_CHANNELS`: the rail under the wheels, the
     pad and support under the leading one) are left NaN: they cost a modal sum per wheel.
     """
+    X, V, A, u_up, veh, geo, trk, _, Yw, P, _, _ = dereference(run)
     out = rows[row]
     nm = trk.mode_omega2.shape[0]
     r0 = N_VEHICLE_DOF
@@ -784,23 +797,24 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
     # cache lines (threads would bounce them between the cores)
     t, x_lead, first = state.t[b], state.x_lead[b], state.first[b]
     speed = state.speed[b]
+    # the force routine's and the recorder's arguments by reference (vtgym.physics.byref)
+    run = by_reference((Xb, Vb, Ab, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws))
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first)
         first = False
         t += dt
         x_lead += speed * dt
-        accelerations(Xb, Vb, Ab, x_lead, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
+        run_accelerations(run, x_lead)
         if decimation > 0 and (n + 1) % decimation == 0:
             # the track's channels (a modal sum per wheel) only where asked for
             track = track_every > 0 and (n + 1) % track_every == 0
-            record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, stroke_ref, Yw, P,
-                            run_rec, (n + 1) // decimation - 1, track)
+            record_channels(run, t, x_lead, stroke_ref, run_rec, (n + 1) // decimation - 1,
+                            track)
     state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     # the scratch (mode shapes, contact forces) is current unless no step was taken
     if n_steps == 0:
-        accelerations(Xb, Vb, Ab, x_lead, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws)
-    record_channels(Xb, Vb, Ab, t, x_lead, ub, vb, geo, trk, stroke_ref, Yw, P, state.last,
-                    b)
+        run_accelerations(run, x_lead)
+    record_channels(run, t, x_lead, stroke_ref, state.last, b)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
