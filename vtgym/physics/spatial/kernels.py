@@ -44,6 +44,7 @@ from ...contact.geometry import (
 from ...contact.hertz import hertz_penetration_nb
 from ..base import Channel, ChannelLayout
 from ..bundle import register_batch_kernels
+from ..byref import by_reference, dereference
 from ..folding import (
     GRP_DISPLACEMENT,
     GRP_FORCE,
@@ -227,6 +228,12 @@ BatchState = namedtuple("BatchState", [
     "damper_force",  # (n_envs, 4) yaw-damper forces (Maxwell elements: their own state)
 ])
 CURVE_KAPPA, CURVE_DKAPPA, CURVE_CANT, CURVE_DDCANT, CURVE_HEADING, CURVE_Y = range(6)
+# one run's arguments of the force routine but its position and speed, handed to it (and to
+# the parts and the recorder that read them) by reference: vtgym.physics.byref
+RunArguments = namedtuple("RunArguments", [
+    "X", "V", "A", "u", "veh", "con", "trk", "exc", "P0", "out_wheel", "rail_state",
+    "wheel_basis", "scratch", "frames", "damper_force", "ws",
+])
 
 
 @njit(cache=True, inline="always")
@@ -590,9 +597,12 @@ def _rails_under_wheels(X, V, x_lead, veh, trk, exc, rail_state, wheel_basis):
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def _rail_reactions(A, trk, rail_state, wheel_basis):
+def _rail_reactions(run):
     """The wheels' forces on the rails (rail_state[..., 6:9]: lateral, vertical force and
-    moment about the rail top) as generalised forces on the rail modes."""
+    moment about the rail top) as generalised forces on the rail modes (``run``: the
+    run's :data:`RunArguments` by reference)."""
+    args = dereference(run)
+    A, trk, rail_state, wheel_basis = args.A, args.trk, args.rail_state, args.wheel_basis
     nm = trk.mode_omega2.shape[1]
     if nm == 0:
         return
@@ -709,11 +719,14 @@ def _grouped_fasteners(X, V, A, s0, x_lead, trk, exc, ws):
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def _track_forces(X, V, A, trk, exc, x_lead, ws):
+def _track_forces(run, x_lead):
     """Rail bending and torsion, fastener springs (rail <-> supports), substructure; the
     run's support defects scale the fasteners (pad factors, vertical and lateral alike) and
     the ballast, subgrade and lateral ballast elements (foundation factors; a hanging
-    sleeper's gap on the ballast under it)."""
+    sleeper's gap on the ballast under it). ``run``: the run's :data:`RunArguments` by
+    reference."""
+    args = dereference(run)
+    X, V, A, trk, exc, ws = args.X, args.V, args.A, args.trk, args.exc, args.ws
     nm = trk.mode_omega2.shape[1]
     if nm == 0:
         return
@@ -859,6 +872,22 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
     """Accelerations A of one run at (X, V); per-wheel (P, Q) into ``out_wheel``.
     ``frames``: (4, N_BODIES, ...) scratch, see :func:`new_frames`; ``ws``: the run's
     :data:`vtgym.physics.folding.FoldScratch` (6 families)."""
+    run_accelerations(by_reference(RunArguments(X, V, A, u, veh, con, trk, exc, P0, out_wheel,
+                                                rail_state, wheel_basis, scratch, frames,
+                                                damper_force, ws)), x_lead, speed)
+
+
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
+def run_accelerations(run, x_lead, speed):
+    """:func:`accelerations` on the run's other arguments by reference (``run``: its
+    :data:`RunArguments`, :func:`vtgym.physics.byref.by_reference`): the loops' form, one
+    pointer passed where the arguments are ~630 words."""
+    args = dereference(run)
+    X, V, A, u, veh, con, trk, exc = (args.X, args.V, args.A, args.u, args.veh, args.con,
+                                      args.trk, args.exc)
+    P0, out_wheel, rail_state, wheel_basis = (args.P0, args.out_wheel, args.rail_state,
+                                              args.wheel_basis)
+    scratch, frames, damper_force = args.scratch, args.frames, args.damper_force
     for i in range(X.shape[0]):
         A[i] = 0.0
     x_centre = x_lead - veh.body_x[WHEELSET1]
@@ -870,8 +899,8 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
     _rails_under_wheels(X, V, x_lead, veh, trk, exc, rail_state, wheel_basis)
     _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
                     scratch)
-    _rail_reactions(A, trk, rail_state, wheel_basis)
-    _track_forces(X, V, A, trk, exc, x_lead, ws)
+    _rail_reactions(run)
+    _track_forces(run, x_lead)
     for i in range(N_VEHICLE_DOF):
         A[i] /= veh.mass[i]
     s0 = N_VEHICLE_DOF + 6 * trk.mode_omega2.shape[1]  # rail modes: unit modal mass
@@ -881,10 +910,13 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def record_channels(X, V, A, t, x_lead, u, veh, out_wheel, rail_state, stroke_ref, P0, rows,
-                    row):
+def record_channels(run, t, x_lead, stroke_ref, rows, row):
     """The run's channels into ``rows[row]`` (the row taken here, where no reference is
-    counted: see the vertical kernels' advance_run)."""
+    counted: see the vertical kernels' advance_run); ``run``: its :data:`RunArguments` by
+    reference (the state and wheel forces after :func:`run_accelerations`)."""
+    args = dereference(run)
+    X, V, A, u, veh, P0 = args.X, args.V, args.A, args.u, args.veh, args.P0
+    out_wheel, rail_state = args.out_wheel, args.rail_state
     out = rows[row]
     out[CH_T] = t
     out[CH_X_LEAD] = x_lead
@@ -996,23 +1028,21 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     # the run's clock, position and first-step flag in locals, stored once at the end (see
     # the vertical kernels' advance_run: aliasing and shared cache lines)
     t, x_lead, first, speed = state.t[b], state.x_lead[b], state.first[b], state.speed[b]
+    run = by_reference(RunArguments(Xb, Vb, Ab, ub, veh, con, trk, run_exc, P0, out_wheel,
+                                    rail_state, wheel_basis, scratch, frames, dfb, ws))
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first)
         first = False
         t += dt
         x_lead += speed * dt
-        accelerations(Xb, Vb, Ab, x_lead, speed, ub, veh, con, trk, run_exc, P0,
-                      out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
+        run_accelerations(run, x_lead, speed)
         update_yaw_dampers(Vb, veh, dfb, dt)
         if decimation > 0 and (n + 1) % decimation == 0:
-            record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state,
-                            stroke_ref, P0, run_rec, (n + 1) // decimation - 1)
+            record_channels(run, t, x_lead, stroke_ref, run_rec, (n + 1) // decimation - 1)
     state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     if n_steps == 0:
-        accelerations(Xb, Vb, Ab, x_lead, speed, ub, veh, con, trk, run_exc, P0,
-                      out_wheel, rail_state, wheel_basis, scratch, frames, dfb, ws)
-    record_channels(Xb, Vb, Ab, t, x_lead, ub, veh, out_wheel, rail_state, stroke_ref, P0,
-                    state.last, b)
+        run_accelerations(run, x_lead, speed)
+    record_channels(run, t, x_lead, stroke_ref, state.last, b)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)

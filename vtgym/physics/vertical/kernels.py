@@ -156,6 +156,11 @@ BatchState = namedtuple("BatchState", [
     "stroke_ref",  # (n_envs, 2) static secondary strokes (reported as 0)
     "last",  # (n_envs, N_CHANNELS) the channels of the latest state
 ])
+# one run's arguments of the force routine but its position, handed to it and to the
+# recorder by reference (vtgym.physics.byref)
+RunArguments = namedtuple("RunArguments", [
+    "X", "V", "A", "u_up", "veh", "geo", "trk", "exc", "Yw", "P", "sup_row", "ws",
+])
 
 
 @njit(cache=True, inline="always")
@@ -679,14 +684,14 @@ def accelerations(X, V, A, x_lead, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)
     wheels (left filled on return); P: (4,) wheel-rail forces (output); sup_row: (n_pads,)
     scratch, each pad's support-table row; ws: this run's :data:`vtgym.physics.folding.FoldScratch`.
     """
-    run_accelerations(by_reference((X, V, A, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws)),
-                      x_lead)
+    run_accelerations(by_reference(RunArguments(X, V, A, u_up, veh, geo, trk, exc, Yw, P,
+                                                sup_row, ws)), x_lead)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def run_accelerations(run, x_lead):
-    """:func:`accelerations` on its other arguments by reference (``run``: a
-    :func:`vtgym.physics.byref.by_reference` of them, in their order): the loops' form, one
+    """:func:`accelerations` on the run's other arguments by reference (``run``: its
+    :data:`RunArguments`, :func:`vtgym.physics.byref.by_reference`): the loops' form, one
     pointer passed a step instead of ~390 words."""
     X, V, A, u_up, veh, geo, trk, exc, Yw, P, sup_row, ws = dereference(run)
     for i in range(X.shape[0]):
@@ -703,14 +708,16 @@ def run_accelerations(run, x_lead):
 def record_channels(run, t, x_lead, stroke_ref, rows, row, track=True):
     """User-facing signals (up positive) of one run's current state into ``rows[row]``
     (the row taken here, where no reference is counted: see :func:`advance_run`); ``run``:
-    the run's arguments of :func:`run_accelerations` (the state, mode shapes and forces
-    after it).
+    the run's :data:`RunArguments` by reference (the state, mode shapes and forces after
+    :func:`run_accelerations`).
 
     Secondary strokes are measured from ``stroke_ref`` (the static equilibrium). Without
     ``track`` the track's channels (:data:`TRACK_CHANNELS`: the rail under the wheels, the
     pad and support under the leading one) are left NaN: they cost a modal sum per wheel.
     """
-    X, V, A, u_up, veh, geo, trk, _, Yw, P, _, _ = dereference(run)
+    args = dereference(run)
+    X, V, A, u_up, veh = args.X, args.V, args.A, args.u_up, args.veh
+    geo, trk, Yw, P = args.geo, args.trk, args.Yw, args.P
     out = rows[row]
     nm = trk.mode_omega2.shape[0]
     r0 = N_VEHICLE_DOF
@@ -798,7 +805,8 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, e
     t, x_lead, first = state.t[b], state.x_lead[b], state.first[b]
     speed = state.speed[b]
     # the force routine's and the recorder's arguments by reference (vtgym.physics.byref)
-    run = by_reference((Xb, Vb, Ab, ub, vb, geo, trk, run_exc, Yw, P, sup_row, ws))
+    run = by_reference(RunArguments(Xb, Vb, Ab, ub, vb, geo, trk, run_exc, Yw, P, sup_row,
+                                    ws))
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first)
         first = False
