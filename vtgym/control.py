@@ -24,17 +24,19 @@ CURVE_GRID_M = 0.5  # the curve-preview table's step (the alignment is piecewise
 
 
 # --------------------------------------------------------------------------- actuator
-@njit(cache=True)
-def actuator_step(command, force, limit, alpha, max_du):
+@njit(cache=True, _nrt=False)
+def actuator_step(command, force, limit, alpha, max_du, command_scale=1.0):
     """One control period of the actuator, in place on ``force`` (2-D: (n_envs, n_act)).
 
-    The command (N) is saturated at +-``limit``; the force moves toward it by the exact
-    first-order-lag fraction ``alpha`` for a held command, at most ``max_du`` (the rate
-    limit times the period). ``alpha = 1``, ``max_du = inf``: an ideal actuator.
+    The command (N: ``command_scale`` times ``command``, e.g. the force limit times
+    normalised actions, without an array for the product) is saturated at +-``limit``;
+    the force moves toward it by the exact first-order-lag fraction ``alpha`` for a held
+    command, at most ``max_du`` (the rate limit times the period). ``alpha = 1``,
+    ``max_du = inf``: an ideal actuator.
     """
     for b in range(force.shape[0]):
         for j in range(force.shape[1]):
-            target = min(limit, max(-limit, command[b, j]))
+            target = min(limit, max(-limit, command[b, j] * command_scale))
             du = alpha * (target - force[b, j])
             force[b, j] += min(max_du, max(-max_du, du))
 
@@ -79,12 +81,15 @@ class ActuatorLaw:
 
 
 # --------------------------------------------------------------------------- velocity
-@njit(cache=True)
-def leaky_integrate(state, acc, decay, gain):
-    """v <- decay v + gain a, in place on ``state`` (2-D, like ``acc``)."""
+@njit(cache=True, _nrt=False)
+def leaky_integrate(state, acc, decay, gain, cols=None):
+    """v <- decay v + gain a, in place on ``state`` (2-D): a = ``acc[b, j]`` or, given
+    ``cols``, ``acc[b, cols[j]]`` (the samples' columns read in place, not gathered into a
+    new array)."""
     for b in range(state.shape[0]):
         for j in range(state.shape[1]):
-            state[b, j] = decay * state[b, j] + gain * acc[b, j]
+            a = acc[b, j] if cols is None else acc[b, cols[j]]
+            state[b, j] = decay * state[b, j] + gain * a
 
 
 class LeakyIntegrator:

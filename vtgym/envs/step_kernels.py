@@ -45,7 +45,7 @@ def first_non_finite(a):
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # allocates nothing (see after_physics)
 def apply_actions(action, residual, residual_scale, skyhook_Ns_per_m, v_est, skyhook_velocity,
                   base_cmd, force_limit, last_action, force, alpha, max_du, active,
                   model_force):
@@ -67,15 +67,17 @@ def apply_actions(action, residual, residual_scale, skyhook_Ns_per_m, v_est, sky
                     a = a - skyhook_Ns_per_m * v_est[b, skyhook_velocity[j]] / force_limit
                 a = a + base_cmd[b, j] / force_limit
             last_action[b, j] = min(1.0, max(-1.0, a))
-    command = last_action * force_limit
-    actuator_step(command, force, force_limit, alpha, max_du)
+    actuator_step(last_action, force, force_limit, alpha, max_du, force_limit)
     for b in range(n_env):
         model_force[b, :] = 0.0  # the disabled actuators stay passive
         for j in range(n_act):
             model_force[b, active[j]] = force[b, j]
 
 
-@njit(cache=True)
+# Without reference counting (numba's _nrt=False), as the task's functions it calls: they
+# allocate nothing, and each call would otherwise incref and decref every array it is
+# given (two atomic operations each, ~3.4 ns apiece here: ~0.5 us of an env step).
+@njit(cache=True, _nrt=False)
 def after_physics(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, force,
                   force_limit, X, term_signal, term_scale, limits, airborne_s, climb_s, steps,
                   signals, terms, out,
@@ -91,7 +93,7 @@ def after_physics(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_lim
               force_limit, X, term_signal, term_scale, limits, airborne_s, climb_s, steps,
               signals, terms, out)
     if update_velocity:
-        leaky_integrate(v_state, rec[:, rec.shape[1] - 1][:, velocity_idx], v_decay, v_gain)
+        leaky_integrate(v_state, rec[:, rec.shape[1] - 1], v_decay, v_gain, velocity_idx)
     assemble_observations(last, sensor_idx, sensor_scale, speed, last_action,
                           v_state[:, :n_v_obs], v_scale, raw)
     if finalise:

@@ -179,7 +179,7 @@ def prudhomme_limit_N(axle_load_N) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- kernel
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no reference counting: see step_kernels
 def task_signals(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, climb_qp,
                  out):
     """The signals and flags (module doc) of every run over one control step's samples.
@@ -258,7 +258,7 @@ def task_signals(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limi
         out[b, F_CLIMB] = climb
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no reference counting: see step_kernels
 def task_step(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, u, force_limit,
               X, term_signal, term_scale, limits, airborne_s, climb_s, steps, signals, terms,
               out):
