@@ -130,9 +130,7 @@ def _kernels_for(args, which: int):
     return None if kernels is None else kernels[which]
 
 
-# the overloads pass the tuple's members straight on: compiled without reference counting
-# (numba's _nrt=False), which would incref and decref each of their ~40 arrays per call
-@overload(run_model, jit_options={"_nrt": False})
+@overload(run_model)
 def _run_model(args, n_steps, decimation, track_every, rec):
     kernel = _kernels_for(args, 0)
     if kernel is None:
@@ -146,7 +144,7 @@ def _run_model(args, n_steps, decimation, track_every, rec):
     return impl
 
 
-@overload(run_model_parallel, jit_options={"_nrt": False})
+@overload(run_model_parallel)
 def _run_model_parallel(args, n_steps, decimation, track_every, rec):
     kernel = _kernels_for(args, 1)
     if kernel is None:

@@ -1087,7 +1087,7 @@ def fd_jacobian(X, V, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_
         for i in range(n):
             J[i, j] = (Ap[i] * mass[i] - Am[i] * mass[i]) / (2 * h)
 
-@njit(cache=True, fastmath=FASTMATH, _nrt=False)  # a pass-through: no reference counts
+@njit(cache=True, fastmath=FASTMATH)
 def run_batch_serial(n_steps, decimation, track_every, dt, state, veh, con, trk, exc, rec):
     """``run_batch`` on one thread."""
     for b in range(state.X.shape[0]):

@@ -844,7 +844,7 @@ def run_batch(n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, r
         advance_run(b, n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec)
 
 
-@njit(cache=True, fastmath=FASTMATH, _nrt=False)  # a pass-through: no reference counts
+@njit(cache=True, fastmath=FASTMATH)
 def run_batch_serial(n_steps, decimation, track_every, dt, state, veh, geo, trk, exc, rec):
     """:func:`run_batch` on the calling thread (no parallel-region launch: for one run and
     short calls, e.g. a control step)."""
