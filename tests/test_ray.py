@@ -42,7 +42,10 @@ def _tiny_suite(seeds=(20260001,), speeds=(300.0,)):
 
 def test_benchmark_on_ray_is_the_serial_table(local_ray):
     """Two runs per controller fanned out as Ray tasks (one-CPU workers, one BLAS thread):
-    every number of every row is the serial run's, to 1e-12 (in fact bit for bit)."""
+    every number of every row is the serial run's, to 1e-9. (Bit for bit where both load
+    the kernels from numba's cache; a process that compiled them fresh, as this one may
+    have, differs at ~1e-12: fast-math reassociation differs between freshly linked and
+    cache-loaded code, see README "Speed".)"""
     suite = _tiny_suite(seeds=(20260001, 20260002))
     specs = load_controller_specs()
     names = ["skyhook", "lqg"]
@@ -54,7 +57,7 @@ def test_benchmark_on_ray_is_the_serial_table(local_ray):
         assert a.keys() == b.keys()
         for k, v in a.items():
             if isinstance(v, float):
-                assert b[k] == pytest.approx(v, rel=1e-12, abs=1e-15), (a["controller"], k)
+                assert b[k] == pytest.approx(v, rel=1e-9, abs=1e-15), (a["controller"], k)
             else:
                 assert b[k] == v
 
