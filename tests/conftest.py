@@ -57,3 +57,18 @@ def model_with_profile(scenario, profile=None, n_envs=1, **kw):
 @pytest.fixture(scope="session")
 def default_scenario():
     return vtgym.load_scenario("default")
+
+
+def assert_benchmark_tables_agree(serial, fanned, rel=1e-9):
+    """Two benchmark tables (lists of row dicts) hold the same rows: the same keys, equal
+    non-float values, floats to ``rel``. (Not bit for bit across processes: one that
+    compiled the kernels fresh and one that loaded them from numba's cache differ at
+    ~1e-12, fast-math reassociation; see README "Speed".)"""
+    assert len(serial) == len(fanned)
+    for a, b in zip(serial, fanned, strict=True):
+        assert a.keys() == b.keys()
+        for k, v in a.items():
+            if isinstance(v, float):
+                assert b[k] == pytest.approx(v, rel=rel, abs=1e-15), (a["controller"], k)
+            else:
+                assert b[k] == v, (a["controller"], k)

@@ -12,6 +12,8 @@ import yaml
 ray = pytest.importorskip("ray")
 pytest.importorskip("ray.rllib")
 
+from conftest import assert_benchmark_tables_agree  # noqa: E402
+
 import vtgym  # noqa: E402
 from agents import train as train_mod  # noqa: E402
 from agents.benchmark import load_suite, run_benchmark  # noqa: E402
@@ -45,21 +47,15 @@ def test_benchmark_on_ray_is_the_serial_table(local_ray):
     every number of every row is the serial run's, to 1e-9. (Bit for bit where both load
     the kernels from numba's cache; a process that compiled them fresh, as this one may
     have, differs at ~1e-12: fast-math reassociation differs between freshly linked and
-    cache-loaded code, see README "Speed".)"""
+    cache-loaded code: conftest.assert_benchmark_tables_agree.)"""
     suite = _tiny_suite(seeds=(20260001, 20260002))
     specs = load_controller_specs()
     names = ["skyhook", "lqg"]
     serial = run_benchmark(suite, names, specs, out_dir=None, log=lambda *_: None)
     fanned = run_benchmark(suite, names, specs, out_dir=None, log=lambda *_: None,
                            executor=ray_executor())
-    assert len(serial) == len(fanned) == 3 * 2
-    for a, b in zip(serial, fanned, strict=True):
-        assert a.keys() == b.keys()
-        for k, v in a.items():
-            if isinstance(v, float):
-                assert b[k] == pytest.approx(v, rel=1e-9, abs=1e-15), (a["controller"], k)
-            else:
-                assert b[k] == v
+    assert len(serial) == 3 * 2
+    assert_benchmark_tables_agree(serial, fanned)
 
 
 def _train(tmp_path, algo, env, extra_rllib=None, steps=600):

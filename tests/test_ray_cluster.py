@@ -15,6 +15,8 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
+from conftest import assert_benchmark_tables_agree  # noqa: E402
+
 from agents.benchmark import load_suite, run_benchmark  # noqa: E402
 from agents.ray_backend import ray_executor  # noqa: E402
 from agents.registry import load_controller_specs  # noqa: E402
@@ -59,13 +61,4 @@ def test_benchmark_on_a_started_cluster_joined_by_address(head_node):
                            executor=ray_executor(head_node))
     assert ray.get_runtime_context().gcs_address == head_node  # joined, not a local Ray
     serial = run_benchmark(suite, ["skyhook"], specs, log=lambda *_: None)
-    # the rows' numbers to 1e-9: the workers load the kernels from numba's cache, this
-    # process may have compiled them fresh (~1e-12 apart; see test_ray)
-    assert len(fanned) == len(serial)
-    for a, b in zip(serial, fanned, strict=True):
-        assert a.keys() == b.keys()
-        for k, v in a.items():
-            if isinstance(v, float):
-                assert b[k] == pytest.approx(v, rel=1e-9, abs=1e-15), (a["controller"], k)
-            else:
-                assert b[k] == v
+    assert_benchmark_tables_agree(serial, fanned)  # to 1e-9 (fresh vs cached kernels)
