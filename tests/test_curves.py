@@ -185,8 +185,9 @@ def test_curve_config_validation_and_scenario_field():
     with pytest.raises(ConfigError, match=r"unknown parameter\(s\) curve\.superelevation"):
         vtgym.load_scenario("default", overrides={"curve": {"radius_m": 1e3,
                                                              "superelevation": 1}})
+    # (on the spatial model: the vertical one refuses a curve, issue 26)
     sc = vtgym.load_scenario("default", overrides={"curve": {"radius_m": 5000.0},
-                                                   "curve.cant_mm": 120.0})
+                                                   "curve.cant_mm": 120.0, "model": "spatial"})
     assert sc.curve == CurveConfig(radius_m=5000.0, cant_mm=120.0)
     assert vtgym.load_scenario(sc.to_dict()) == sc
 
@@ -195,7 +196,7 @@ def test_curve_preset_enters_the_circle_within_its_run():
     sc = vtgym.load_scenario("curve")
     c = sc.curve
     assert (c.radius_m, c.cant_mm, c.direction) == (7000.0, 175.0, "right")
-    assert sc.model == "vertical" and sc.vehicle.name == "hs_passenger"
+    assert sc.model == "spatial" and sc.vehicle.name == "hs_passenger"
     s0, s1, s2, _ = C.curve_stations(c)
     run = sc.speed_m_per_s * sc.duration_s
     assert s0 > sc.excitation.ramp_length_m  # starts on tangent track
@@ -206,7 +207,7 @@ def test_curve_preset_enters_the_circle_within_its_run():
     assert C.quasi_static_lateral_acceleration_at(c, 0.5 * (s1 + run), sc.speed_m_per_s) \
         == pytest.approx(-0.159, abs=1e-3)
     assert vtgym.load_scenario(sc.to_dict()) == sc
-    # the vertical model runs it (it ignores the curve)
-    from vtgym.physics import make_model
-    m = make_model(vtgym.load_scenario("curve", duration_s=0.05))
-    assert m.name == "vertical"
+    # the vertical model has no track alignment: refused, naming the model that has one
+    # (issue 26: it used to run the preset on tangent track without a word)
+    with pytest.raises(ConfigError, match=r"curve: the vertical model.*model=spatial"):
+        vtgym.load_scenario("curve", model="vertical")

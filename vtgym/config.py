@@ -12,8 +12,10 @@ Overrides use dotted keys, from Python (``load_scenario("default", **{"vehicle.c
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
 import math
+import numbers
 import re
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -62,7 +64,15 @@ __all__ = [
 
 
 class ConfigError(ValueError):
-    """A configuration value is missing, unknown or outside its allowed range."""
+    """A configuration value is missing, unknown or outside its allowed range.
+
+    ``parameter``: the dotted config key the error is about where there is one (e.g.
+    ``"speed_kmh"``, ``"numerics.record_hz"``), so that a front end can name its own option
+    for it (the CLI's ``--speed`` for ``speed_kmh``); ``None`` otherwise."""
+
+    def __init__(self, *args, parameter: str | None = None):
+        super().__init__(*args)
+        self.parameter = parameter
 
 
 # --------------------------------------------------------------------------- validation
@@ -80,25 +90,48 @@ def _param(default: Any = dataclasses.MISSING, *, rng=None, doc: str = "", **kw)
     return field(default=default, metadata=meta, **kw)
 
 
+def _range_text(rng) -> str:
+    lo, hi, lo_inclusive = rng
+    lo_s = "(-inf" if math.isinf(lo) else f"{'[' if lo_inclusive else '('}{lo:g}"
+    return f"{lo_s}, {'inf)' if math.isinf(hi) else f'{hi:g}]'}"
+
+
+def _check_number(name: str, value, rng) -> None:
+    """``value`` a finite int or float inside ``rng`` = (lo, hi, lo_inclusive), else a
+    ConfigError naming ``name`` and the range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{name} must be a number, got {value!r}", parameter=name)
+    if not math.isfinite(value):
+        raise ConfigError(f"{name} must be finite, got {value!r}", parameter=name)
+    lo, hi, lo_inclusive = rng
+    ok_lo = value >= lo if lo_inclusive else value > lo
+    if not ok_lo or value > hi:
+        raise ConfigError(f"{name} = {value!r} is outside the allowed range "
+                          f"{_range_text(rng)}", parameter=name)
+
+
 def _check_ranges(obj, prefix: str) -> None:
     for f in fields(obj):
         rng = f.metadata.get("range")
         value = getattr(obj, f.name)
         if rng is None or value is None:
             continue
-        lo, hi, lo_inclusive = rng
-        name = f"{prefix}.{f.name}" if prefix else f.name
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{name} must be a number, got {value!r}")
-        if not math.isfinite(value):
-            raise ConfigError(f"{name} must be finite, got {value!r}")
-        ok_lo = value >= lo if lo_inclusive else value > lo
-        if not ok_lo or value > hi:
-            lo_s = "[" if lo_inclusive else "("
-            hi_s = "inf)" if math.isinf(hi) else f"{hi:g}]"
-            raise ConfigError(
-                f"{name} = {value!r} is outside the allowed range {lo_s}{lo:g}, {hi_s}"
-            )
+        _check_number(f"{prefix}.{f.name}" if prefix else f.name, value, rng)
+
+
+def _unknown_keys(kind: str, unknown, allowed, section: str = "") -> str:
+    """'unknown <kind>(s) a (did you mean 'b'?), c; allowed[ in <section>]: ...': each
+    unknown key with its closest allowed one (difflib) where one is close, then every key
+    allowed at that level (``section``: the dotted prefix the keys share, named once)."""
+    allowed = sorted(allowed)
+    full = (lambda k: f"{section}.{k}") if section else (lambda k: k)
+    parts = []
+    for key in sorted(unknown):
+        close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+        parts.append(f"{full(key)} (did you mean {full(close[0])!r}?)" if close
+                     else full(key))
+    where = f" in {section}" if section else ""
+    return f"unknown {kind}(s) {', '.join(parts)}; allowed{where}: {', '.join(allowed)}"
 
 
 def _from_dict(cls, data: dict, prefix: str):
@@ -112,10 +145,8 @@ def _from_dict(cls, data: dict, prefix: str):
         if old in renamed:
             raise ConfigError(f"{prefix}.{old} is no longer a parameter: {renamed[old]}")
     if unknown:
-        raise ConfigError(
-            f"unknown parameter(s) {', '.join(prefix + '.' + u if prefix else u for u in unknown)}"
-            f"; allowed: {', '.join(sorted(names))}"
-        )
+        raise ConfigError(_unknown_keys("parameter", unknown, names, prefix),
+                          parameter=f"{prefix}.{unknown[0]}" if prefix else unknown[0])
     kwargs = {}
     for key, value in data.items():
         f = names[key]
@@ -123,7 +154,8 @@ def _from_dict(cls, data: dict, prefix: str):
             try:
                 value = float(value)
             except ValueError:
-                raise ConfigError(f"{prefix}.{key} must be a number, got {value!r}") from None
+                raise ConfigError(f"{prefix}.{key} must be a number, got {value!r}",
+                                  parameter=f"{prefix}.{key}") from None
         kwargs[key] = value
     missing = [
         n for n, f in names.items()
@@ -757,18 +789,101 @@ class ContactConfig(_Config):
 
 
 # --------------------------------------------------------------------------- scenario
+SPEED_RANGE_KMH = (0.0, 600.0, False)  # (lo, hi, lo_inclusive): > 0, a vehicle that runs
+# Record rates at or above this are a floor (a bandwidth: P2 and sleeper passing need
+# >= 1 kHz, the streaming ride indices work at 1 kHz, vtgym.streaming_indices.RIDE_HZ): met
+# by every n-th physics step, n the largest keeping the rate at or above it, so the presets'
+# 2 kHz works at any time step. Below it a record is a coarse grid of its own (e.g. 200 Hz
+# for an hour's run) whose rate is used as given: it must divide the physics rate.
+RECORD_FLOOR_HZ = 1000.0
+# models with a track alignment (ScenarioConfig.curve); a model registered later
+# (vtgym.physics.register_model) that has one says so with a class attribute
+# ``supports_curves = True``
+_CURVE_MODELS = ("spatial",)
+
+
+def model_represents_curves(model: str) -> bool:
+    """Whether the registered model ``model`` runs a scenario's ``curve`` (the spatial
+    model does, the vertical one has no track alignment)."""
+    if model in _CURVE_MODELS:
+        return True
+    if model == "vertical":
+        return False
+    from .physics.registry import model_class
+
+    return bool(getattr(model_class(model), "supports_curves", False))
+
+
+def check_parameter(key: str, value, name: str | None = None) -> float:
+    """``value`` for the numeric scenario parameter ``key`` (dotted: ``"speed_kmh"``,
+    ``"vehicle.carbody_mass_kg"``, ``"curve.radius_m"``) checked against the range the
+    typed config gives it, as a float; a ConfigError naming ``name`` (default: the key) and
+    the range otherwise. For values that reach a model without a config round trip (an
+    env's reset options), so that they obey the same rule as the config."""
+    *path, leaf = key.split(".")
+    classes = _SECTIONS.get(tuple(path))
+    if classes is None:
+        raise ConfigError(_unknown_keys("section", [".".join(path)],
+                                        {".".join(k) for k in _SECTIONS if k}), parameter=key)
+    ranges = {f.name: f.metadata["range"] for c in classes for f in fields(c)
+              if f.metadata.get("range") is not None}
+    if leaf not in ranges:
+        raise ConfigError(_unknown_keys("numeric parameter", [leaf], ranges, ".".join(path)),
+                          parameter=key)
+    name = name or key
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{name} must be a number, got {value!r}", parameter=key)
+    value = float(value)  # numpy scalars too
+    _check_number(name, value, ranges[leaf])
+    return value
+
+
+def check_speed_kmh(value, name: str = "speed_kmh") -> float:
+    """A speed in km/h as the config allows it: finite, > 0, at most 600; the value as a
+    float, or a ConfigError naming ``name`` and the range (e.g. an env's reset option)."""
+    return check_parameter("speed_kmh", value, name)
+
+
+def record_steps(record_hz, dt_s: float, name: str = "numerics.record_hz") -> int:
+    """Physics steps per recorded sample for the record rate ``record_hz`` (Hz; ``None``:
+    every physics step) at the time step ``dt_s``. A rate that divides the physics rate
+    1/dt is kept exactly; one that does not is met from above (every n-th step, n the
+    largest keeping the rate at or above it; the physics rate where it is above that)
+    at or above :data:`RECORD_FLOOR_HZ`, and refused below it, the error naming ``name``
+    and the nearest rates that divide. The same n as ``vtgym.simulation.preset_decimation``
+    for every rate accepted here."""
+    if record_hz is None:
+        return 1
+    _check_number(name, record_hz, (0.0, math.inf, False))
+    rate = 1.0 / dt_s
+    steps = 1.0 / (dt_s * record_hz)  # as preset_decimation computes it
+    n = max(1, int(math.floor(steps + 1e-9)))
+    if abs(steps - round(steps)) <= 1e-9 or record_hz >= RECORD_FLOOR_HZ:
+        return n
+    if steps < 1:
+        raise ConfigError(f"{name} = {record_hz:g} Hz is above the physics rate {rate:g} Hz "
+                          f"(1/numerics.dt_s); at most {rate:g} Hz, or null (every physics "
+                          f"step)", parameter=name)
+    raise ConfigError(
+        f"{name} = {record_hz:g} Hz must divide the physics rate {rate:g} Hz (1/numerics."
+        f"dt_s) into a whole number of steps (it gives {steps:.6g}): e.g. {rate / n:.6g} Hz "
+        f"(every {n} steps) or {rate / (n + 1):.6g} Hz (every {n + 1}), or null (every "
+        f"physics step); a rate of {RECORD_FLOOR_HZ:g} Hz or more is a floor and need not "
+        f"divide", parameter=name)
+
+
 @dataclass(frozen=True)
 class ScenarioConfig(_Config):
     vehicle: VehicleConfig
     track: TrackConfig
-    speed_kmh: float = _param(300.0, rng=(0.0, 600.0, True))
+    speed_kmh: float = _param(300.0, rng=SPEED_RANGE_KMH)
     duration_s: float = _param(3.0, rng=(0.0, 1e5, False))
     excitation: ExcitationConfig = field(default_factory=ExcitationConfig)
     numerics: NumericsConfig = field(default_factory=NumericsConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     name: str = "custom"
     model: str = "vertical"  # a registered coupled model (vtgym.physics.model_names())
-    curve: CurveConfig | None = None  # track alignment (spatial model; vertical ignores it)
+    curve: CurveConfig | None = None  # track alignment (spatial model; refused on vertical)
     contact: ContactConfig = field(default_factory=lambda: ContactConfig())
 
     def validate(self, prefix: str = "") -> None:
@@ -776,7 +891,19 @@ class ScenarioConfig(_Config):
         from .physics.registry import model_names
 
         if self.model not in model_names():
-            raise ConfigError(f"model = {self.model!r}; allowed: {', '.join(model_names())}")
+            raise ConfigError(f"model = {self.model!r}; allowed: {', '.join(model_names())}",
+                              parameter="model")
+        # the record rate against this scenario's time step (numerics alone cannot tell
+        # a record rate that divides the physics rate from one that does not: they are
+        # checked together here, whatever route either came by)
+        record_steps(self.numerics.record_hz, self.numerics.dt_s)
+        if self.curve is not None and not model_represents_curves(self.model):
+            # a curve the model cannot represent would run as tangent track without a word
+            raise ConfigError(
+                f"curve: the {self.model} model has no track alignment (it would run this "
+                f"scenario on tangent track); curves act on the spatial model: choose it with "
+                f"model=spatial (CLI: --set model=spatial), or remove the curve (curve=null)",
+                parameter="curve")
 
     @property
     def speed_m_per_s(self) -> float:
@@ -802,6 +929,21 @@ class ScenarioConfig(_Config):
         for key, value in overrides.items():
             _set_dotted(data, key, value)
         return scenario_from_dict(data)
+
+
+# dotted section -> the config classes whose numeric fields it holds (check_parameter)
+_SECTIONS = {
+    (): (ScenarioConfig,),
+    ("vehicle",): (VehicleConfig,),
+    ("vehicle", "spatial"): (SpatialVehicleConfig,),
+    ("track",): tuple(TRACK_TYPES.values()),
+    ("track", "spatial"): (SpatialTrackConfig,),
+    ("excitation",): (ExcitationConfig,),
+    ("numerics",): (NumericsConfig,),
+    ("control",): (ControlConfig,),
+    ("curve",): (CurveConfig,),
+    ("contact",): (ContactConfig,),
+}
 
 
 # --------------------------------------------------------------------------- loading
@@ -878,9 +1020,11 @@ def load_track(ref="ballasted", **overrides) -> TrackConfig:
 
 def scenario_from_dict(data: dict) -> ScenarioConfig:
     data = dict(data)
-    unknown = set(data) - {f.name for f in fields(ScenarioConfig)}
+    allowed = {f.name for f in fields(ScenarioConfig)}
+    unknown = set(data) - allowed
     if unknown:
-        raise ConfigError(f"unknown scenario parameter(s): {', '.join(sorted(unknown))}")
+        raise ConfigError(_unknown_keys("scenario parameter", unknown, allowed),
+                          parameter=sorted(unknown)[0])
     vehicle = data.pop("vehicle", "hs_passenger")
     track = data.pop("track", "ballasted")
     vehicle = vehicle if isinstance(vehicle, VehicleConfig) else load_vehicle(vehicle)

@@ -1,9 +1,10 @@
 # A right-hand curve of a Chinese high-speed line: hs_passenger at 300 km/h on ballasted
 # track with a random China-HSR profile (all four components on the spatial model).
 #
-# CURVES ACT ON THE SPATIAL MODEL ONLY: the vertical model (the default `model`) ignores
-# the `curve` section and runs this scenario as a tangent track. Choose the spatial model
-# with `--set model=spatial` once it is registered.
+# CURVES ACT ON THE SPATIAL MODEL ONLY, so this preset runs it (`model: spatial` below);
+# the vertical model has no track alignment and refuses a scenario with a curve (it would
+# run it as tangent track): `--set model=vertical` is an error, `--set curve=null` gives
+# the tangent-track run.
 #
 # Geometry (vtgym.curves): 50 m tangent, 590 m transition (clothoid, curvature and cant
 # linear), circular curve R = 7000 m with 175 mm cant, 590 m transition out. At 300 km/h the
@@ -26,6 +27,7 @@
 # a_u = -0.152 m/s^2 (towards the outside of the curve); at 350 km/h a deficiency of
 # 31.5 mm, a_u = +0.206 m/s^2.
 name: curve
+model: spatial
 vehicle: hs_passenger
 track: ballasted
 speed_kmh: 300.0
