@@ -472,11 +472,135 @@ def test_final_model_is_validated_when_no_validation_ran(monkeypatch, tmp_path):
     assert np.isfinite(meta["validation"][0][1])
 
 
-def test_record_hz_errors_name_the_option(capsys):
-    _fails(["simulate", "--record-hz", "-5", "--quiet"], capsys, "--record-hz", "> 0")
-    _fails(["simulate", "--record-hz", "3000", "--duration", "0.01", "--quiet"], capsys,
-           "--record-hz = 3000 must divide the physics rate 10000 Hz", "2000")
+def test_record_hz_errors_name_the_option(capsys, no_simulation):
+    _fails(["simulate", "--record-hz", "-5", "--quiet"], capsys, "--record-hz -5",
+           "numerics.record_hz = -5.0 is outside the allowed range (0, 1e+07]")
+    _fails(["simulate", "--record-hz", "300", "--duration", "0.01", "--quiet"], capsys,
+           "--record-hz 300: numerics.record_hz = 300 Hz must divide the physics rate "
+           "10000 Hz", "303.03 Hz (every 33 steps)")
     _fails(["simulate", "--record-hz", "fast", "--quiet"], capsys, "--record-hz fast",
            "'physics'")
     _fails(["simulate", "--set", "numerics.record_hz=-3", "--duration", "0.01", "--quiet"],
            capsys, "numerics.record_hz = -3", "outside the allowed range")
+
+
+# ----------------------------------------------------------------------------- issue 26
+@pytest.mark.parametrize("flag,setting,fragments", [
+    (["--speed", "0"], ["--set", "speed_kmh=0"], ["speed_kmh = 0", "(0, 600]"]),
+    (["--speed", "-5"], ["--set", "speed_kmh=-5"], ["speed_kmh = -5", "(0, 600]"]),
+    (["--speed", "inf"], ["--set", "speed_kmh=.inf"], ["speed_kmh must be finite"]),
+    (["--duration", "0"], ["--set", "duration_s=0"], ["duration_s = 0", "(0, 100000]"]),
+    (["--record-hz", "7"], ["--set", "numerics.record_hz=7"],
+     ["numerics.record_hz = 7 Hz must divide the physics rate 10000 Hz",
+      "7.0028 Hz (every 1428 steps)"]),
+])
+def test_a_flag_and_its_set_key_meet_the_same_rule(flag, setting, fragments, capsys,
+                                                   no_simulation):
+    """One validation, the config's: the flag's error names the flag and the key, the
+    --set one the key; both the allowed range; nothing runs."""
+    err = _fails(["simulate", *flag, "--quiet"], capsys, f"error: {flag[0]} {flag[1]}",
+                 *fragments)
+    assert "--set" not in err
+    _fails(["simulate", *setting, "--quiet"], capsys, f"error: --set {setting[1].split('=')[0]}",
+           *fragments)
+
+
+def test_a_record_rate_met_from_above_says_so(capsys, monkeypatch):
+    """At or above 1 kHz a rate is a floor: --record-hz 3000 (and --set numerics.record_hz=
+    3000) record every 3rd step at 10 kHz, and stderr says so before the run."""
+    import vtgym.simulation
+
+    seen = []
+
+    def fake(scenario, **kw):
+        seen.append(vtgym.load_scenario(scenario, overrides=kw["overrides"]).numerics.record_hz)
+        raise vtgym.simulation.SimulationDivergedError("stop here")
+
+    monkeypatch.setattr(vtgym.simulation, "simulate", fake)
+    for argv in (["--record-hz", "3000"], ["--set", "numerics.record_hz=3000"]):
+        assert main(["simulate", "--quiet", *argv]) == 2
+        err = capsys.readouterr().err
+        assert ("note: numerics.record_hz = 3000 Hz does not divide the physics rate "
+                "10000 Hz: recording every 3 physics steps, 3333.33 Hz") in err, err
+    assert seen == [3000.0, 3000]
+    assert main(["simulate", "--quiet", "--record-hz", "physics"]) == 2
+    assert "note:" not in capsys.readouterr().err and seen[-1] is None
+
+
+def test_unknown_set_keys_get_the_closest_match(capsys, no_simulation):
+    _fails(["simulate", "--set", "vehcle=crh_type"], capsys,
+           "--set vehcle: unknown scenario parameter(s) vehcle (did you mean 'vehicle'?); "
+           "allowed: contact, control, curve")
+    _fails(["simulate", "--set", "vehicle.carbody_mas_kg=3e4"], capsys,
+           "vehicle.carbody_mas_kg (did you mean 'vehicle.carbody_mass_kg'?)",
+           "allowed in vehicle:")
+    _fails(["hunting", "--set", "vehicle.spatial.yaw_damper_damping=2e5", "--linear-only"],
+           capsys, "did you mean 'vehicle.spatial.yaw_damper_damping_Ns_per_m'?")
+
+
+def test_curve_on_the_vertical_model_is_refused_naming_the_spatial_one(capsys,
+                                                                        no_simulation):
+    for argv in (["curve", "--set", "model=vertical"], ["--set", "curve.radius_m=7000"]):
+        _fails(["simulate", *argv, "--quiet"], capsys, "curve: the vertical model has no "
+               "track alignment", "--set model=spatial")
+
+
+def test_the_curve_preset_runs_the_spatial_model(monkeypatch):
+    import vtgym.simulation
+
+    seen = {}
+
+    def fake(scenario, **kw):
+        seen["cfg"] = vtgym.load_scenario(scenario, overrides=kw["overrides"])
+        raise vtgym.simulation.SimulationDivergedError("stop here")
+
+    monkeypatch.setattr(vtgym.simulation, "simulate", fake)
+    assert main(["simulate", "curve", "--quiet"]) == 2
+    assert seen["cfg"].model == "spatial" and seen["cfg"].curve.radius_m == 7000.0
+
+
+def _closed_pipe_run(code: str):
+    """Run ``code`` in a fresh interpreter whose stdout is a pipe closed before it writes
+    (as `| head` leaves it); its exit code and stderr."""
+    r, w = os.pipe()
+    os.close(r)  # the reader is gone before anything is written
+    try:
+        proc = subprocess.run([sys.executable, "-c", code], stdout=w, stderr=subprocess.PIPE,
+                              text=True, timeout=300, cwd=ROOT)
+    finally:
+        os.close(w)
+    return proc.returncode, proc.stderr
+
+
+@pytest.mark.parametrize("argv", [["presets"], ["simulate", "--duration", "0.05", "--quiet"],
+                                  ["contact", "--shift-mm", "0:2:1"]])
+def test_a_closed_stdout_pipe_ends_quietly_with_141(argv):
+    """`vtgym simulate curve | head`: no BrokenPipeError traceback, exit code 141 (128 +
+    SIGPIPE, what the shell shows for a Unix tool killed by it), for every subcommand."""
+    code, err = _closed_pipe_run(f"import sys; from vtgym.cli import main; "
+                                 f"sys.exit(main({argv!r}))")
+    assert code == cli.EXIT_BROKEN_PIPE == 141, err
+    assert "Traceback" not in err and "BrokenPipeError" not in err
+    assert "Exception ignored" not in err, err
+
+
+def test_a_broken_pipe_that_is_not_stdouts_is_not_hidden(monkeypatch, capsys):
+    def breaks(args):
+        raise BrokenPipeError("a worker's pipe")
+
+    monkeypatch.setattr(cli, "_cmd_presets", breaks)
+    with pytest.raises(BrokenPipeError, match="a worker's pipe"):
+        main(["presets"])
+
+
+def test_contact_checks_its_outputs_before_printing(tmp_path, capsys):
+    err = _fails(["contact", "--shift-mm", "0:1:1", "--out", str(tmp_path / "nodir" / "t.csv")],
+                 capsys, "--out", "does not exist")
+    assert "nodir" in err
+    assert capsys.readouterr().out == ""  # nothing computed, nothing printed
+
+
+def test_contact_gauge_error_blames_the_gauge(capsys):
+    err = _fails(["contact", "--gauge-mm", "1000", "--shift-mm", "0:1:1"], capsys,
+                 "error: --gauge-mm: 1000 mm", "sits on its treads for --gauge-mm")
+    assert "--back-to-back-mm:" not in err

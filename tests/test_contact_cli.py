@@ -93,3 +93,52 @@ def test_bad_profile_file_names_file_and_row(tmp_path, capsys):
     assert _run(["--wheel", str(bad), "--shift-mm", "0:1:1"]) == 2
     err = capsys.readouterr().err
     assert "--wheel" in err and "wheel.txt, row 2" in err
+
+
+# ----------------------------------------------------------------------------- issue 26
+@pytest.mark.parametrize("argv,option,span", [
+    # the gauge set, the wheel's default back-to-back (LMA: 1353 mm)
+    (["--gauge-mm", "1000"], "--gauge-mm: 1000 mm", "for --gauge-mm 14"),
+    (["--gauge-mm", "1400"], "--gauge-mm: 1400 mm", "for --gauge-mm 14"),
+    # the back-to-back set at the default gauge
+    (["--back-to-back-mm", "1415"], "--back-to-back-mm: 1415 mm",
+     "for --back-to-back-mm 1"),
+    # both set: the gauge is named, the other option as the alternative
+    (["--gauge-mm", "1440", "--back-to-back-mm", "1415"], "--gauge-mm: 1440 mm",
+     "(or change --back-to-back-mm)"),
+])
+def test_a_gauge_and_back_to_back_that_do_not_fit_blame_the_option_set(argv, option, span,
+                                                                        capsys):
+    """issue 26: `--gauge-mm 1000` blamed --back-to-back-mm; the option set is named with
+    the range that the other one allows, and that range works at both ends."""
+    assert _run(argv + ["--shift-mm", "0:1:1"]) == 2
+    err = capsys.readouterr().err
+    assert f"error: {option}:" in err and span in err, err
+    blamed = option.split(":")[0]
+    lo, hi = (float(v) for v in err.split(f"treads for {blamed} ")[1].split(" mm")[0]
+              .split(" to "))
+    assert lo < hi
+    for value in (lo, hi):  # the range is one the wheelset sits on
+        assert _run([*_with(argv, blamed, value), "--shift-mm", "0:1:1"]) == 0, value
+    capsys.readouterr()
+
+
+def _with(argv, option, value):
+    out = list(argv)
+    out[out.index(option) + 1] = f"{value:g}"
+    return out
+
+
+@pytest.mark.parametrize("flag,path,fragment", [
+    ("--out", "{tmp}/nodir/t.csv", "does not exist"),
+    ("--out", "{tmp}", "is a folder"),
+    ("--plot", "{tmp}/nodir/p.png", "does not exist"),
+    ("--plot", "{tmp}/p.xyz", "matplotlib cannot write '.xyz'"),
+])
+def test_outputs_are_checked_before_the_sweep_prints(flag, path, fragment, tmp_path, capsys):
+    """issue 26: `vtgym contact --out nodir/t.csv` printed its results, then failed."""
+    path = path.replace("{tmp}", str(tmp_path))
+    assert _run(["--shift-mm", "-2:2:1", flag, path]) == 2
+    captured = capsys.readouterr()
+    assert f"error: {flag}: {path}: " in captured.err and fragment in captured.err
+    assert captured.out == ""  # refused before anything was computed or printed

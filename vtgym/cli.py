@@ -71,16 +71,53 @@ def _positive(option: str, value, allow_none: bool = True):
 
 
 def _record_hz(text):
-    """--record-hz: a rate in Hz, or 'physics' (every physics step)."""
-    if text is None or text == "physics":
-        return text
+    """--record-hz: a rate in Hz, or 'physics' (every physics step: numerics.record_hz
+    null). Only the spelling is read here; the config checks the rate (numerics.record_hz)
+    as it checks one given by --set or a YAML file."""
+    if text == "physics":
+        return None
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
-        value = float("nan")
-    if not math.isfinite(value) or value <= 0:
-        raise UsageError(f"--record-hz {text}: must be a finite number > 0 (Hz) or 'physics'")
-    return value
+        raise UsageError(f"--record-hz {text}: must be a number (Hz) or 'physics' (every "
+                         f"physics step)") from None
+
+
+# simulate's flags that set a config field: the config validates them (one rule whatever
+# the route: flag, --set, YAML, Python), its errors named here by the flag given
+SIMULATE_FLAGS = {"duration_s": "--duration", "speed_kmh": "--speed",
+                  "numerics.record_hz": "--record-hz"}
+
+
+def _config_error(exc: ConfigError, scenario: str, flags: dict, overrides: dict) -> str:
+    """A ConfigError of the scenario as built from the command line, prefixed by where the
+    offending value came from: the flag (``--speed 0: speed_kmh = 0 ...``), the ``--set``
+    key, or the scenario itself."""
+    key = getattr(exc, "parameter", None)
+    if key in flags:
+        return f"{SIMULATE_FLAGS[key]} {flags[key]}: {exc}"
+    for k in overrides:
+        if key is not None and (key == k or key.startswith(k + ".") or k.startswith(key + ".")):
+            return f"--set {k}: {exc}"
+    if overrides and key is None:
+        return f"--set: {exc}"
+    return f"scenario {scenario}: {exc}"
+
+
+def _record_note(cfg) -> str | None:
+    """The note for a record rate met from above (numerics.record_hz at or above
+    RECORD_FLOOR_HZ that does not divide the physics rate), so that it is not silent."""
+    from .config import record_steps
+
+    hz, dt = cfg.numerics.record_hz, cfg.numerics.dt_s
+    if hz is None:
+        return None
+    n = record_steps(hz, dt)
+    if abs(n * dt * hz - 1.0) <= 1e-9:
+        return None
+    return (f"numerics.record_hz = {hz:g} Hz does not divide the physics rate {1 / dt:g} Hz: "
+            f"recording every {n} physics step{'s' if n > 1 else ''}, {1 / (n * dt):g} Hz "
+            f"(a rate of 1 kHz or more is a floor)")
 
 
 def _seed(value: int):
@@ -145,31 +182,42 @@ def _cmd_simulate(args) -> int:
     try:
         out = _output_path("--out", args.out, (".npz",)) if args.out else None
         plot = _output_path("--plot", args.plot, PLOT_SUFFIXES) if args.plot else None
-        _positive("--duration", args.duration)
-        _positive("--speed", args.speed)
-        record_hz = _record_hz(args.record_hz)
         _seed(args.seed)
         profile_file = (_input_file("--irregularity-file", args.irregularity_file)
                         if args.irregularity_file else None)
-        overrides = dict(parse_override(s) for s in args.set)
+        set_keys = dict(parse_override(s) for s in args.set)
+        # the flags only map onto config fields; a flag left out keeps the scenario's value
+        typed = {"duration_s": args.duration, "speed_kmh": args.speed,
+                 "numerics.record_hz": args.record_hz}
+        typed = {key: value for key, value in typed.items() if value is not None}
+        flags = {key: _record_hz(value) if key == "numerics.record_hz" else value
+                 for key, value in typed.items()}
     except UsageError as exc:
         return _error("simulate", exc)
     except ConfigError as exc:
         return _error("simulate", f"--set: {exc}")
+    overrides = {**set_keys, **flags}
     if args.extend_profile:
         overrides["excitation.extend_profile"] = True
+    from .config import load_scenario
+
+    scenario = args.scenario or "default"
+    try:  # every value checked by the config before anything is compiled or run
+        note = _record_note(load_scenario(scenario, overrides=overrides))
+    except ConfigError as exc:
+        return _error("simulate", _config_error(exc, scenario, typed, set_keys))
+    if note is not None:
+        print(f"vtgym simulate: note: {note}", file=sys.stderr)
 
     from .excitation import ProfileTooShortError
     from .runtime import compile_notice
     from .simulation import SimulationDivergedError, simulate
 
-    scenario = args.scenario or "default"
     compile_notice("simulation")
     try:
         file_kw = _irregularity_input(scenario, overrides, profile_file)
-        result = simulate(scenario, duration=args.duration, speed_kmh=args.speed,
-                          overrides=overrides, seed=args.seed, progress=not args.quiet,
-                          record_hz=record_hz,
+        result = simulate(scenario, overrides=overrides, seed=args.seed,
+                          progress=not args.quiet,
                           record_forces_at_physics_rate=args.forces_at_physics_rate or None,
                           **file_kw)
         if profile_file is not None:
@@ -182,9 +230,12 @@ def _cmd_simulate(args) -> int:
         if msg.startswith("record_hz"):  # the CLI's name for it
             msg = "--record-hz" + msg[len("record_hz"):]
         return _error("simulate", msg)
+    from .simulation import format_metrics_table
+
+    metrics = result.metrics()
     print(result.format_summary())
     print()
-    print(result.format_metrics())
+    print(format_metrics_table(metrics))
     try:
         if out is not None:
             result.save(out)  # ``out`` ends in .npz, so numpy writes exactly this file
@@ -195,7 +246,34 @@ def _cmd_simulate(args) -> int:
     except OSError as exc:
         print(f"vtgym simulate: error: cannot write the output: {exc}", file=sys.stderr)
         return 1
+    failures = limit_failures(metrics, result.wheel_lift())
+    if args.fail_on_limit and failures:
+        print(f"vtgym simulate: --fail-on-limit: {'; '.join(failures)} (exit code "
+              f"{EXIT_LIMIT})", file=sys.stderr)
+        return EXIT_LIMIT
     return 0
+
+
+# vtgym simulate --fail-on-limit: the exit code of a finished run that failed a limit
+EXIT_LIMIT = 3
+SIMULATE_EXIT_CODES = (
+    "exit codes: 0 the run finished, whatever its verdicts (unless --fail-on-limit); 1 an "
+    "output (--out, --plot) could not be written; 2 a bad option, scenario or parameter, or "
+    f"a run that diverged; {EXIT_LIMIT} with --fail-on-limit: an index FAILed its limit or "
+    "a wheel left the rail (the outputs are written first)")
+
+
+def limit_failures(metrics: dict, lift=None) -> list[str]:
+    """What fails a run for ``--fail-on-limit``: the wheel lift (a
+    :class:`vtgym.metrics.WheelLift`, or None) and every index whose verdict is not a pass
+    (``FAIL``, ``wheel off rail``, ``undefined``), by name; empty when all pass."""
+    failures = [lift.describe()] if lift is not None else []
+    by_verdict: dict[str, list[str]] = {}
+    for m in metrics.values():
+        if m.passed is False:
+            by_verdict.setdefault(m.verdict, []).append(m.name)
+    failures += [f"{verdict}: {', '.join(names)}" for verdict, names in by_verdict.items()]
+    return failures
 
 
 # ----------------------------------------------------------------------------- irregularity
@@ -512,7 +590,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--version", action=_VersionAction)
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run a scenario and print a summary",
-                       description="Run a scenario (default: the embedded default scenario).")
+                       description="Run a scenario (default: the embedded default scenario).",
+                       epilog=SIMULATE_EXIT_CODES)
     s.add_argument("scenario", nargs="?", help="scenario YAML file or preset name")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set vehicle.carbody_mass_kg=3e4, "
@@ -544,6 +623,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                    help="save the signals to a .npz (appended to a name without suffix)")
     s.add_argument("--plot", metavar="run.png", help="save time-trace plots (.png, .pdf, .svg)")
     s.add_argument("--quiet", action="store_true", help="no progress output")
+    s.add_argument("--fail-on-limit", action="store_true",
+                   help=f"exit with code {EXIT_LIMIT} when an index fails its limit or a wheel "
+                        f"leaves the rail (for scripts that gate on the verdicts; without it a "
+                        f"finished run exits 0 whatever they are)")
     s.set_defaults(func=_cmd_simulate)
     ir = sub.add_parser("irregularity", help="draw a random rail profile from a spectrum",
                         description="Write a seeded random profile as CSV (distance_m,"
@@ -615,7 +698,50 @@ def _command_of(argv) -> str | None:
     return None
 
 
+# A reader that stops early (`vtgym simulate curve | head`) closes the pipe, and the next
+# write to stdout raises BrokenPipeError (Python ignores SIGPIPE). Unix tools die of SIGPIPE
+# there, quietly, and the shell reports 128 + 13 = 141; vtgym does the same by hand: no
+# traceback, stdout pointed at /dev/null (so that the interpreter's last flush at exit
+# does not raise again) and exit code 141. Not by restoring SIGPIPE's default action,
+# which would also kill a command writing to any other pipe or socket (Ray's,
+# multiprocessing's); a broken pipe that is not stdout's is raised as it is.
+EXIT_BROKEN_PIPE = 141
+
+
+def _stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe (or socket) whose reading end is closed."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # not a file (a test's capture)
+        return False
+    try:
+        import select
+
+        poll = select.poll()
+        poll.register(fd, select.POLLOUT)
+        return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in poll.poll(0))
+    except (AttributeError, OSError):  # no poll() (Windows): the likeliest culprit
+        return True
+
+
 def main(argv=None) -> int:
+    try:
+        code = _main(argv)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:
+        if not _stdout_reader_gone():
+            raise
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (AttributeError, OSError, ValueError):
+            pass
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(_command_of(argv))
     try:

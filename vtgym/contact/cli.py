@@ -28,14 +28,23 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import os
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from ..config import ConfigError
 
 __all__ = ["add_arguments", "run"]
+
+# the options' own ranges (the units their names give), checked before any geometry
+OPTION_RANGES = {"--gauge-mm": (500.0, 2200.0), "--gauge-depth-mm": (0.0, 30.0),
+             "--back-to-back-mm": (500.0, 2000.0), "--radius-mm": (150.0, 800.0),
+             "--amplitude-mm": (0.1, 15.0), "--yaw-mrad-per-mm": (-20.0, 20.0),
+             "--load-N": (1.0, 1e6), "--speed-m-s": (0.01, 200.0), "--friction": (0.01, 2.0),
+             "--shear-modulus-gpa": (1.0, 1000.0), "--poisson": (0.0, 0.5)}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -89,6 +98,107 @@ def _fail(option: str, message: str) -> int:
     return 2
 
 
+GAUGE_DEFAULT_MM = 1435.0
+# gauge minus back-to-back of a new wheelset on standard gauge (1435 - 1353 mm, LMA; 75 mm
+# for S1002 at 1360): where the search for the gauges a back-to-back allows (or the
+# reverse) starts
+NOMINAL_GAUGE_MINUS_BACK_TO_BACK_MM = 82.0
+
+
+def _check_output(option: str, path: str, plot: bool = False) -> None:
+    """An output file checked before the work (the sweep can take seconds): not a folder,
+    in a folder that exists and is writable; a plot's suffix one matplotlib writes."""
+    p = Path(path).expanduser()
+    if p.is_dir() or not p.name:
+        raise ValueError(f"{path} is a folder; give a file name in it")
+    folder = p.parent
+    if not folder.is_dir():
+        raise ValueError(f"folder {str(folder)!r} does not exist (create it first)")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"folder {str(folder)!r} is not writable")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise ValueError(f"{path} exists and is not writable")
+    if plot and p.suffix:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        kinds = FigureCanvasBase.get_supported_filetypes()
+        if p.suffix[1:].lower() not in kinds:
+            raise ValueError(f"matplotlib cannot write {p.suffix!r} files; use one of "
+                             f"{', '.join('.' + k for k in sorted(kinds))}")
+
+
+def _feasible_range(build, start: float, lo: float, hi: float, tol: float = 0.5):
+    """(a, b): the values v in [lo, hi] around ``start`` for which ``build(v)`` raises no
+    ConfigError, each end found by bisection to ``tol``; None where ``start`` fails too."""
+    def ok(v):
+        try:
+            build(v)
+        except ConfigError:
+            return False
+        return True
+
+    if not ok(start):
+        return None
+    ends = []
+    for bad in (lo, hi):
+        good = start
+        if ok(bad):
+            ends.append(bad)
+            continue
+        while abs(bad - good) > tol:
+            mid = 0.5 * (good + bad)
+            good, bad = (mid, bad) if ok(mid) else (good, mid)
+        ends.append(good)
+    return tuple(ends)
+
+
+def _pair_error(args, wheel, rail, incl, msg: str):
+    """The option to blame for a gauge / back-to-back pair the wheelset cannot sit on (the
+    centred wheel off its rail, or on its flanges), with the range it allows given the
+    other: the one the user set (both where both were), searched around the nominal
+    clearance between them."""
+    from .geometry import make_wheelset
+
+    mm = 1e-3
+    given_gauge = args.gauge_mm != GAUGE_DEFAULT_MM
+    given_b2b = args.back_to_back_mm is not None
+
+    def build(gauge_mm, b2b_mm):
+        return make_wheelset(
+            wheel, rail, inclination=math.tan(incl), track_gauge_m=gauge_mm * mm,
+            back_to_back_m=None if b2b_mm is None else b2b_mm * mm,
+            nominal_radius_m=None if args.radius_mm is None else args.radius_mm * mm,
+            gauge_depth_m=None if args.gauge_depth_mm is None else args.gauge_depth_mm * mm)
+
+    if given_b2b and not given_gauge:  # the back-to-back distance, at the gauge given
+        option, value = "--back-to-back-mm", args.back_to_back_mm
+        span = _feasible_range(lambda v: build(args.gauge_mm, v),
+                               args.gauge_mm - NOMINAL_GAUGE_MINUS_BACK_TO_BACK_MM,
+                               *OPTION_RANGES[option])
+        other = f"gauge {args.gauge_mm:g} mm"
+        also = ""
+    else:  # the gauge, at the back-to-back distance given or the wheel's default
+        option, value = "--gauge-mm", args.gauge_mm
+        start = (args.back_to_back_mm + NOMINAL_GAUGE_MINUS_BACK_TO_BACK_MM if given_b2b
+                 else GAUGE_DEFAULT_MM)
+        span = _feasible_range(lambda v: build(v, args.back_to_back_mm), start,
+                               *OPTION_RANGES[option])
+        if given_b2b:
+            other = f"back-to-back {args.back_to_back_mm:g} mm"
+            also = " (or change --back-to-back-mm)"
+        else:
+            other = "the default back-to-back" + (
+                f" {build(start, None).back_to_back_m / mm:g} mm" if span else "")
+            also = ""
+    if span is None:
+        hint = f"no {option} near the nominal clearance fits {other} either"
+    else:
+        # whole mm inside the ends found (each end a value that was built)
+        hint = (f"with {other}, {wheel.name} on {rail.name} sits on its treads for {option} "
+                f"{math.ceil(span[0]):.0f} to {math.floor(span[1]):.0f} mm{also}")
+    return option, f"{value:g} mm: {msg}; {hint}"
+
+
 def _shifts(text: str):
     parts = str(text).split(":")
     if len(parts) != 3:
@@ -119,20 +229,21 @@ def run(args) -> int:
     except ConfigError as exc:
         return _fail("--inclination", str(exc))
     mm = 1e-3
-    checks = [("--gauge-mm", args.gauge_mm, 500, 2200),
-              ("--gauge-depth-mm", args.gauge_depth_mm, 0, 30),
-              ("--back-to-back-mm", args.back_to_back_mm, 500, 2000),
-              ("--radius-mm", args.radius_mm, 150, 800),
-              ("--amplitude-mm", args.amplitude_mm, 0.1, 15),
-              ("--yaw-mrad-per-mm", args.yaw_mrad_per_mm, -20, 20)]
+    checks = ["--gauge-mm", "--gauge-depth-mm", "--back-to-back-mm", "--radius-mm",
+              "--amplitude-mm", "--yaw-mrad-per-mm"]
     if args.load_N is not None:
-        checks += [("--load-N", args.load_N, 1.0, 1e6), ("--speed-m-s", args.speed_m_s, 0.01, 200),
-                   ("--friction", args.friction, 0.01, 2.0),
-                   ("--shear-modulus-gpa", args.shear_modulus_gpa, 1, 1000),
-                   ("--poisson", args.poisson, 0.0, 0.5)]
-    for opt, val, lo, hi in checks:
+        checks += ["--load-N", "--speed-m-s", "--friction", "--shear-modulus-gpa", "--poisson"]
+    for opt in checks:
+        val = getattr(args, opt[2:].replace("-", "_"))
+        lo, hi = OPTION_RANGES[opt]
         if val is not None and not (math.isfinite(val) and lo <= val <= hi):
             return _fail(opt, f"{val:g} is outside {lo:g} to {hi:g}")
+    for opt, path in (("--out", args.out), ("--plot", args.plot)):
+        try:  # before the work, which prints its results first
+            if path:
+                _check_output(opt, path, plot=opt == "--plot")
+        except ValueError as exc:
+            return _fail(opt, f"{path}: {exc}")
     try:
         from .profiles import load_rail, load_wheel
 
@@ -151,10 +262,13 @@ def run(args) -> int:
             gauge_depth_m=None if args.gauge_depth_mm is None else args.gauge_depth_mm * mm)
     except ConfigError as exc:
         msg = str(exc)
-        opt = ("--back-to-back-mm" if "back_to_back" in msg else
-               "--gauge-depth-mm" if "gauge_depth" in msg else
-               "--radius-mm" if "radius" in msg else "--gauge-mm")
-        return _fail(opt, msg)
+        if "gauge_depth" in msg:
+            return _fail("--gauge-depth-mm", msg)
+        if "nominal_radius" in msg:
+            return _fail("--radius-mm", msg)
+        # the gauge and the back-to-back distance together: blame the one set, with the
+        # range that the other allows
+        return _fail(*_pair_error(args, wheel, rail, incl, msg))
     material = Material(args.shear_modulus_gpa * 1e9, args.poisson)
     k = args.yaw_mrad_per_mm  # mrad per mm = rad per m
     rows, states = [], []
