@@ -163,8 +163,10 @@ class Suite:
             if not cond:
                 raise ConfigError(f"{where}: {msg}")
 
-        need(self.duration_s > 5.0, f"duration_s = {self.duration_s} must be > 5 (Sperling "
-                                     "needs 5 s)")
+        # Sperling's index needs one 5 s window, which a run of exactly 5 s fills
+        # (vtgym.metrics.spans_at_least)
+        need(self.duration_s >= 5.0, f"duration_s = {self.duration_s} must be >= 5 (Sperling "
+                                      "needs 5 s)")
         need(self.control_rate_hz > 0, "control_rate_hz must be > 0")
         need(self.force_limit_N > 0, "force_limit_N must be > 0")
         need(self.stroke_limit_m > 0, "stroke_limit_m must be > 0")
@@ -217,8 +219,8 @@ class Suite:
             if not (_is_number(v) and 0 < v <= 600):
                 raise ConfigError(f"{at}.speed_kmh = {v!r} must be a number in (0, 600]")
             d = c.get("duration_s")
-            if d is not None and not (_is_number(d) and d > 5.0):
-                raise ConfigError(f"{at}.duration_s = {d!r} must be > 5 (Sperling needs 5 s)"
+            if d is not None and not (_is_number(d) and d >= 5.0):
+                raise ConfigError(f"{at}.duration_s = {d!r} must be >= 5 (Sperling needs 5 s)"
                                   " or left out (the suite's duration_s)")
             sc = c.get("scenario")
             if sc is not None and not (isinstance(sc, str) and sc):

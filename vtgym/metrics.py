@@ -36,7 +36,8 @@ __all__ = ["WEIGHTINGS", "weighting_response", "weighting_sos", "weighted", "wei
            "LIMITS", "WHEEL_LOAD_REDUCTION_LIMITS", "wheel_load_reduction_limit", "evaluate_run",
            "lateral_safety_metrics", "lateral_ride_metrics", "evaluate_spatial_run",
            "outward_lateral_forces", "bogie_lateral_acceleration_peak", "metric_group",
-           "METRIC_GROUPS"]
+           "METRIC_GROUPS", "WheelLift", "wheel_lift", "spans_at_least", "spans_more_than",
+           "CONTACT_SAFETY_INDICES"]
 
 Q1 = 1 / math.sqrt(2)
 WEIGHTINGS = {
@@ -191,6 +192,23 @@ def _bandpass(x, fs, lo=0.4, hi=40.0):
     return signal.sosfiltfilt(sos, x, padlen=min(x.size - 1, int(round(3 * fs / lo))))
 
 
+# ----------------------------------------------------------------------------- run length
+# A record's length is its samples over its rate, and the rate comes from time stamps that
+# were summed step by step: a run of exactly 5 s measured 4.99999... s, and a ">= 5.0" test
+# dropped Sperling's index at --duration 5 (issue 26). Every test of a record's length
+# against a duration therefore allows half a sample either way.
+def spans_at_least(n_samples: int, fs: float, seconds: float) -> bool:
+    """Whether ``n_samples`` at ``fs`` Hz last ``seconds`` or more, to half a sample (the
+    test of :func:`sperling`'s windows: ``round(seconds * fs)`` samples)."""
+    return n_samples >= seconds * fs - 0.5
+
+
+def spans_more_than(n_samples: int, fs: float, seconds: float) -> bool:
+    """Whether ``n_samples`` at ``fs`` Hz last more than ``seconds`` by over half a sample
+    (a record of exactly ``seconds`` does not, whatever its time stamps' rounding)."""
+    return n_samples > seconds * fs + 0.5
+
+
 # ----------------------------------------------------------------------------- Sperling
 def sperling_weight(f, direction: str = "vertical") -> np.ndarray:
     """F(f) of Sperling's formula (GB/T 5599): vertical 0.325 f^2 / 400 / f^2 / 1 (breaks
@@ -307,9 +325,14 @@ def wheelset_lateral_force(q_left, q_right) -> np.ndarray:
 
 
 def overturning_coefficient(p_left, p_right) -> np.ndarray:
-    """(P1 - P2) / (P1 + P2) of a wheelset (max |.| per column); limit 0.8."""
+    """(P1 - P2) / (P1 + P2) of a wheelset (max |.| per column); limit 0.8. NaN for a
+    column where both wheels of the wheelset are off the rail at once (P1 + P2 = 0: the
+    ratio has no value), computed without dividing by zero."""
     pl, pr = np.asarray(p_left, float), np.asarray(p_right, float)
-    return (np.abs(pl - pr) / (pl + pr)).max(axis=0)
+    total = pl + pr
+    ratio = np.divide(np.abs(pl - pr), total, out=np.full(np.broadcast(pl, pr).shape, np.nan),
+                      where=total > 0)
+    return ratio.max(axis=0)
 
 
 def comfort_nmv(ax, ay, az, fs: float) -> float | None:
@@ -382,15 +405,28 @@ def wheel_load_reduction_limit(speed_kmh: float | None) -> tuple[float, str]:
     raise AssertionError("unreachable: the last band is open-ended")
 
 
-def lateral_safety_metrics(q_left, q_right, p_left, p_right, static_wheel_force) -> dict:
+def lateral_safety_metrics(q_left, q_right, p_left, p_right, static_wheel_force,
+                           wheel_off_rail: str = "") -> dict:
     """Q/P, wheelset lateral force and overturning coefficient with their limits, for a
     model that has lateral wheel forces (columns: wheelsets). The wheelset lateral-force
     limit is Prud'homme's 10 + P0/3 kN with P0 the static axle load in kN (GB/T 5599 uses
-    0.85 of it for bogie vehicles, unverified)."""
+    0.85 of it for bogie vehicles, unverified).
+
+    A wheel off the rail (a vertical force of zero) leaves Q/P without a value (and the
+    overturning coefficient, where both wheels of a wheelset are off at once): their
+    ``value`` is None and ``undefined`` says why; the three take the verdict
+    ``wheel_off_rail`` (the lift's description; found here, without its time, if not
+    given)."""
     out = {}
+    pl, pr = np.asarray(p_left, float), np.asarray(p_right, float)
+    if not wheel_off_rail and (np.any(pl <= 0) or np.any(pr <= 0)):
+        wheel_off_rail = "wheel off the rail (a vertical wheel-rail force of zero)"
     qp = max(derailment_coefficient(q_left, p_left).max(),
              derailment_coefficient(q_right, p_right).max())
-    out["derailment_coefficient"] = _metric("derailment_coefficient", qp)
+    # |Q| / P with P = 0 (inf from derailment_coefficient) has no value
+    out["derailment_coefficient"] = _metric(
+        "derailment_coefficient", qp if np.isfinite(qp) else None,
+        undefined="" if np.isfinite(qp) else "Q/P of a wheel off the rail (P = 0) has no value")
     axle_kN = 2 * float(np.mean(static_wheel_force)) / 1e3
     h = wheelset_lateral_force(q_left, q_right).max()
     out["wheelset_lateral_force"] = Metric("wheelset_lateral_force", float(h), "N",
@@ -398,40 +434,152 @@ def lateral_safety_metrics(q_left, q_right, p_left, p_right, static_wheel_force)
                                            f"Prud'homme: 10 + P0/3 kN (P0 axle load, here "
                                            f"{axle_kN:.1f} kN; GB/T 5599 0.85 of it, "
                                            f"unverified)")
-    out["overturning_coefficient"] = _metric("overturning_coefficient",
-                                             overturning_coefficient(p_left, p_right).max())
+    # (P1 - P2) / (P1 + P2) with P1 = P2 = 0 (NaN from overturning_coefficient) neither
+    overturning = overturning_coefficient(pl, pr).max()
+    out["overturning_coefficient"] = _metric(
+        "overturning_coefficient", overturning if np.isfinite(overturning) else None,
+        undefined="" if np.isfinite(overturning) else
+        "(P1 - P2)/(P1 + P2) of a wheelset with both wheels off the rail has no value")
+    if wheel_off_rail:
+        for m in out.values():
+            m.wheel_off_rail = wheel_off_rail
     return out
 
 
 @dataclass
 class Metric:
-    """One index with its limit: utilisation = value / limit, passed = value <= limit."""
+    """One index with its limit: utilisation = value / limit, passed = value <= limit.
+
+    ``value`` is None where the index has no value, ``undefined`` saying why (Q/P of a wheel
+    whose vertical force is zero). ``wheel_off_rail`` describes a loss of wheel-rail contact
+    during the run (:meth:`WheelLift.describe`) on the running-safety indices built on the
+    contact forces (:data:`CONTACT_SAFETY_INDICES`): their verdict is then ``wheel off
+    rail`` and ``passed`` False whatever the value, since their limits presume the wheels
+    on the rails."""
 
     name: str
-    value: float
+    value: float | None
     unit: str
     limit: float | None = None
     source: str = ""
+    wheel_off_rail: str = ""
+    undefined: str = ""
 
     @property
     def utilisation(self) -> float | None:
-        return None if self.limit is None else self.value / self.limit
+        return None if self.limit is None or self.value is None else self.value / self.limit
 
     @property
     def passed(self) -> bool | None:
-        return None if self.limit is None else bool(self.value <= self.limit)
+        """value <= limit; False with a wheel off the rail or no value; None without a
+        limit (and no lift)."""
+        if self.wheel_off_rail:
+            return False
+        if self.limit is None:
+            return None
+        if self.value is None:
+            return False
+        return bool(self.value <= self.limit)
+
+    @property
+    def verdict(self) -> str:
+        """``pass``, ``FAIL``, ``wheel off rail``, ``undefined`` (no value, no lift known),
+        or ``""`` for an index without a limit on a run that kept its wheels on the rails."""
+        if self.wheel_off_rail:
+            return "wheel off rail"
+        if self.limit is None:
+            return ""
+        if self.value is None:
+            return "undefined"
+        return "pass" if self.passed else "FAIL"
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        d.update(utilisation=self.utilisation, passed=self.passed)
+        d.update(utilisation=self.utilisation, passed=self.passed, verdict=self.verdict)
         return d
 
 
-def _metric(name, value, unit=None, with_limit=True):
+def _metric(name, value, unit=None, with_limit=True, undefined: str = ""):
+    """A Metric with the limit of LIMITS; ``value`` None with the reason ``undefined``."""
+    value = None if value is None else float(value)
     lim = LIMITS.get(name)
     if lim is None or not with_limit:
-        return Metric(name, float(value), unit or "-")
-    return Metric(name, float(value), lim[1] if unit is None else unit, lim[0], lim[2])
+        return Metric(name, value, unit or "-", undefined=undefined)
+    return Metric(name, value, lim[1] if unit is None else unit, lim[0], lim[2],
+                  undefined=undefined)
+
+
+# ----------------------------------------------------------------------------- wheel lift
+# the running-safety indices computed from the wheel-rail contact forces: their limits
+# presume every wheel on its rail, so a run in which one left it is judged 'wheel off rail'
+CONTACT_SAFETY_INDICES = ("wheel_load_reduction", "wheel_rail_force_max",
+                          "wheel_rail_force_min", "derailment_coefficient",
+                          "wheelset_lateral_force", "overturning_coefficient")
+
+
+@dataclass(frozen=True)
+class WheelLift:
+    """The first loss of wheel-rail contact in a run: a sample at which a wheel's vertical
+    contact force is zero (the Hertz spring open, the wheel off its rail).
+
+    ``t_s``: the time of that sample; ``wheels``: the wheels off the rail then (``"1"`` ...
+    ``"4"`` on the vertical model, wheel 1 leading; ``"1L"`` ... ``"4R"`` on the spatial
+    one: wheelset and side); ``lifted``: every wheel whose force reached zero during the
+    run, in that order."""
+
+    t_s: float
+    wheels: tuple[str, ...]
+    lifted: tuple[str, ...]
+
+    def describe(self) -> str:
+        """``wheel off the rail at t = 0.1487 s (wheels 1L, 1R)`` (and the later ones)."""
+        text = (f"wheel off the rail at t = {self.t_s:.4f} s "
+                f"(wheel{'s' if len(self.wheels) > 1 else ''} {', '.join(self.wheels)})")
+        later = [w for w in self.lifted if w not in self.wheels]
+        if later:
+            text += f"; later also {', '.join(later)}"
+        return text
+
+
+def _wheel_labels(wheel_shape: tuple) -> list[str]:
+    """Labels of the wheels of a force array's trailing shape: (n_wheels,) -> "1", "2",
+    ...; (n_wheelsets, 2) -> "1L", "1R", "2L", ... (the flattened order)."""
+    if len(wheel_shape) == 2 and wheel_shape[1] == 2:
+        return [f"{i + 1}{side}" for i in range(wheel_shape[0]) for side in "LR"]
+    return [str(j + 1) for j in range(int(np.prod(wheel_shape, dtype=int)))]
+
+
+def wheel_lift(t, wheel_rail_force) -> WheelLift | None:
+    """The first sample at which a wheel's vertical force ``wheel_rail_force`` ((n,
+    n_wheels) or (n, n_wheelsets, 2), N, compression +) is zero or less, at the times ``t``
+    (n,) of its rows; None when every wheel stays on its rail. The contact laws give
+    exactly zero off the rail (no adhesion), so no threshold is needed."""
+    t = np.asarray(t, float)
+    P = np.asarray(wheel_rail_force, float)
+    if P.ndim < 1 or P.shape[:1] != t.shape:
+        raise ValueError(f"wheel_rail_force {P.shape} must have one row per time of t "
+                         f"{t.shape}")
+    off = P.reshape(len(P), -1) <= 0.0
+    if not off.any():
+        return None
+    labels = _wheel_labels(P.shape[1:])
+    # each wheel's first time off the rail (rows need not be in time order)
+    first_t = np.where(off, t[:, None], np.inf).min(axis=0)
+    lifted = np.flatnonzero(np.isfinite(first_t))
+    lifted = lifted[np.argsort(first_t[lifted], kind="stable")]
+    t0 = float(first_t[lifted[0]])
+    return WheelLift(t_s=t0,
+                     wheels=tuple(labels[j] for j in lifted if first_t[j] == t0),
+                     lifted=tuple(labels[j] for j in lifted))
+
+
+def _mark_wheel_off_rail(metrics: dict, lift: WheelLift | None) -> None:
+    """Give the contact-based safety indices of ``metrics`` the verdict of a lift."""
+    if lift is None:
+        return
+    for name in CONTACT_SAFETY_INDICES:
+        if name in metrics:
+            metrics[name].wheel_off_rail = lift.describe()
 
 
 def _mean_speed_kmh(t, x_lead) -> float | None:
@@ -451,6 +599,12 @@ def _force_selection(t, skip_s, force_t):
     return np.asarray(force_t, float) >= t[0] + skip_s
 
 
+def _force_times(t, skip_s, force_t) -> np.ndarray:
+    """The times of the force rows that :func:`_force_selection` keeps."""
+    times = np.asarray(t if force_t is None else force_t, float)
+    return times[_force_selection(t, skip_s, force_t)]
+
+
 def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
                  skip_s: float = 0.0, carbody_acc_ends=None,
                  speed_kmh: float | None = None, force_t=None) -> dict:
@@ -463,6 +617,9 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
     mean speed of ``x_lead`` over ``t``). ``force_t``: the times of the rows of
     ``wheel_rail_force`` where they are not ``t`` (the force indices are extremes of
     single samples: any set of samples that holds the extremes gives them exactly).
+    A wheel off the rail (:func:`wheel_lift`) gives the force indices the verdict ``wheel
+    off rail`` (:class:`Metric`). Sperling's index needs 5 s of record (to half a sample:
+    :func:`spans_at_least`).
     """
     t = np.asarray(t, float)
     sel = t >= t[0] + skip_s
@@ -470,10 +627,11 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
     acc = np.asarray(carbody_acc, float)[sel]
     P = np.asarray(wheel_rail_force, float)[_force_selection(t, skip_s, force_t)]
     out = {}
-    dur = acc.size / fs
+    # the 0.4 Hz band-pass needs a few of its periods (1.2 s of record, more than)
+    long_enough_to_bandpass = spans_more_than(acc.size, fs, 3 * 0.4)
     # the centre's band-pass, shared by Sperling's index and the GB/T 5599 statistic
-    acc_bp = _bandpass(acc, fs) if acc.size > 3 * 0.4 * fs else None
-    if dur >= 5.0:
+    acc_bp = _bandpass(acc, fs) if long_enough_to_bandpass else None
+    if spans_at_least(acc.size, fs, 5.0):
         out["sperling_vertical"] = _metric("sperling_vertical",
                                            sperling(acc, fs, bandpassed=acc_bp))
         if carbody_acc_ends is not None:
@@ -484,7 +642,7 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
     if fs > 200.0:
         out["weighted_rms_Wb"] = _metric("weighted_rms_Wb", weighted_rms(acc, fs, "Wb"))
         out["weighted_rms_Wk"] = _metric("weighted_rms_Wk", weighted_rms(acc, fs, "Wk"))
-    if acc.size > 3 * 0.4 * fs:  # the 0.4 Hz band-pass needs a few of its periods
+    if long_enough_to_bandpass:
         st = carbody_acceleration_statistic(acc, fs, np.asarray(x_lead, float)[sel],
                                             bandpassed=acc_bp)
         out["carbody_acc_9985"] = _metric("carbody_acc_9985", st["percentile"], "m/s^2")
@@ -496,6 +654,7 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
     out["wheel_load_reduction"] = Metric("wheel_load_reduction", float(dpp.max()), "-", lim, src)
     out["wheel_rail_force_max"] = _metric("wheel_rail_force_max", P.max(), "N")
     out["wheel_rail_force_min"] = Metric("wheel_rail_force_min", float(P.min()), "N")
+    _mark_wheel_off_rail(out, wheel_lift(_force_times(t, skip_s, force_t), P))
     nmv = comfort_nmv(np.zeros_like(acc), np.zeros_like(acc), acc, fs) if fs > 200 else None
     if nmv is not None:
         out["nmv_vertical_only"] = _metric("nmv", nmv)
@@ -552,7 +711,7 @@ def lateral_ride_metrics(t, carbody_lateral_acc, x_lead, skip_s: float = 0.0) ->
     k = acc.shape[1]
     labels = ["", "_front", "_rear"][:k] if k <= 3 else [""] + [f"_{j}" for j in range(1, k)]
     out = {}
-    if acc.shape[0] / fs >= 5.0:
+    if spans_at_least(acc.shape[0], fs, 5.0):
         out["sperling_lateral"] = _limit_metric("sperling_lateral", "sperling_lateral",
                                                 sperling(acc[:, 0], fs, "lateral"))
         if k > 1:
@@ -566,7 +725,7 @@ def lateral_ride_metrics(t, carbody_lateral_acc, x_lead, skip_s: float = 0.0) ->
             name = f"weighted_rms_Wd_lat{lab}" if lab else "weighted_rms_Wd_lateral"
             out[name] = _limit_metric(name, "weighted_rms_Wd", weighted_rms(acc[:, j], fs, "Wd"),
                                       where.get(lab, ""))
-    if acc.shape[0] > 3 * 0.4 * fs:
+    if spans_more_than(acc.shape[0], fs, 3 * 0.4):  # as evaluate_run's band-pass
         x = np.asarray(x_lead, float)[sel]
         st = [carbody_acceleration_statistic(acc[:, j], fs, x) for j in range(k)]
         note = " (worst of the centre and above the bogies)" if k > 1 else ""
@@ -612,7 +771,9 @@ def evaluate_spatial_run(t, carbody_acc, carbody_lateral_acc, wheel_rail_force,
         raise ValueError(f"wheel_rail_force {P.shape} and lateral_wheel_rail_force {Q.shape} "
                          f"must both be (n, n_wheelsets, 2)")
     ql, qr = outward_lateral_forces(Q)
-    safety = lateral_safety_metrics(ql, qr, P[..., 0], P[..., 1], static_wheel_force)
+    lift = wheel_lift(_force_times(t, skip_s, force_t), P)
+    safety = lateral_safety_metrics(ql, qr, P[..., 0], P[..., 1], static_wheel_force,
+                                    wheel_off_rail=lift.describe() if lift else "")
     out = {k: m for k, m in vert.items() if metric_group(k) != "safety"}
     out.update(lat)
     if fs > 200.0:
@@ -626,7 +787,7 @@ def evaluate_spatial_run(t, carbody_acc, carbody_lateral_acc, wheel_rail_force,
     out.update(safety)
     if bogie_lateral_acc is not None:
         b = np.asarray(bogie_lateral_acc, float)[sel]
-        if b.shape[0] > fs / 0.5:  # a period of the 0.5 Hz corner
+        if spans_more_than(b.shape[0], fs, 1 / 0.5):  # a period of the 0.5 Hz corner
             out["bogie_lateral_acc_peak"] = Metric(
                 "bogie_lateral_acc_peak", bogie_lateral_acceleration_peak(b, fs), "m/s^2",
                 source="0.5-10 Hz band-passed; hunting: >= 8 m/s^2 for 6 consecutive peaks")

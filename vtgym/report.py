@@ -151,13 +151,19 @@ def _sections(metrics) -> list[tuple[str, dict]]:
 
 
 def _rows(metrics):
+    """(index, value, unit, limit, utilisation, verdict, source) per index: an index
+    without a value (Q/P of a wheel off the rail) reads ``undefined`` with the reason in
+    its source cell; the verdict is :attr:`vtgym.metrics.Metric.verdict` (``wheel off
+    rail`` on the contact-force safety indices of a run in which a wheel left the rail)."""
     rows = []
     for m in metrics.values():
         scale, unit = (1e-3, "kN") if m.unit == "N" else (1.0, m.unit)
-        rows.append((m.name, f"{m.value * scale:.4g}", unit,
+        value = "undefined" if m.value is None else f"{m.value * scale:.4g}"
+        source = m.source if not m.undefined else f"{m.source}; undefined: {m.undefined}"
+        rows.append((m.name, value, unit,
                      "" if m.limit is None else f"{m.limit * scale:.4g}",
-                     "" if m.limit is None else f"{100 * m.utilisation:.0f} %",
-                     "" if m.limit is None else ("pass" if m.passed else "FAIL"), m.source))
+                     "" if m.utilisation is None else f"{100 * m.utilisation:.0f} %",
+                     m.verdict, source))
     return rows
 
 
@@ -206,6 +212,9 @@ def write_report(result, out=None, fmt: str = "md", skip_s: float = 0.0,
     facts = [("simulated", f"{s['duration_s']:.2f} s, {s['distance_m']:.0f} m"),
              ("seed", str(md.get("seed"))), ("controller", str(md.get("controller"))),
              ("time step", f"{md.get('dt_s')} s")]
+    lift = result.wheel_lift()
+    if lift is not None:
+        facts.append(("verdict", lift.describe()))
     if "derailment_coefficient_max" in s:  # spatial
         mdl = md.get("model") or {}
         facts += [("model", f"spatial ({mdl.get('n_dof', '?')} DOF, wheel "

@@ -155,8 +155,21 @@ class SimulationResult:
                     if k in self.metadata})
         return out
 
+    def wheel_lift(self):
+        """The run's first loss of wheel-rail contact (:class:`vtgym.metrics.WheelLift`:
+        time, wheel, every wheel that lifted), or None when every wheel stayed on its rail;
+        found at the physics rate where the record is decimated (the kept force samples
+        hold each wheel's first zero of every chunk)."""
+        from .metrics import wheel_lift
+
+        if self.indices is not None:
+            return wheel_lift(self.indices["peak_t"], self.indices["peak_wheel_rail_force"])
+        return wheel_lift(self.arrays["t"], self.arrays["wheel_rail_force"])
+
     def metrics(self, skip_s: float = 0.0) -> dict:
-        """Ride and safety indices with limits (``{name: vtgym.metrics.Metric}``)."""
+        """Ride and safety indices with limits (``{name: vtgym.metrics.Metric}``). A wheel
+        off the rail gives the contact-force safety indices the verdict ``wheel off rail``
+        (and Q/P no value: ``Metric.value`` None, ``Metric.undefined`` says why)."""
         from .metrics import evaluate_run
 
         a = self.arrays
@@ -200,16 +213,21 @@ class SimulationResult:
             f"{100 * s['wheel_unloading_max']:.1f} %)",
             f"secondary stroke    max |s| {1e3 * s['secondary_stroke_max_abs_m']:.2f} mm",
         ]
+        lift = self.wheel_lift()
+        if lift is not None:  # after the force line: the zero minimum it explains
+            lines.insert(4, f"verdict             {lift.describe()}")
         if "derailment_coefficient_max" in s:
             lines[-1] += (f"; lateral max |s| "
                           f"{1e3 * s['secondary_lateral_stroke_max_abs_m']:.2f} mm")
+            qp = s["derailment_coefficient_max"]
+            qp_text = f"{qp:.3f}" if qp is not None else "undefined (a wheel off the rail)"
             lines[3:3] = [
                 f"car-body lat. acc   max |a| {s['carbody_lateral_acc_max_abs_m_s2']:.4f} m/s^2,"
                 f" RMS {s['carbody_lateral_acc_rms_m_s2']:.4f} m/s^2 (centre); ends max "
                 f"{s['carbody_lateral_acc_ends_max_abs_m_s2']:.4f} m/s^2"]
             lines += [
                 f"lateral forces      max |Q| {s['lateral_wheel_rail_force_max_abs_N'] / 1e3:.2f}"
-                f" kN, Q/P max {s['derailment_coefficient_max']:.3f} (limit 0.8); wheelset "
+                f" kN, Q/P max {qp_text} (limit 0.8); wheelset "
                 f"|H| max {s['wheelset_lateral_force_max_abs_N'] / 1e3:.2f} kN (limit "
                 f"{s['wheelset_lateral_force_limit_N'] / 1e3:.1f} kN)",
                 f"wheelset lateral    max |y| {1e3 * s['wheelset_lateral_disp_max_abs_m']:.2f} mm",
@@ -304,6 +322,11 @@ def wheel_labels(n_wheelsets: int = 4) -> list[str]:
     return [f"{i + 1}{side}" for i in range(n_wheelsets) for side in "LR"]
 
 
+def _finite_or_none(value) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
 def _spatial_summary(a: dict, P0) -> dict:
     """The lateral part of a spatial run's summary (see ``SimulationResult.summary``)."""
     from .metrics import derailment_coefficient, outward_lateral_forces
@@ -319,8 +342,9 @@ def _spatial_summary(a: dict, P0) -> dict:
         "carbody_lateral_acc_ends_max_abs_m_s2": float(np.max(np.abs(lat[:, 1:])))
         if n else 0.0,
         "lateral_wheel_rail_force_max_abs_N": float(np.max(np.abs(Q))) if n else 0.0,
-        # |Q| / P of each wheel, as the Q/P index of ``metrics()`` (inf for a lifted wheel)
-        "derailment_coefficient_max": float(derailment_coefficient(
+        # |Q| / P of each wheel, as the Q/P index of ``metrics()``: None (no value) where a
+        # wheel left the rail (P = 0)
+        "derailment_coefficient_max": _finite_or_none(derailment_coefficient(
             np.abs(Q).reshape(len(Q), -1), P.reshape(len(P), -1)).max()) if n else 0.0,
         "wheelset_lateral_force_max_abs_N": float(np.max(np.abs(a["axle_lateral_force"])))
         if n else 0.0,
@@ -408,17 +432,30 @@ def _finish_figure(plt, fig, path, show):
 
 
 def format_metrics_table(metrics: dict) -> str:
-    """A plain-text table of indices: value, limit, utilisation, pass/fail."""
+    """A plain-text table of indices: value, limit, utilisation, verdict (pass, FAIL, or
+    ``wheel off rail`` on the contact-force safety indices of a run in which a wheel left
+    the rail, with the lift and the indices left without a value said below the table)."""
     lines = [f"{'index':26s} {'value':>12s} {'limit':>10s} {'use':>6s}  verdict"]
+    off_rail, undefined = "", []
     for m in metrics.values():
         scale, unit = (1e-3, "kN") if m.unit == "N" else (1.0, m.unit)
-        val = f"{m.value * scale:.4g} {unit}" if unit != "-" else f"{m.value:.4g}"
-        if m.limit is None:
+        if m.value is None:
+            val = "undefined"
+            undefined.append(f"{m.name} undefined: {m.undefined or 'no value'}")
+        else:
+            val = f"{m.value * scale:.4g} {unit}" if unit != "-" else f"{m.value:.4g}"
+        off_rail = off_rail or m.wheel_off_rail
+        if m.limit is None and not m.wheel_off_rail:
             lines.append(f"{m.name:26s} {val:>12s}")
             continue
-        lim = f"{m.limit * scale:.4g}"
-        verdict = "pass" if m.passed else "FAIL"
-        lines.append(f"{m.name:26s} {val:>12s} {lim:>10s} {100 * m.utilisation:5.0f}%  {verdict}")
+        lim = "" if m.limit is None else f"{m.limit * scale:.4g}"
+        use = "" if m.utilisation is None else f"{100 * m.utilisation:5.0f}%"
+        lines.append(f"{m.name:26s} {val:>12s} {lim:>10s} {use:>6s}  {m.verdict}")
+    if off_rail:
+        lines.append(f"verdict: {off_rail}")
+        lines.append("  (the limits of the wheel-rail force indices presume every wheel on its "
+                     "rail)")
+    lines += [f"{u}" for u in undefined]
     return "\n".join(lines)
 
 

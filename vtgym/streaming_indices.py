@@ -8,7 +8,9 @@ What each index needs, and what this keeps of every chunk of physics-rate sample
   Of every chunk this keeps the samples at which any of those functions (the ones in
   :mod:`vtgym.metrics`, per wheel or wheelset) takes its chunk maximum or minimum; the
   extremes over the kept samples are then exactly the extremes over the run, at the physics
-  rate, whatever the recording rate.
+  rate, whatever the recording rate. So is the first loss of contact of every wheel
+  (``SimulationResult.wheel_lift``): the minimum of a chunk in which a wheel's force
+  reaches zero is kept at its first zero sample (``argmin``: the first of equal values).
 * **Ride** (Sperling, Wb/Wk/Wd RMS, the 2 m acceleration statistic, comfort, the bogie's
   lateral peak): they live below 100 Hz, so the car-body (and bogie lateral) accelerations
   go through a streaming 8th-order Butterworth low-pass at 0.4 of the ride rate and are
