@@ -207,6 +207,7 @@ def test_simulate_help_documents_the_exit_codes(capsys, monkeypatch):
     text = " ".join(capsys.readouterr().out.split())
     assert "--fail-on-limit" in text
     assert "exit codes: 0 the run finished" in text and "3 with --fail-on-limit" in text
+    assert "141 when the reader of stdout went away" in text  # main()'s broken pipe
 
 
 # ----------------------------------------------------------------------------- run length

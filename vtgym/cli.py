@@ -260,7 +260,8 @@ SIMULATE_EXIT_CODES = (
     "exit codes: 0 the run finished, whatever its verdicts (unless --fail-on-limit); 1 an "
     "output (--out, --plot) could not be written; 2 a bad option, scenario or parameter, or "
     f"a run that diverged; {EXIT_LIMIT} with --fail-on-limit: an index FAILed its limit or "
-    "a wheel left the rail (the outputs are written first)")
+    "a wheel left the rail (the outputs are written first); 141 when the reader of stdout "
+    "went away (vtgym simulate | head)")
 
 
 def limit_failures(metrics: dict, lift=None) -> list[str]:
