@@ -21,8 +21,10 @@ RESETS = 5
 def measure(n_envs: int, steps: int, model: str = "vertical") -> dict:
     defaults = next(kw for kw in ENV_IDS.values() if kw["model"] == model)
     kw = {**defaults, "episode_s": 60.0 if model == "vertical" else 12.0}  # no episode ends
+    # same-step autoreset: the mode every earlier figure was measured in (no episode ends
+    # here, but next-step's per-step check of the runs to reset is other work)
     env = (ActiveSuspensionEnv(**kw) if n_envs == 1
-           else ActiveSuspensionVectorEnv(num_envs=n_envs, **kw))
+           else ActiveSuspensionVectorEnv(num_envs=n_envs, autoreset_mode="same_step", **kw))
     env.reset(seed=0)
     core = env.core
     rng = np.random.default_rng(0)
@@ -87,7 +89,8 @@ def recording_modes(n_envs: int, steps: int, rounds: int = 15) -> tuple[float, f
     envs = []
     for every in (1, -1):
         env = (ActiveSuspensionEnv(**kw) if n_envs == 1
-               else ActiveSuspensionVectorEnv(num_envs=n_envs, **kw))
+               else ActiveSuspensionVectorEnv(num_envs=n_envs, autoreset_mode="same_step",
+                                              **kw))
         env.reset(seed=0)
         env.core._record_every = every
         envs.append(env)

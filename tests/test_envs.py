@@ -76,7 +76,8 @@ def test_determinism_per_seed():
 
 def test_batch_env_i_equals_the_single_env():
     n = 3
-    venv = VerticalActiveSuspensionVectorEnv(num_envs=n, **SHORT)
+    # same-step: an ended run's last observation in final_obs, the reset one in obs
+    venv = VerticalActiveSuspensionVectorEnv(num_envs=n, autoreset_mode="same_step", **SHORT)
     obs_v, _ = venv.reset(seed=10)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (150, n, 2)).astype(np.float32)
@@ -196,7 +197,7 @@ def test_pickling_round_trip():
 
 
 def test_make_vec_uses_the_native_vector_env_and_autoresets_same_step():
-    venv = gym.make_vec(ENV_ID, num_envs=2, episode_s=0.02)
+    venv = gym.make_vec(ENV_ID, num_envs=2, episode_s=0.02, autoreset_mode="same_step")
     assert isinstance(venv, ActiveSuspensionVectorEnv)
     assert venv.unwrapped.core.scenario.model == "vertical"
     venv.reset(seed=0)

@@ -23,6 +23,8 @@ class Renderer:
 
         self.plt = plt
         self.core, self.b, self.human = core, b, human
+        self._drawn_t = None  # the run's time at the last picture (frame)
+        self._picture = None
         n = int(TRACE_S / core.control_dt)
         self.t = np.full(n, np.nan)
         self.acc = np.full(n, np.nan)
@@ -63,6 +65,19 @@ class Renderer:
         if self.lateral:
             self.acc_lat[-1] = m.last[b, self._lat]
         self.P[-1] = m.last[b, self._force] / 1e3
+
+    def frame(self, min_interval_s: float = 0.0):
+        """:meth:`draw`, or the last picture again while the run's simulated time is less
+        than ``min_interval_s`` past it (to half a control step) and has not gone back (a
+        reset): pictures at a fixed rate in simulated time, whatever the rate of calls."""
+        t = float(self.core.model.t[self.b])
+        last = self._drawn_t
+        if (last is not None and last <= t
+                and t - last < min_interval_s - 0.5 * self.core.control_dt):
+            return self._picture
+        self._picture = self.draw()
+        self._drawn_t = t
+        return self._picture
 
     def draw(self):
         if not np.isfinite(self.t[-1]) or self.t[-1] != self.core.model.t[self.b]:

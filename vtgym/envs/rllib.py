@@ -4,7 +4,8 @@ RLlib builds its env runners' envs with ``gym.make_vec``; with
 ``gym_env_vectorize_mode="vector_entry_point"`` and ``config.environment(env=env_creator)``
 it calls ``env_creator(env_config | {"num_envs": n})``, which returns vtgym's **native**
 vector env (one compiled kernel for the runner's n envs) with next-step autoreset (the
-mode RLlib's episode bookkeeping expects). ``env_config`` holds the env's kwargs (any
+mode RLlib's episode bookkeeping expects, and the native env's default: asked for
+explicitly all the same). ``env_config`` holds the env's kwargs (any
 ``EnvConfig`` field, ``model``, ``scenario``...); RLlib's own keys (worker index...) are
 not passed on.
 

@@ -2,13 +2,14 @@
 
 SB3 expects same-step reset with the last observation of a finished episode in
 ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` for time-limit
-ends; the native env already resets in the same step (gymnasium's SAME_STEP mode), so the
-adapter only reshapes its outputs.
+ends; the adapter builds the native env in same-step autoreset (Gymnasium's SAME_STEP mode;
+the native env's default is Gymnasium's NEXT_STEP), so it only reshapes its outputs.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from .suspension import ActiveSuspensionVectorEnv
@@ -21,7 +22,12 @@ class SuspensionSB3VecEnv(VecEnv):
     ``model`` naming the coupled model (default: the scenario's, vertical)."""
 
     def __init__(self, num_envs: int = 8, seed: int | None = None, **env_kwargs):
-        self.venv = ActiveSuspensionVectorEnv(num_envs=num_envs, **env_kwargs)
+        mode = env_kwargs.pop("autoreset_mode", "same_step")
+        if mode not in ("same_step", AutoresetMode.SAME_STEP):
+            raise ValueError(f"{type(self).__name__}: autoreset_mode = {mode!r}; SB3's VecEnv "
+                             f"resets a run in the step that ends it: only 'same_step'")
+        self.venv = ActiveSuspensionVectorEnv(num_envs=num_envs, autoreset_mode="same_step",
+                                              **env_kwargs)
         super().__init__(num_envs, self.venv.single_observation_space,
                          self.venv.single_action_space)
         self._seed = seed

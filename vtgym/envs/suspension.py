@@ -34,10 +34,23 @@ the rail, a stroke at the bump stops and, spatial, Q/P above ``derailment_limit`
 above Nadal's limit for longer than ``max_flange_climb_s``, or (if
 ``terminate_on_bump_stop``) a bump-stop hit. ``truncated``: the episode's end
 (``episode_s``, default 10 s).
+
+Horizon and time: ``env.spec.max_episode_steps`` of a made env is its own horizon,
+``episode_s / control_dt_s`` steps (5000 by default); the registered spec holds none, so
+``gym.make`` wraps no ``TimeLimit`` that could disagree with an ``episode_s`` or
+``control_dt_s`` given to it (the env truncates itself). ``env.unwrapped.dt`` is the
+control step in seconds (as MuJoCo's envs have it).
+
+Rendering (``render_mode="rgb_array"`` or ``"human"``): ``metadata["render_fps"]`` is set
+per env to ``1 / dt``, so a video of one frame a step (Gymnasium's ``RecordVideo``) runs in
+simulated time; a new picture is drawn at most ``render_draw_hz`` (25) times per simulated
+second, ``render()`` returning the last one in between (a matplotlib drawing costs tens of
+ms: one a step would be 500 a simulated second).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -53,6 +66,22 @@ __all__ = ["ActiveSuspensionEnv", "ActiveSuspensionVectorEnv", "VerticalActiveSu
            "VerticalActiveSuspensionVectorEnv"]
 
 
+def _render_fps(control_dt: float):
+    """Frames per second of a video with one frame per control step: 1 / dt (an int where
+    it is one, e.g. 500 at 2 ms)."""
+    fps = 1.0 / control_dt
+    return int(round(fps)) if abs(fps - round(fps)) < 1e-9 * fps else fps
+
+
+def _spec_with_horizon(spec, episode_steps: int):
+    """``spec`` with ``max_episode_steps`` the env's own horizon where it holds none (the
+    one ``gym.make``/``gym.make_vec`` set on the unwrapped env: the registered spec has
+    none, see the module docstring)."""
+    if spec is None or spec.max_episode_steps is not None:
+        return spec
+    return dataclasses.replace(spec, max_episode_steps=int(episode_steps))
+
+
 def _spaces(core):
     act = spaces.Box(-1.0, 1.0, shape=(core.n_actuators,), dtype=np.float32)
     # scaled observations are of order one; the bound only catches runaway values
@@ -64,15 +93,33 @@ class ActiveSuspensionEnv(gym.Env):
     """Active suspension of a rail vehicle on an elastic track; ``model`` names the coupled
     model (default: the scenario's); every other kwarg is an :class:`EnvConfig` field."""
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
+    # render_fps: the default control step's (2 ms); each env sets its own 1 / dt
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 500}
+    render_draw_hz = 25.0  # new pictures per simulated second (render() between: the last)
 
     def __init__(self, render_mode: str | None = None, **kwargs):
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.core = SuspensionCore(self.config, n_envs=1)
         self.action_space, self.observation_space = _spaces(self.core)
         self.observation_names = self.core.observation_names()
+        self.metadata = {**type(self).metadata, "render_fps": _render_fps(self.dt)}
         self.render_mode = render_mode
         self._needs_reset = True
+
+    @property
+    def dt(self) -> float:
+        """The control step (one ``step``), s."""
+        return self.core.control_dt
+
+    @property
+    def spec(self):
+        """The env's spec (set by ``gym.make``), its ``max_episode_steps`` this env's
+        horizon (``episode_s / control_dt_s`` steps)."""
+        return self.__dict__.get("_spec")
+
+    @spec.setter
+    def spec(self, spec) -> None:
+        self._spec = _spec_with_horizon(spec, self.core.episode_steps)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -101,9 +148,12 @@ class ActiveSuspensionEnv(gym.Env):
         self._needs_reset = state["needs_reset"]
 
     def render(self):
+        """The run's picture (an RGB array; ``"human"``: drawn in a window, None): a new
+        one when ``1 / render_draw_hz`` of simulated time has passed since the last (or the
+        run was reset), else the last again."""
         if self.render_mode is None:
             return None
-        return self._get_renderer().draw()
+        return self._get_renderer().frame(1.0 / self.render_draw_hz)
 
     def _get_renderer(self):
         from .render import Renderer
@@ -128,30 +178,37 @@ class ActiveSuspensionVectorEnv(VectorEnv):
 
     Autoreset (``autoreset_mode``, declared in ``metadata["autoreset_mode"]``):
 
-    * ``"same_step"`` (default): a run that ends is reset inside the step that ended it;
-      its last observation and info are in ``info["final_obs"]`` and ``info["final_info"]``
-      (masks ``_final_obs``, ``_final_info``).
-    * ``"next_step"`` (Gymnasium's default; RLlib expects it): the step that ends a run
+    * ``"next_step"`` (default: Gymnasium's, which its vector wrappers such as
+      ``NormalizeObservation`` require; RLlib expects it too): the step that ends a run
       returns its last observation; the next step resets it, ignores its action and returns
       the reset observation with reward 0 and neither flag (the batch kernel advances all
       runs, so a run being reset is stepped from a snapshot and put back).
+    * ``"same_step"`` (what Stable-Baselines3 expects: :mod:`vtgym.envs.sb3` asks for it):
+      a run that ends is reset inside the step that ended it; its last observation and info
+      are in ``info["final_obs"]`` and ``info["final_info"]`` (masks ``_final_obs``,
+      ``_final_info``).
+
+    ``dt``, ``spec.max_episode_steps`` and ``metadata["render_fps"]`` as on the single env
+    (``max_episode_steps=``, which ``gym.make_vec`` passes from a spec that holds one, must
+    be the env's horizon); ``render()`` gives one picture per run.
 
     Env i of a batch reset with ``seed=s`` follows the single env reset with ``seed=s + i``,
     across its autoresets too.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25,
-                "autoreset_mode": AutoresetMode.SAME_STEP}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 500,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}
+    render_draw_hz = ActiveSuspensionEnv.render_draw_hz
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None,
-                 autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP, **kwargs):
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                 max_episode_steps: int | None = None, **kwargs):
         mode = _AUTORESET_MODES.get(autoreset_mode if isinstance(autoreset_mode, AutoresetMode)
                                     else str(autoreset_mode).lower())
         if mode is None:
             raise ValueError(f"autoreset_mode = {autoreset_mode!r}; allowed: 'same_step', "
                              f"'next_step' (or gymnasium.vector.AutoresetMode.SAME_STEP / "
                              f"NEXT_STEP)")
-        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.num_envs = int(num_envs)
@@ -160,7 +217,15 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.observation_names = self.core.observation_names()
+        if max_episode_steps is not None and max_episode_steps != self.core.episode_steps:
+            raise ValueError(
+                f"{type(self).__name__}: max_episode_steps = {max_episode_steps!r}, but "
+                f"this env truncates its runs after episode_s / control_dt_s = "
+                f"{self.core.episode_steps} steps; set the horizon with episode_s")
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode,
+                         "render_fps": _render_fps(self.dt)}
         self.render_mode = render_mode
+        self._renderers = None  # one per run, built by the first render()
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._reset_next = np.zeros(self.num_envs, dtype=bool)  # next_step: ended last step
 
@@ -173,7 +238,30 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         self._reset_next[:] = False
         return obs, {}
 
+    @property
+    def dt(self) -> float:
+        """The control step (one ``step``), s."""
+        return self.core.control_dt
+
+    @property
+    def spec(self):
+        """The env's spec (set by ``gym.make_vec``), its ``max_episode_steps`` this env's
+        horizon (``episode_s / control_dt_s`` steps)."""
+        return self.__dict__.get("_spec")
+
+    @spec.setter
+    def spec(self, spec) -> None:
+        self._spec = _spec_with_horizon(spec, self.core.episode_steps)
+
     def step(self, actions):
+        if self._renderers is not None:  # the traces of the pictures (after the step)
+            out = self._step(actions)
+            for r in self._renderers:
+                r.record()
+            return out
+        return self._step(actions)
+
+    def _step(self, actions):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             return self._step_next_step(actions)
         obs, reward, term, trunc, info = self.core.step(np.asarray(actions))
@@ -211,13 +299,19 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         return obs, reward, term, trunc, info
 
     def render(self):
+        """One picture per run (RGB arrays), each drawn anew as the single env's
+        (``render_draw_hz``)."""
         if self.render_mode != "rgb_array":
             return None
-        from .render import render_side_view
-        return tuple(render_side_view(self.core, i) for i in range(self.num_envs))
+        if self._renderers is None:
+            from .render import Renderer
+            self._renderers = [Renderer(self.core, i) for i in range(self.num_envs)]
+        return tuple(r.frame(1.0 / self.render_draw_hz) for r in self._renderers)
 
     def close_extras(self, **kwargs: Any):
-        pass
+        for r in self.__dict__.get("_renderers") or ():  # (none if __init__ raised)
+            r.close()
+        self._renderers = None
 
 
 class VerticalActiveSuspensionEnv(ActiveSuspensionEnv):
