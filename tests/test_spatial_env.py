@@ -197,8 +197,10 @@ def test_observation_options_and_rendering_on_the_spatial_model():
                    render_mode="rgb_array", privileged_obs=True, preview_m=20.0,
                    preview_points=5, obs_noise=0.1, obs_delay_steps=2, velocity_estimates=True)
     n = 18 + 1 + 6 + 4 + 6  # sensors, speed, last actions, velocity estimates, curve preview
-    assert env.observation_space.shape == (n + 2 * 35 + 5,)
-    assert len(env.unwrapped.observation_names) == n + 2 * 35 + 5
+    # privileged: 31 positions (not the four spin angles, which grow as the wheels roll)
+    # and 35 rates
+    assert env.observation_space.shape == (n + 31 + 35 + 5,)
+    assert len(env.unwrapped.observation_names) == n + 31 + 35 + 5
     obs, _ = env.reset(seed=0)
     for _ in range(10):
         obs, *_ = env.step(env.action_space.sample())

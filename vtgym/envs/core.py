@@ -109,7 +109,9 @@ class EnvConfig:
     actuator_rate_limit_N_per_s: float = 1.0e6
     obs_noise: float = 0.0  # std of Gaussian noise on each scaled observation
     obs_delay_steps: int = 0  # observations reach the agent this many steps late
-    privileged_obs: bool = False  # append the vehicle's full state (10 positions, 10 rates)
+    # append the vehicle's state: its positions (but a wheelset's spin angle, which nothing
+    # restores: it grows as the wheel rolls) and all its rates; vertical 10 + 10
+    privileged_obs: bool = False
     velocity_estimates: bool = False  # append leaky-integrated accelerometers (4 channels)
     velocity_highpass_hz: float = 0.2
     # residual control: the action adds to a built-in skyhook command -c v_est (N s/m per
@@ -492,11 +494,20 @@ class SuspensionCore:
                                             actuators=self.actuator_names)
         self.sensor_dim = self.obs_layout.dim
         n_vehicle = len(model.vehicle_dof_names)
+        # the positions a privileged observation holds: the DOFs with a restoring
+        # stiffness (the model's static DOFs). One without (a wheelset's spin angle, the
+        # rotation about the axle beyond the nominal rolling V t / r0) drifts without
+        # bound wherever the wheel rolls at a radius other than r0 (~0.07 rad/s on the
+        # spatial default: the box's bound at 7.3 s) and no force depends on it: its rate
+        # is observed, the angle is not
+        self._privileged_pos = np.array([i for i in model.static_dofs if i < n_vehicle],
+                                        dtype=np.int64)
         self._curve_ahead = (np.asarray(cfg.curve_preview_m, float) if task.curve_preview
                              else np.zeros(0))
         self.curve_preview = CurvePreview(self._curve_ahead, model.distance_m, self.n_envs)
         self.obs_dim = (self.sensor_dim + 2 * len(self._curve_ahead)
-                        + (2 * n_vehicle if cfg.privileged_obs else 0)
+                        + (len(self._privileged_pos) + n_vehicle if cfg.privileged_obs
+                           else 0)
                         + (cfg.preview_points if cfg.preview_m > 0 else 0)
                         + (self.n_actuators if cfg.observe_base_command else 0))
         # velocity estimates: v' = a - v / tau, sampled at the control rate
@@ -610,8 +621,9 @@ class SuspensionCore:
             parts.append(self.curve_preview.rows(envs, m.x_lead[envs]))
         if self.cfg.privileged_obs:
             pos, rate = m.privileged_state(envs)
-            parts += [(pos - self._static_X[envs]) * PRIVILEGED_POSITION_SCALE,
-                      rate * PRIVILEGED_RATE_SCALE]
+            held = self._privileged_pos  # not the spin angles (see __init__)
+            parts += [(pos[:, held] - self._static_X[envs][:, held])
+                      * PRIVILEGED_POSITION_SCALE, rate * PRIVILEGED_RATE_SCALE]
         if self.cfg.preview_m > 0:
             ahead = np.linspace(0.0, self.cfg.preview_m, self.cfg.preview_points)
             parts.append(m.profile_ahead(envs, ahead) * 1e3)  # mm, up +
@@ -1009,8 +1021,9 @@ class SuspensionCore:
         for kind in ("curvature", "cant"):
             names += [f"{kind}_ahead_{d:g}m" for d in self._curve_ahead]
         if self.cfg.privileged_obs:
-            names += [f"{n}_disp" for n in self.model.vehicle_dof_names]
-            names += [f"{n}_vel" for n in self.model.vehicle_dof_names]
+            dof_names = self.model.vehicle_dof_names
+            names += [f"{dof_names[i]}_disp" for i in self._privileged_pos]
+            names += [f"{n}_vel" for n in dof_names]
         if self.cfg.preview_m > 0:
             names += [f"preview_{i}" for i in range(self.cfg.preview_points)]
         if self.cfg.observe_base_command:
