@@ -237,3 +237,27 @@ def test_a_curve_on_a_model_without_one_is_refused_whatever_the_route(tmp_path):
             route()
         assert exc.value.parameter == "curve"
     assert vtgym.load_scenario(str(f), model="spatial").curve.radius_m == 5000.0
+
+
+@pytest.mark.parametrize("key,value,fragment", [
+    ("numerics.rail_static_correction", "no", "must be true or false, got 'no'"),
+    ("excitation.extend_profile", 1, "excitation.extend_profile must be true or false"),
+    ("contact.fastsim_strips", 8.5, "contact.fastsim_strips must be a whole number"),
+    ("excitation.spectrum_band_m", [2.0, math.inf], "finite wavelengths"),
+    ("excitation.spectrum_band_m", [True, 200.0], "finite wavelengths"),
+])
+def test_flags_counts_and_bands_are_what_they_say(key, value, fragment):
+    """Checks the CLI made (--band finite, --class an integer) and the config lacked: a
+    flag must be true or false (a string "no" read as true), a count a whole number."""
+    with pytest.raises(ConfigError) as exc:
+        vtgym.load_scenario("default", **{key: value})
+    assert fragment in str(exc.value)
+    with pytest.raises(ConfigError, match="spectrum_class must be a whole number, got 2.5"):
+        vtgym.load_scenario("default", **{"excitation.spectrum": "fra",
+                                          "excitation.spectrum_class": 2.5})
+    with pytest.raises(ConfigError, match=r"defects\[0\].wheel must be a whole number"):
+        vtgym.load_scenario("default", **{"excitation.defects": [
+            {"type": "wheel_flat", "wheel": 1.5, "length_m": 0.05, "first_impact_m": 1.0}]})
+    assert vtgym.load_scenario("default", **{"excitation.spectrum": "fra",
+                                             "excitation.spectrum_class": 3.0}) \
+        .excitation.spectrum_class == 3

@@ -114,9 +114,16 @@ def _check_ranges(obj, prefix: str) -> None:
     for f in fields(obj):
         rng = f.metadata.get("range")
         value = getattr(obj, f.name)
+        name = f"{prefix}.{f.name}" if prefix else f.name
+        # the annotations are strings (from __future__ import annotations): a flag must be
+        # a flag (a string "no" would read as true), a count a whole number
+        if f.type == "bool" and not isinstance(value, bool):
+            raise ConfigError(f"{name} must be true or false, got {value!r}", parameter=name)
         if rng is None or value is None:
             continue
-        _check_number(f"{prefix}.{f.name}" if prefix else f.name, value, rng)
+        _check_number(name, value, rng)
+        if f.type in ("int", "int | None") and value != int(value):
+            raise ConfigError(f"{name} must be a whole number, got {value!r}", parameter=name)
 
 
 def _unknown_keys(kind: str, unknown, allowed, section: str = "") -> str:
@@ -477,6 +484,9 @@ def _check_typed(obj, table, prefix, kind):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
                 value):
             raise ConfigError(f"{prefix}.{f.name} must be a finite number, got {value!r}")
+        if f.type in ("int", "int | None") and value != int(value):
+            raise ConfigError(f"{prefix}.{f.name} must be a whole number, got {value!r}",
+                              parameter=f"{prefix}.{f.name}")
         rng = {**required, **optional}[f.name]
         if rng is not None:
             lo, hi, inc = rng
@@ -638,9 +648,10 @@ class ExcitationConfig(_Config):
         if self.spectrum_band_m is not None:
             b = self.spectrum_band_m
             if (not isinstance(b, (list, tuple)) or len(b) != 2
-                    or not all(isinstance(v, (int, float)) for v in b) or not 0 < b[0] < b[1]):
+                    or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                               and math.isfinite(v) for v in b) or not 0 < b[0] < b[1]):
                 raise ConfigError(f"{prefix}.spectrum_band_m = {b!r} must be [min, max] "
-                                  f"wavelengths in m with 0 < min < max")
+                                  f"finite wavelengths in m with 0 < min < max")
         if self.rail not in ("mean", "left", "right"):
             raise ConfigError(f"{prefix}.rail = {self.rail!r}; allowed: mean, left, right")
 
