@@ -612,7 +612,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     s.add_argument("--record-hz", metavar="HZ",
                    help="recording rate of the channels (default: the scenario's "
                         "numerics.record_hz, 2000 in the presets; 'physics': every physics "
-                        "step); must divide 1/dt, e.g. 200 for an hour's run in under 1 GB. "
+                        "step; sets numerics.record_hz). Below 1 kHz it must divide 1/dt, "
+                        "e.g. 200 for an hour's run in under 1 GB; from 1 kHz on it is a "
+                        "floor (every n-th step, n the largest keeping the rate at or above "
+                        "it; a note says where that is not the rate given). "
                         "The indices are computed at the physics rate whatever it is (force "
                         "extremes at the physics rate, ride from 1 kHz accelerations); the "
                         "record itself misses what lies above half its rate (a joint's P1 "
