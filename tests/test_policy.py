@@ -1,20 +1,34 @@
-"""The shipped RL policy: loads, runs in vtgym.simulate exactly as in the env, and is good."""
+"""The shipped RL policy: loads without pickle, runs in vtgym.simulate exactly as in the env,
+and is good; SB3 policies export to an archive that acts as SB3's predict; a third-party
+SB3 zip loads with a warning."""
 
+import subprocess
+import sys
+import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-pytest.importorskip("stable_baselines3")
+import vtgym
+from vtgym.agents import LaggedActuator
+from vtgym.agents.policy import (
+    ExportedSB3Policy,
+    PolicyController,
+    UnsafePolicyWarning,
+    export_sb3_policy,
+    is_numpy_archive,
+    load_policy_meta,
+)
+from vtgym.envs import VerticalActiveSuspensionEnv
+from vtgym.metrics import weighted_rms
 
-import vtgym  # noqa: E402
-from vtgym.agents import LaggedActuator  # noqa: E402
-from vtgym.agents.policy import PolicyController, load_policy_meta  # noqa: E402
-from vtgym.envs import VerticalActiveSuspensionEnv  # noqa: E402
-from vtgym.metrics import weighted_rms  # noqa: E402
-
-SHIPPED = Path(__file__).resolve().parent.parent / "agents" / "pretrained" / "sac_vertical.zip"
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = ROOT / "agents" / "pretrained" / "sac_vertical.zip"
+# the commit whose agents/pretrained held the SB3 originals of the shipped exports
+SB3_ORIGINALS_COMMIT = "04e94045261c705b2c2a330c17c6b3148297eb78"
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +81,151 @@ def test_policy_refuses_a_wrong_control_rate(policy):
         vtgym.simulate("default", duration=0.1, controller=policy)  # the scenario's 500 Hz
 
 
+def test_shipped_policies_are_numpy_archives_that_load_without_pickle():
+    """Every shipped policy is an .npz archive of plain arrays (no object array: np.load
+    with allow_pickle=False reads every member), and PolicyController loads the SB3 ones
+    as ExportedSB3Policy, without SB3's unpickling load and without a warning."""
+    for path in sorted((ROOT / "agents" / "pretrained").glob("*.zip")):
+        assert is_numpy_archive(path), path
+        with np.load(path, allow_pickle=False) as z:
+            for name in z.files:
+                assert z[name].dtype != object
+    for name in ("sac_vertical", "sac_spatial"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UnsafePolicyWarning)
+            ctl = PolicyController(SHIPPED.with_name(f"{name}.zip"))
+        assert isinstance(ctl.model, ExportedSB3Policy) and ctl.model.algo == "SAC"
+
+
+def test_shipped_policy_runs_without_sb3_or_torch(tmp_path):
+    """With stable_baselines3 and torch unimportable, the shipped SAC policy loads and acts
+    (numpy backend), within float32 rounding of the torch backend's actions."""
+    code = f"""
+import importlib.abc, sys
+class Unimportable(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name.split(".")[0] in ("torch", "stable_baselines3"):
+            raise ImportError(name + " made unimportable by the test")
+sys.meta_path.insert(0, Unimportable())
+import numpy as np
+from vtgym.agents.policy import ExportedSB3Policy
+p = ExportedSB3Policy.load({str(SHIPPED)!r})
+assert p.backend == "numpy", p.backend
+obs = np.random.default_rng(0).standard_normal((500, p.n_obs))
+np.save(sys.argv[1], p.predict(obs)[0])
+assert "torch" not in sys.modules and "stable_baselines3" not in sys.modules
+"""
+    res = subprocess.run([sys.executable, "-c", code, str(tmp_path / "a.npy")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    numpy_actions = np.load(tmp_path / "a.npy")
+    pytest.importorskip("torch")
+    p = ExportedSB3Policy.load(SHIPPED, backend="torch")
+    obs = np.random.default_rng(0).standard_normal((500, p.n_obs))
+    torch_actions = p.predict(obs)[0]
+    assert np.all(np.abs(numpy_actions) <= 1.0)
+    assert np.max(np.abs(numpy_actions - torch_actions)) < 1e-5
+    assert not np.array_equal(numpy_actions, np.zeros_like(numpy_actions))
+
+
+def _perturbed(model, seed=0):
+    """The model with its weights moved off their initialisation (a tanh or ReLU layer
+    then sees values of either sign and every output saturates somewhere)."""
+    import torch
+
+    gen = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for prm in model.policy.parameters():
+            prm.add_(0.5 * torch.randn(prm.shape, generator=gen))
+    return model
+
+
+@pytest.mark.parametrize("algo", ["SAC", "TD3", "PPO"])
+def test_exported_sb3_policy_equals_sb3_predict(algo, tmp_path):
+    """An exported SB3 policy's actions are SB3's predict(obs, deterministic=True): bit for
+    bit with the torch backend, to float32 rounding (1e-5) with the numpy one, on 3000
+    observations of scales 0.1 to 30, one by one and batched; a Box action space other
+    than [-1, 1] is rescaled as SB3 does."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+
+    class Box(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (7,), np.float32)
+        action_space = gym.spaces.Box(np.array([-1.0, -2.0, 0.0], np.float32),
+                                      np.array([1.0, 3.0, 0.5], np.float32))
+
+        def reset(self, *, seed=None, options=None):
+            return np.zeros(7, np.float32), {}
+
+        def step(self, a):
+            return np.zeros(7, np.float32), 0.0, False, False, {}
+
+    kw = {"policy_kwargs": {"net_arch": [16, 8]}, "device": "cpu", "seed": 1}
+    model = _perturbed(getattr(sb3, algo)("MlpPolicy", Box(), **kw))
+    path = export_sb3_policy(model, tmp_path / "p.zip")
+    assert is_numpy_archive(path)
+    rng = np.random.default_rng(2)
+    obs = np.concatenate([s * rng.standard_normal((500, 7)) for s in (0.1, 1, 3, 10, 30, 1)])
+    expected = model.predict(obs, deterministic=True)[0]
+    assert expected.min() < -0.9 and expected.max() > 0.4  # saturating, rescaled actions
+    exported = ExportedSB3Policy.load(path, backend="torch")
+    assert np.array_equal(exported.predict(obs)[0], expected)
+    for o in obs[::30]:
+        assert np.array_equal(exported.predict(o)[0], model.predict(o, deterministic=True)[0])
+    numpy_backend = ExportedSB3Policy.load(path, backend="numpy")
+    assert np.max(np.abs(numpy_backend.predict(obs)[0] - expected)) < 1e-5
+    with pytest.raises(ValueError, match="deterministic"):
+        exported.predict(obs[0], deterministic=False)
+
+
+def test_shipped_exports_equal_their_sb3_originals(tmp_path):
+    """The shipped archives act as the SB3 policies they were exported from (kept in git
+    history, SB3_ORIGINALS_COMMIT): the same actions bit for bit on 4000 observations."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    for name in ("sac_vertical", "sac_spatial"):
+        rel = f"agents/pretrained/{name}.zip"
+        res = subprocess.run(["git", "-C", str(ROOT), "show", f"{SB3_ORIGINALS_COMMIT}:{rel}"],
+                             capture_output=True, timeout=60)
+        if res.returncode:
+            pytest.skip(f"the SB3 originals are not in this clone's history ({res.stderr!r})")
+        (tmp_path / f"{name}.zip").write_bytes(res.stdout)
+        original = sb3.SAC.load(tmp_path / f"{name}.zip", device="cpu")
+        exported = ExportedSB3Policy.load(ROOT / rel, backend="torch")
+        obs = np.random.default_rng(3).standard_normal((4000, exported.n_obs))
+        obs *= np.repeat([0.3, 1.0, 3.0, 10.0], 1000)[:, None]
+        assert np.array_equal(exported.predict(obs)[0],
+                              original.predict(obs, deterministic=True)[0])
+
+
+def test_third_party_sb3_zip_loads_with_a_warning(tmp_path):
+    """An SB3 .zip (pickle inside) still loads, with an UnsafePolicyWarning (a UserWarning)
+    that says it can run code and how to export it; its export then loads silently and
+    acts the same."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    kw = dict(scenario="default", control_dt_s=0.005, episode_s=0.5, velocity_estimates=True)
+    env = VerticalActiveSuspensionEnv(**kw)
+    model = sb3.SAC("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
+    model.save(tmp_path / "third.zip")
+    (tmp_path / "third.yaml").write_text(yaml.safe_dump({"algo": "SAC", "env": kw}))
+    assert not is_numpy_archive(tmp_path / "third.zip")
+    with pytest.warns(UnsafePolicyWarning, match="can run any code") as rec:
+        ctl = PolicyController(tmp_path / "third.zip")
+    assert issubclass(rec[0].category, UserWarning) and "export" in str(rec[0].message)
+    from agents.policy import main as policy_cli
+
+    assert policy_cli(["export", str(tmp_path / "third.zip"),
+                       str(tmp_path / "safe.zip")]) == 0
+    assert (tmp_path / "safe.yaml").is_file()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnsafePolicyWarning)
+        safe = PolicyController(tmp_path / "safe.zip")
+    obs, _ = env.reset(seed=0)
+    assert np.array_equal(safe.model.predict(obs)[0],
+                          ctl.model.predict(obs, deterministic=True)[0])
+    with zipfile.ZipFile(tmp_path / "safe.zip") as z:
+        assert all(n.endswith(".npy") for n in z.namelist())
+
+
 def test_missing_or_malformed_metadata_is_refused(tmp_path):
     with pytest.raises(FileNotFoundError, match="not found"):
         PolicyController(tmp_path / "none.zip")
@@ -113,7 +272,7 @@ def test_residual_policy_observing_its_base_in_simulate_equals_the_env(tmp_path)
     """observe_base_command: the observation ends with the base controller's command for
     the coming step (force / limit), and the stored residual policy rebuilds it in
     vtgym.simulate exactly (same base called once per step, same forces)."""
-    import stable_baselines3 as sb3
+    sb3 = pytest.importorskip("stable_baselines3")
     import torch
 
     kw = dict(scenario="default", speed_kmh=300.0, control_dt_s=0.005, episode_s=0.5,
@@ -128,7 +287,8 @@ def test_residual_policy_observing_its_base_in_simulate_equals_the_env(tmp_path)
         model.actor.mu[0].weight.mul_(5.0)
     model.save(tmp_path / "res.zip")
     (tmp_path / "res.yaml").write_text(yaml.safe_dump({"algo": "TD3", "env": kw}))
-    policy = PolicyController(tmp_path / "res.zip")
+    with pytest.warns(UnsafePolicyWarning):  # an SB3 zip: pickle inside
+        policy = PolicyController(tmp_path / "res.zip")
 
     obs, _ = env.reset(seed=0, options={"profile_seed": 7})
     forces, bases, residuals, done = [], [], [], False

@@ -1,7 +1,13 @@
 algo: SAC
-command: python -m agents.train --config configs/agents/sac_spatial.yaml --seed 0
-  (then copy runs/sac_spatial/best_model.zip and .yaml here as sac_spatial.zip and
-  .yaml)
+command: python -m agents.train --config configs/agents/sac_spatial.yaml --seed 0 (then
+  python -m agents.policy export runs/sac_spatial/best_model.zip
+  agents/pretrained/sac_spatial.zip and copy runs/sac_spatial/best_model.yaml here as
+  sac_spatial.yaml)
+# sac_spatial.zip is the exported actor (agents.policy.ExportedSB3Policy: an .npz archive
+# that loads without pickle), not SB3's own .zip; the SB3 file it was exported from
+# (sha256 below) is sac_spatial.zip of commit 04e94045261c705b2c2a330c17c6b3148297eb78,
+# whose predict(obs, deterministic=True) it equals bit for bit (torch backend)
+exported_from_sb3_sha256: 419c7064a0568efd755bba9e12833fdff468ce50a60e3548570b27816e34e696
 env:
   actuator: lag
   control_dt_s: 0.005

@@ -1,6 +1,13 @@
 algo: SAC
-command: python -m agents.train --config configs/agents/sac_vertical.yaml --seed 0 (then copy
-  runs/sac_vertical/best_model.zip and .yaml here as sac_vertical.zip and .yaml)
+command: python -m agents.train --config configs/agents/sac_vertical.yaml --seed 0 (then
+  python -m agents.policy export runs/sac_vertical/best_model.zip
+  agents/pretrained/sac_vertical.zip and copy runs/sac_vertical/best_model.yaml here as
+  sac_vertical.yaml)
+# sac_vertical.zip is the exported actor (agents.policy.ExportedSB3Policy: an .npz archive
+# that loads without pickle), not SB3's own .zip; the SB3 file it was exported from
+# (sha256 below) is sac_vertical.zip of commit 04e94045261c705b2c2a330c17c6b3148297eb78,
+# whose predict(obs, deterministic=True) it equals bit for bit (torch backend)
+exported_from_sb3_sha256: 9af45e6c5377110ab6f7e728c8519388e9da5f617da6cfe546d1dac60db32c38
 env:
   actuator: lag
   control_dt_s: 0.005
