@@ -540,9 +540,10 @@ def test_unknown_set_keys_get_the_closest_match(capsys, no_simulation):
 
 def test_curve_on_the_vertical_model_is_refused_naming_the_spatial_one(capsys,
                                                                         no_simulation):
-    for argv in (["curve", "--set", "model=vertical"], ["--set", "curve.radius_m=7000"]):
-        _fails(["simulate", *argv, "--quiet"], capsys, "curve: the vertical model has no "
-               "track alignment", "--set model=spatial")
+    for argv, where in ((["curve", "--set", "model=vertical"], "--set model: "),
+                        (["--set", "curve.radius_m=7000"], "--set curve.radius_m: ")):
+        _fails(["simulate", *argv, "--quiet"], capsys, f"error: {where}curve: the vertical "
+               "model has no track alignment", "--set model=spatial")
 
 
 def test_the_curve_preset_runs_the_spatial_model(monkeypatch):

@@ -96,9 +96,11 @@ def _config_error(exc: ConfigError, scenario: str, flags: dict, overrides: dict)
     key = getattr(exc, "parameter", None)
     if key in flags:
         return f"{SIMULATE_FLAGS[key]} {flags[key]}: {exc}"
-    for k in overrides:
-        if key is not None and (key == k or key.startswith(k + ".") or k.startswith(key + ".")):
-            return f"--set {k}: {exc}"
+    for related in (key, *getattr(exc, "also", ())):
+        for k in overrides:
+            if related is not None and (related == k or related.startswith(k + ".")
+                                        or k.startswith(related + ".")):
+                return f"--set {k}: {exc}"
     if overrides and key is None:
         return f"--set: {exc}"
     return f"scenario {scenario}: {exc}"

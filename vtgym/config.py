@@ -68,11 +68,14 @@ class ConfigError(ValueError):
 
     ``parameter``: the dotted config key the error is about where there is one (e.g.
     ``"speed_kmh"``, ``"numerics.record_hz"``), so that a front end can name its own option
-    for it (the CLI's ``--speed`` for ``speed_kmh``); ``None`` otherwise."""
+    for it (the CLI's ``--speed`` for ``speed_kmh``); ``None`` otherwise. ``also``: the
+    other keys of a combination refused together (a curve on a model without one:
+    ``parameter="curve"``, ``also=("model",)``)."""
 
-    def __init__(self, *args, parameter: str | None = None):
+    def __init__(self, *args, parameter: str | None = None, also: tuple = ()):
         super().__init__(*args)
         self.parameter = parameter
+        self.also = tuple(also)
 
 
 # --------------------------------------------------------------------------- validation
@@ -914,7 +917,7 @@ class ScenarioConfig(_Config):
                 f"curve: the {self.model} model has no track alignment (it would run this "
                 f"scenario on tangent track); curves act on the spatial model: choose it with "
                 f"model=spatial (CLI: --set model=spatial), or remove the curve (curve=null)",
-                parameter="curve")
+                parameter="curve", also=("model",))
 
     @property
     def speed_m_per_s(self) -> float:
