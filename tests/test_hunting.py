@@ -4,6 +4,7 @@ bifurcation diagram of the preset, the command line."""
 
 import csv
 import math
+import re
 
 import numpy as np
 import pytest
@@ -132,6 +133,19 @@ def test_preset_bifurcation_is_subcritical(preset_critical):
     assert rows[360.0]["amplitude_down_mm"] < 0.5
 
 
+def test_linear_sweep_reports_each_speed_as_it_is_done(preset_model):
+    """progress: one line per speed, in order, with that speed's time; None: silent."""
+    lines = []
+    rows = H.linear_stability(speeds="440:480:20", model=preset_model, progress=lines.append)
+    assert [r["speed_kmh"] for r in rows] == [440.0, 460.0, 480.0]
+    assert [ln.split(" ... ")[0] for ln in lines] == [
+        "hunting: eigenvalues at 440 km/h (1/3)", "hunting: eigenvalues at 460 km/h (2/3)",
+        "hunting: eigenvalues at 480 km/h (3/3)"]
+    assert all(float(ln.split(" ... ")[1].removesuffix(" s")) >= 0 for ln in lines)
+    again = H.linear_stability(speeds="440:480:20", model=preset_model)  # silent, same rows
+    assert [r["max_real_1_per_s"] for r in again] == [r["max_real_1_per_s"] for r in rows]
+
+
 def test_parse_speeds():
     assert np.allclose(H.parse_speeds("200:600:20"), np.arange(200, 601, 20))
     assert np.allclose(H.parse_speeds("300,250"), [250, 300])
@@ -147,8 +161,19 @@ def test_cli_prints_both_critical_speeds_and_writes_the_csv(tmp_path, capsys):
     plot = tmp_path / "bifurcation.png"
     rc = main(["hunting", "--speeds", "440:520:40", "--duration", "4", "--out", str(out),
                "--plot", str(plot)])
-    text = capsys.readouterr().out
+    captured = capsys.readouterr()
+    text = captured.out
     assert rc == 0
+    # long work speaks: a progress line per step on stderr, none on stdout
+    progress = [ln for ln in captured.err.splitlines() if ln.startswith("hunting: ")]
+    assert not [ln for ln in text.splitlines() if ln.startswith("hunting: ")]
+    for i, kmh in enumerate((440, 480, 520)):
+        assert any(ln.startswith(f"hunting: eigenvalues at {kmh} km/h ({i + 1}/3) ... ")
+                   for ln in progress), progress
+    assert any(ln.startswith("hunting: time domain upwards, 3 speeds at once: 1 of 4 s "
+                             "simulated ... ") for ln in progress), progress
+    assert any(ln.startswith("hunting: time domain downwards at ") for ln in progress)
+    assert all(re.fullmatch(r"hunting: .+ \.\.\. \d+\.\d s", ln) for ln in progress), progress
     lines = {ln.split()[0] + " " + ln.split()[1]: ln for ln in text.splitlines()
              if ln.startswith(("linear critical", "non-linear critical"))}
     assert set(lines) == {"linear critical", "non-linear critical"}

@@ -212,10 +212,9 @@ def _cmd_simulate(args) -> int:
         print(f"vtgym simulate: note: {note}", file=sys.stderr)
 
     from .excitation import ProfileTooShortError
-    from .runtime import compile_notice
     from .simulation import SimulationDivergedError, simulate
 
-    compile_notice("simulation")
+    # simulate() prints the compile notice of the model it runs (with its measured time)
     try:
         file_kw = _irregularity_input(scenario, overrides, profile_file)
         result = simulate(scenario, overrides=overrides, seed=args.seed,
@@ -447,6 +446,13 @@ def _cmd_report(args) -> int:
 
 
 # ----------------------------------------------------------------------------- hunting
+def _stderr_line(line: str) -> None:
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):  # a closed stream must not stop the analysis
+        pass
+
+
 def _cmd_hunting(args) -> int:
     try:
         out = _output_path("--out", args.out, (".csv",)) if args.out else None
@@ -467,9 +473,11 @@ def _cmd_hunting(args) -> int:
         return _error("hunting", f"--speeds {exc}")
     compile_notice("hunting analysis")
     try:
+        # progress to stderr, a line per step: the default sweep takes half a minute
         result = hunting_analysis(args.scenario or "hunting", speeds, overrides,
                                   nonlinear=not args.linear_only, duration_s=args.duration,
-                                  disturbance_mm=args.disturbance_mm)
+                                  disturbance_mm=args.disturbance_mm,
+                                  progress=_stderr_line)
     except (ConfigError, RuntimeError) as exc:
         return _error("hunting", exc)
     print(result.format_summary())

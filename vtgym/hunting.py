@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import csv
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -352,8 +353,30 @@ def _linear_row(model, speed_kmh: float) -> dict:
     }
 
 
+class _Progress:
+    """Reports each step of an analysis as it ends, "hunting: <step> ... <s> s" (the
+    seconds that step took), to ``report`` (a callable taking the line; None: silent), so
+    that a sweep of half a minute is never a silent wait."""
+
+    def __init__(self, report=None):
+        self.report = report
+        self._t = time.perf_counter()
+
+    def __call__(self, step: str) -> None:
+        if self.report is None:
+            return
+        now = time.perf_counter()
+        self.report(f"hunting: {step} ... {now - self._t:.1f} s")
+        self._t = now
+
+
+def _as_progress(progress) -> _Progress:
+    return progress if isinstance(progress, _Progress) else _Progress(progress)
+
+
 def linear_stability(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
-                     overrides: dict | None = None, model=None) -> list[dict]:
+                     overrides: dict | None = None, model=None,
+                     progress=None) -> list[dict]:
     """One row per speed (km/h): the least-damped lateral oscillatory mode (smallest
     damping ratio of the running-gear and car-body modes: ``least_damping_ratio``,
     ``frequency_hz``, ``mode``; the vertical modes, which creep hardly couples, are left
@@ -361,10 +384,17 @@ def linear_stability(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     ``max_real_kind`` and ``max_real_frequency_hz``: the stability criterion), the
     running-gear hunting mode (the running-gear mode of the smallest damping ratio:
     ``hunting_*``) and the
-    largest real part of the non-oscillatory modes."""
+    largest real part of the non-oscillatory modes. ``progress``: a callable given one line
+    per speed as it is done (see :func:`hunting_analysis`)."""
     if model is None:
         model = _build_model(hunting_scenario(scenario, overrides, keep_lateral_defects=False))
-    return [_linear_row(model, v) for v in _as_speeds(speeds)]
+    done = _as_progress(progress)
+    v = _as_speeds(speeds)
+    rows = []
+    for i, kmh in enumerate(v):
+        rows.append(_linear_row(model, kmh))
+        done(f"eigenvalues at {kmh:g} km/h ({i + 1}/{len(v)})")
+    return rows
 
 
 def critical_speed_linear(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
@@ -477,13 +507,14 @@ def _park(model, b: int, state: dict) -> None:
     _restart_integrator(model, b)
 
 
-def _run(model, duration_s: float, chunk_s: float = 0.1):
+def _run(model, duration_s: float, chunk_s: float = 0.1, on_second=None):
     """Advance every run of ``model`` by ``duration_s``; returns the recorded wheelset
     lateral displacements (n_env, n, 4) and an off-rail flag per run. A run whose wheelset
     leaves the rail (|y| > OFF_RAIL_M, or a non-finite state) is flagged and parked (its
     start state, centred), so that it cannot poison the batch: the kernel neither stops it nor
     survives what follows (it raises ZeroDivisionError once the state blows up; the chunk
-    is then rerun for the other runs)."""
+    is then rerun for the other runs). ``on_second(t_s)``: called after each whole simulated
+    second (t_s: the simulated time so far), for progress."""
     dec = RECORD_DECIMATION
     n_total = int(round(duration_s / model.dt))
     n_total -= n_total % dec
@@ -518,7 +549,10 @@ def _run(model, duration_s: float, chunk_s: float = 0.1):
         off |= bad
         y[off] = np.nan
         out.append(y)
+        seconds_before = int(done * model.dt + 1e-9)
         done += n
+        if on_second is not None and int(done * model.dt + 1e-9) > seconds_before:
+            on_second(done * model.dt)
     return np.concatenate(out, axis=1), off
 
 
@@ -569,7 +603,8 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
                     window_s: float = 1.0, disturbance_mm: float = 1.0,
                     limit_cycle_disturbance_mm: float = 6.0, down: bool = True,
                     threshold_mm: float = 0.5, decay_tol_per_s: float = 0.05,
-                    refine: bool = True, tol_kmh: float = 1.0, _model=None) -> dict:
+                    refine: bool = True, tol_kmh: float = 1.0, progress=None,
+                    _model=None) -> dict:
     """The bifurcation diagram in the time domain (see the module doc).
 
     Returns ``{"rows", "onset", "critical", "settings"}``: per speed ``amplitude_up_mm``
@@ -580,10 +615,12 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     swept speeds; a limit cycle smaller than the disturbance is not found this way: use a
     smaller one), ``critical``: the lowest speed with a sustained limit cycle
     (:func:`critical_speed_nonlinear`, refined by bisection from the upper bracket's limit
-    cycle).
+    cycle). ``progress``: a callable given one line per run (per speed downwards, per trial
+    of the bisections; the upward batch, all speeds at once, once per simulated second).
     """
     v = _as_speeds(speeds)
     _check_run_settings(duration_s, window_s, disturbance_mm)
+    done = _as_progress(progress)
     cfg = hunting_scenario(scenario, overrides)
     dt_rec = RECORD_DECIMATION * cfg.numerics.dt_s
 
@@ -598,7 +635,8 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     # upwards: every speed from the small disturbance (one batch)
     up = _build_model(cfg, n_envs=len(v))
     _start_disturbed(up, range(len(v)), v, disturbance_mm)
-    y, off = _run(up, duration_s)
+    y, off = _run(up, duration_s, on_second=lambda t: done(
+        f"time domain upwards, {len(v)} speeds at once: {t:g} of {duration_s:g} s simulated"))
     rows = [{"speed_kmh": float(s)} for s in v]
     for j, meas in enumerate(_measure(y, off, dt_rec, window_s)):
         classify_run(meas, "up", rows[j])
@@ -609,14 +647,22 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
             single[0] = _build_model(cfg, n_envs=1)
         return single[0]
 
+    trials = [0]
+
     def trial_fresh(kmh):  # from the small disturbance
         _start_disturbed(one(), [0], [kmh], disturbance_mm)
-        return _measure(*_run(one(), duration_s), dt_rec, window_s)[0]
+        meas = _measure(*_run(one(), duration_s), dt_rec, window_s)[0]
+        trials[0] += 1
+        done(f"onset bisection at {kmh:g} km/h (trial {trials[0]})")
+        return meas
 
     def trial_from(state, kmh):  # from a saved state (a limit cycle)
         one().set_state(0, state)
         _set_speed(one(), 0, kmh / 3.6)
-        return _measure(*_run(one(), duration_s), dt_rec, window_s)[0]
+        meas = _measure(*_run(one(), duration_s), dt_rec, window_s)[0]
+        trials[0] += 1
+        done(f"limit-cycle bisection at {kmh:g} km/h (trial {trials[0]})")
+        return meas
 
     # downwards from the limit cycle at the top speed
     states = {}
@@ -637,9 +683,12 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
         else:  # no limit cycle from the small disturbance: try a large one
             _start_disturbed(m, [0], [v[top]], limit_cycle_disturbance_mm)
             _run(m, duration_s)
-        for j in range(top, -1, -1):
+            done(f"limit cycle from a {limit_cycle_disturbance_mm:g} mm disturbance at "
+                 f"{v[top]:g} km/h")
+        for n_down, j in enumerate(range(top, -1, -1)):
             _set_speed(m, 0, v[j] / 3.6)
             meas = _measure(*_run(m, duration_s), dt_rec, window_s)[0]
+            done(f"time domain downwards at {v[j]:g} km/h ({n_down + 1}/{top + 1})")
             classify_run(meas, "down", rows[j])
             states[j] = m.get_state(0)
             if meas["off_rail"]:  # put back on its start state: the branch is lost
@@ -884,21 +933,29 @@ def classify(linear: dict, nonlinear: dict | None, rows: list[dict]) -> str:
 
 def hunting_analysis(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
                      overrides: dict | None = None, nonlinear: bool = True,
-                     **nonlinear_kw) -> HuntingResult:
-    """Both analyses over ``speeds``; ``nonlinear_kw`` go to :func:`nonlinear_sweep`."""
+                     progress=None, **nonlinear_kw) -> HuntingResult:
+    """Both analyses over ``speeds``; ``nonlinear_kw`` go to :func:`nonlinear_sweep`.
+
+    ``progress``: a callable given a line as each step ends, "hunting: <step> ... <s> s"
+    (one per speed of the eigen analysis and of the downward sweep, one per simulated
+    second of the upward batch, one per bisection trial); ``vtgym hunting`` prints them to
+    stderr. None (the default): silent."""
     v = _as_speeds(speeds)
     if nonlinear:
         _check_run_settings(**nonlinear_kw)
+    done = _as_progress(progress)
     cfg = hunting_scenario(scenario, overrides, keep_lateral_defects=False)
     model = _build_model(cfg)
-    rows = linear_stability(speeds=v, model=model)
+    done("model built")
+    rows = linear_stability(speeds=v, model=model, progress=done)
     lin = critical_speed_linear(rows=rows, model=model)
+    done("linear critical speed refined")
     nl = onset = None
     settings = {}
     if nonlinear:
         same = cfg == hunting_scenario(scenario, overrides)  # no lateral defects: reuse it
         res = nonlinear_sweep(scenario, v, overrides, _model=model if same else None,
-                              **nonlinear_kw)
+                              progress=done, **nonlinear_kw)
         nl, onset, settings = res["critical"], res["onset"], res["settings"]
         for r, rn in zip(rows, res["rows"], strict=True):
             r.update({k: val for k, val in rn.items() if k != "speed_kmh"})
