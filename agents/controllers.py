@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from vtgym.control import ActuatorLaw, LeakyIntegrator
+from vtgym.arrays import controller_forces
 
 __all__ = ["PassiveController", "HybridController", "SkyhookController", "GroundhookController",
            "LeakyIntegrator", "LaggedActuator", "ControllerPolicy"]
@@ -166,7 +167,18 @@ class LaggedActuator:
             self.controller.reset(seed=seed)
 
     def __call__(self, m) -> np.ndarray:
-        cmd = np.asarray(self.controller(m), float).reshape(1, -1)
+        # the inner controller's command checked as simulate() checks a controller's (one
+        # finite force per actuator): a NaN never becomes an actuator command
+        out = self.controller(m)
+        if "last_action" in m:  # a model's measurement: one force per actuator
+            n_act = len(m["last_action"])
+        elif self.force is not None:  # as many as the first command had
+            n_act = self.force.shape[1]
+        else:
+            n_act = max(np.size(out), 1) if np.ndim(out) == 1 else 1
+        names = [f"actuator {j}" for j in range(n_act)]
+        cmd = controller_forces(self.controller, out, names,
+                                m.get("t", math.nan)).reshape(1, -1)
         if self.force is None:
             self.force = np.zeros_like(cmd)
         self.law.step(cmd, self.force)

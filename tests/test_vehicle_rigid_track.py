@@ -22,7 +22,7 @@ def _rigid_scenario(**over):
         "track": "rigid",
         "excitation.spectrum": None,
         "excitation.defects": [],
-        "speed_kmh": 0.0,
+        "speed_kmh": 1e-6,  # standing (the config needs a speed > 0)
         "vehicle.secondary_damping_Ns_per_m": 0.0,
         "vehicle.primary_damping_Ns_per_m": 0.0,
     }
@@ -153,7 +153,7 @@ def test_energy_is_conserved_on_the_elastic_track_with_damping_off():
         **{
             "excitation.spectrum": None,
             "excitation.defects": [],
-            "speed_kmh": 0.0,
+            "speed_kmh": 1e-6,  # standing (the config needs a speed > 0)
             "vehicle.secondary_damping_Ns_per_m": 0.0,
             "vehicle.primary_damping_Ns_per_m": 0.0,
             **zero_c,

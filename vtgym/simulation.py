@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .arrays import controller_forces
 from .config import ConfigError, ScenarioConfig, load_scenario
 from .excitation import read_profile_csv
 from .physics import CoupledModel, make_model, model_class
@@ -599,7 +600,6 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
 
     n_rec = n_total // dec
     rec = np.zeros((1, n_rec, model.channels.size))
-    n_act = model.n_actuators
     wall0 = time.perf_counter()
     # without a controller, run in chunks only to report progress and check divergence
     chunk = n_ctrl if controller is not None else max(dec, (int(0.05 / dt) // dec) * dec)
@@ -643,12 +643,8 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     while done < n_total:
         n = min(chunk, n_total - done)
         if controller is not None:
-            u = np.asarray(controller(model.measurement(0)), float).reshape(-1)
-            if u.shape != (n_act,):
-                raise ValueError(f"controller must return {n_act} forces "
-                                 f"({', '.join(model.actuator_names)}), got shape {u.shape}")
-            if not np.all(np.isfinite(u)):
-                raise ValueError(f"controller returned non-finite forces {u}")
+            u = controller_forces(controller, controller(model.measurement(0)),
+                                  model.actuator_names, model.t[0])
             model.actuator_force[0] = np.clip(u, -limit, limit)
         if stream is not None:
             model.step(n, 1, buf[:, n_buf:n_buf + n], track_every=track_every)

@@ -15,7 +15,21 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from ..config import ConfigError, ScenarioConfig, load_scenario
+from ..arrays import (
+    as_finite_number,
+    as_float_array,
+    as_whole_number,
+    check_state_array,
+    controller_forces,
+    describe_value,
+)
+from ..config import (
+    ConfigError,
+    CurveConfig,
+    ScenarioConfig,
+    check_speed_kmh,
+    load_scenario,
+)
 from ..control import (
     OBS_BOUND,
     ActuatorLaw,
@@ -224,9 +238,12 @@ class EnvConfig:
             need(len(self.actuators) >= 1 and all(isinstance(a, str) for a in self.actuators),
                  f"actuators = {self.actuators} must name at least one actuator or group")
         if self.speed_range_kmh is not None:
-            lo, hi = self.speed_range_kmh
-            need(0 <= lo <= hi <= 600, f"speed_range_kmh = {self.speed_range_kmh} must satisfy "
-                                       "0 <= lo <= hi <= 600")
+            need(isinstance(self.speed_range_kmh, (tuple, list))
+                 and len(self.speed_range_kmh) == 2,
+                 f"speed_range_kmh = {self.speed_range_kmh!r} must be (lo, hi) in km/h")
+            lo, hi = (check_speed_kmh(v, f"speed_range_kmh[{i}]")  # the config's rule
+                      for i, v in enumerate(self.speed_range_kmh))
+            need(lo <= hi, f"speed_range_kmh = {self.speed_range_kmh} must have lo <= hi")
         if self.spectrum_choices is not None:
             from ..spectra import list_spectra
 
@@ -457,6 +474,10 @@ class SuspensionCore:
         if not self.force_limit > 0:
             raise ConfigError(f"force_limit_N = {self.force_limit} must be > 0")
         self.n_actuators = len(self.active)
+        self._single_action_shape = (self.n_actuators,)
+        self._batch_action_shape = (self.n_envs, self.n_actuators)
+        # who is named when an input is refused (the gymnasium envs set their own name)
+        self.interface_name = f"SuspensionCore(model={model_cls.name!r})"
         self.actuator_names = [model.actuator_names[i] for i in self.active]
         self.actuator = ActuatorLaw(
             self.force_limit, self.control_dt,
@@ -661,11 +682,7 @@ class SuspensionCore:
     @single_blas_thread
     def reset_envs(self, envs, rngs=None, options=None) -> np.ndarray:
         envs = list(envs)
-        options = dict(options or {})
-        unknown = set(options) - set(self.RESET_OPTIONS)
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: "
-                             f"{', '.join(self.RESET_OPTIONS)}")
+        options = self.check_reset_options(options)
         m = self.model
         cfg = self.cfg
         for j, b in enumerate(envs):
@@ -673,28 +690,22 @@ class SuspensionCore:
                 self.rngs[b] = rngs[j]
             rng = self.rngs[b]
             if "speed_kmh" in options:
-                v = float(options["speed_kmh"]) / 3.6
+                v = options["speed_kmh"] / 3.6
             elif cfg.speed_range_kmh is not None:
                 lo, hi = cfg.speed_range_kmh
                 v = rng.uniform(lo, hi) / 3.6
             else:
                 v = self._speed_nominal
-            if v > self._speed_nominal + 1e-9:
-                raise ValueError(f"speed_kmh = {v * 3.6:g} exceeds the env's maximum "
-                                 f"{self._speed_nominal * 3.6:g} km/h")
             m.speed[b] = v
             values = {name: rng.uniform(lo, hi)
                       for name, (lo, hi) in sorted((cfg.vehicle_ranges or {}).items())}
             values.update(options.get("vehicle", {}))
             m.set_vehicle(b, **values)
-            if cfg.contact_choices is not None or "contact" in options:
-                k = options.get("contact")
+            if cfg.contact_choices is not None or options.get("contact") is not None:
+                k = options.get("contact")  # checked by check_reset_options
                 if k is None:
                     k = int(rng.integers(len(cfg.contact_choices)))
                 n_var = len(cfg.contact_choices or ())
-                if not (int(k) == k and 0 <= k < max(n_var, 1)):
-                    raise ValueError(f"reset option contact = {k} must index contact_choices "
-                                     f"(0..{max(n_var, 1) - 1})")
                 if n_var:
                     m.set_contact(b, int(k))
                 self._contact[b] = int(k)
@@ -742,6 +753,72 @@ class SuspensionCore:
         for _ in range(self.history.shape[1]):
             obs = self._observe(envs)  # fill the delay line with the start state
         return obs
+
+    def check_reset_options(self, options) -> dict:
+        """``reset(options=...)`` checked whole before any run is touched: known keys, each
+        value of its type and range (the ranges the scenario config enforces for the same
+        parameters: a speed in (0, the env's speed], a whole FRA class, a curve radius the
+        curve config accepts, a contact variant's index...). Returns the options with their
+        values converted (speed_kmh a float, indices ints); ValueError naming the option."""
+        who = f"{self.interface_name}.reset(options=...)"
+        if options is None:
+            return {}
+        if not isinstance(options, dict):
+            raise ValueError(f"{who}: options must be a dict, got {describe_value(options)}")
+        options = dict(options)
+        unknown = sorted(map(str, set(options) - set(self.RESET_OPTIONS)))
+        if unknown:
+            raise ValueError(f"{who}: unknown reset option(s) {unknown}; allowed: "
+                             f"{', '.join(self.RESET_OPTIONS)}")
+        if "speed_kmh" in options:
+            top = self._speed_nominal * 3.6
+            try:  # the config's rule for a speed (finite, > 0, ...)
+                v = check_speed_kmh(options["speed_kmh"], "speed_kmh")
+            except ConfigError as exc:
+                raise ValueError(f"{who}: {exc}") from None
+            if v > top + 1e-9:
+                raise ValueError(f"{who}: speed_kmh = {v:g} must be in (0, {top:g}] km/h "
+                                 f"(the env's speed is its maximum: the profile and episode "
+                                 f"are built for it)")
+            options["speed_kmh"] = v
+        if "profile_seed" in options:
+            options["profile_seed"] = as_whole_number(options["profile_seed"], who,
+                                                      "profile_seed", 0, 2**63 - 1)
+        vehicle = options.get("vehicle", {})
+        if not isinstance(vehicle, dict):
+            raise ValueError(f"{who}: vehicle must be a dict {{parameter: value}}, got "
+                             f"{describe_value(vehicle)}")
+        allowed = list(self.model.RANDOMISABLE)
+        for name, value in vehicle.items():
+            if name not in allowed:
+                raise ValueError(f"{who}: vehicle parameter {name!r} cannot be set per run; "
+                                 f"allowed: {', '.join(allowed)}")
+            value = vehicle[name] = as_finite_number(value, who, f"vehicle[{name!r}]")
+            if not (value >= 0.0 if "damping" in name else value > 0.0):
+                raise ValueError(f"{who}: vehicle[{name!r}] = {value:g} must be "
+                                 f"{'>= 0' if 'damping' in name else '> 0'}")
+        if "vehicle" in options:
+            options["vehicle"] = dict(vehicle)
+        if options.get("contact") is not None:
+            n_var = len(self.cfg.contact_choices or ())
+            options["contact"] = as_whole_number(options["contact"], who,
+                                                 "contact (an index into contact_choices)",
+                                                 0, max(n_var, 1) - 1)
+        if options.get("spectrum") is not None and not isinstance(options["spectrum"], str):
+            raise ValueError(f"{who}: spectrum must be a spectrum's name, got "
+                             f"{describe_value(options['spectrum'])}")
+        if options.get("spectrum_class") is not None:
+            options["spectrum_class"] = as_whole_number(options["spectrum_class"], who,
+                                                        "spectrum_class", 1, 6)
+        if options.get("curve_radius_m") is not None:
+            options["curve_radius_m"] = as_finite_number(options["curve_radius_m"], who,
+                                                         "curve_radius_m")
+        try:  # the scenario config checks the spectrum, its class and the radius
+            self._scenario_for(options.get("spectrum_class"), options.get("curve_radius_m"),
+                               options.get("spectrum"))
+        except ValueError as exc:  # ConfigError, or an option this scenario has no part for
+            raise ValueError(f"{who}: {exc}") from None
+        return options
 
     def _scenario_for(self, cls, radius_m=None, spectrum=None):
         """The scenario of a run with spectrum class ``cls``, curve radius ``radius_m`` and
@@ -864,7 +941,55 @@ class SuspensionCore:
             st["core.base_controller"] = copy.deepcopy(self._base[b])
         return st
 
+    # the task's state arrays that must be finite in a snapshot (its counters are integers)
+    _STATE_FINITE = frozenset({"u", "last_action", "P0", "H_lim", "airborne_s", "climb_s",
+                               "history", "wstate", "wstate_l", "_static_X", "v_est",
+                               "_term_scale", "_base_cmd"})
+
+    def check_state(self, b: int, state, who: str) -> None:
+        """Refuse a snapshot that is not one of this env's (:meth:`get_state`): another
+        model's, another batch's or configuration's, a key missing or unknown, an array of
+        another shape or dtype, a non-finite value, a foreign generator state. Raises
+        ValueError naming the key; nothing is set."""
+        if not isinstance(state, dict):
+            raise ValueError(f"{who}: the state must be a dict from get_state(), got "
+                             f"{describe_value(state)}")
+        model_state = {k[len("model."):]: v for k, v in state.items()
+                       if isinstance(k, str) and k.startswith("model.")}
+        self.model.check_state(b, model_state, who, prefix="model.")
+        expected = set(self.get_state_keys(b))
+        missing = sorted(expected - set(state))
+        unknown = sorted(set(map(str, state)) - expected)
+        if missing or unknown:
+            raise ValueError(f"{who}: the state does not match this env's get_state() "
+                             + (f"(missing: {', '.join(missing)})" if missing else "")
+                             + (f" (unknown: {', '.join(unknown)})" if unknown else ""))
+        for k in self._STATE_CORE:
+            check_state_array(state[f"core.{k}"], getattr(self, k)[b], who, f"core.{k}",
+                              finite=k in self._STATE_FINITE)
+        curve = state["core.curve"]
+        if not (curve is None or isinstance(curve, CurveConfig)):
+            raise ValueError(f"{who}: state['core.curve'] must be a curve config or None, "
+                             f"got {describe_value(curve)}")
+        rng_state = state["rng"]
+        own = self.rngs[b].bit_generator.state
+        if not (isinstance(rng_state, dict)
+                and rng_state.get("bit_generator") == own["bit_generator"]):
+            raise ValueError(f"{who}: state['rng'] must be a {own['bit_generator']} state "
+                             f"(numpy bit_generator.state), got {describe_value(rng_state)}")
+
+    def get_state_keys(self, b: int) -> list[str]:
+        """The keys of :meth:`get_state` (without copying the arrays)."""
+        keys = [f"model.{k}" for k in self.model.get_state_keys(b)]
+        keys += [f"core.{k}" for k in self._STATE_CORE] + ["core.curve", "rng"]
+        if self._base is not None:
+            keys.append("core.base_controller")
+        return keys
+
     def set_state(self, b: int, state: dict) -> None:
+        who = f"{self.interface_name}.set_state"
+        b = self.model.check_run_index(b, who)
+        self.check_state(b, state, who)
         self.model.set_state(b, {k[len("model."):]: v for k, v in state.items()
                                  if k.startswith("model.")})
         for k in self._STATE_CORE:
@@ -884,7 +1009,8 @@ class SuspensionCore:
         if bad.any():
             b, j = (int(i) for i in np.argwhere(bad)[0])
             raise ValueError(
-                f"non-finite action {a[b, j]} for env {b}, action index {j} "
+                f"{self.interface_name}.step: non-finite action {a[b, j]} for env {b}, "
+                f"action index {j} "
                 f"({self.actuator_names[j]} actuator): a diverged policy? Actions must "
                 f"be finite, in [-1, 1]")
 
@@ -895,7 +1021,9 @@ class SuspensionCore:
         for b in envs:
             m = self.model.measurement(b)
             m["last_action"] = self.model.actuator_force[b].copy()
-            self._base_cmd[b] = np.asarray(self._base[b](m), float).reshape(-1)[self.active]
+            u = controller_forces(self._base[b], self._base[b](m), self.model.actuator_names,
+                                  m["t"])
+            self._base_cmd[b] = u[self.active]
 
     # ------------------------------------------------------------------ the compiled step
     # attributes set on every step that no bundled argument holds (vtgym.physics.bundle)
@@ -978,13 +1106,7 @@ class SuspensionCore:
         """The control step of every run (the compiled step, then what needs Python); its
         observation, (n_envs, obs_dim) float32 (the env's buffer when the compiled step
         made it: copy before the next step)."""
-        # C-contiguous float32 (what a policy gives) or float64 as it is; anything else as
-        # float64 (the compiled step is resolved per action type: KernelCall)
         a = action
-        if not (type(a) is np.ndarray and a.dtype.char in "fd" and a.flags.c_contiguous):
-            a = np.ascontiguousarray(a, dtype=np.float64)
-        if a.ndim != 2:
-            a = a.reshape(self.n_envs, self.n_actuators)
         if self._compiled_step(a) >= 0:
             self._check_actions(a)  # raises; nothing was stepped
         # an unbundled counter: set past __setattr__'s check of the bundled arguments
@@ -998,11 +1120,27 @@ class SuspensionCore:
         self._observe_extras(self._all, self._raw)
         return self._finish_observation(self._all, self._raw)
 
+    def _actions(self, action, shape: tuple) -> np.ndarray:
+        """``action`` checked for the compiled step: a C-contiguous float32 array (what a
+        policy gives) or float64 of exactly ``shape`` as it is (the compiled step is
+        resolved per action type, KernelCall, and refuses non-finite values itself);
+        anything else through :func:`vtgym.arrays.as_float_array` (exact shape, real
+        numbers, finite), so that no array of another size reaches the unchecked kernel."""
+        a = action
+        if (type(a) is np.ndarray and a.shape == shape and a.dtype.char in "fd"
+                and a.flags.c_contiguous):
+            return a
+        names = ", ".join(self.actuator_names)
+        held = (f"one per enabled actuator: {names}" if len(shape) == 1
+                else f"{self.n_envs} runs x {self.n_actuators} actuators ({names})")
+        return as_float_array(a, shape, f"{self.interface_name}.step", "action",
+                              hint=held)
+
     def step(self, action: np.ndarray, info_of_run: int | None = None):
         """One control step of every run: (obs, reward, terminated, truncated, info), info
         over the batch (arrays, one row per run), or run ``info_of_run``'s alone; each
-        array a new one (reward float64)."""
-        obs = self._advance(action)
+        array a new one (reward float64). ``action``: (n_envs, n_enabled_actuators)."""
+        obs = self._advance(self._actions(action, self._batch_action_shape))
         info = self._info_views() if info_of_run is None else self._info_of_run(info_of_run)
         return (obs.copy(), self._out[:, 0].copy(), self._terminated.copy(),
                 self._truncated.copy(), info)
@@ -1010,7 +1148,8 @@ class SuspensionCore:
     def step_single(self, action: np.ndarray):
         """:meth:`step` of a batch of one, as the single env returns it: (obs (obs_dim,),
         reward, terminated, truncated, info) with Python scalars."""
-        obs = self._advance(action)
+        a = self._actions(action, self._single_action_shape)
+        obs = self._advance(a.reshape(self._batch_action_shape))  # a view: (1, n)
         # ndarray.item(0): a Python scalar straight from the buffer (a numpy scalar's
         # .item() costs ~0.4 us more, a tenth of the step's Python)
         return (obs[0].copy(), self._out.item(0), self._terminated.item(0),

@@ -32,6 +32,7 @@ class SuspensionSB3VecEnv(VecEnv):
                          self.venv.single_action_space)
         self._seed = seed
         self._actions = None
+        self.venv.core.interface_name = f"{type(self).__name__}(num_envs={num_envs})"
 
     def reset(self):
         obs, _ = self.venv.reset(seed=self._seed)
@@ -39,7 +40,7 @@ class SuspensionSB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions):
-        self._actions = np.asarray(actions, dtype=np.float64)
+        self._actions = actions  # checked (shape, dtype, finite) by the env's step
 
     def step_wait(self):
         obs, rew, term, trunc, info = self.venv.step(self._actions)

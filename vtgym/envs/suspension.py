@@ -60,6 +60,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..arrays import describe_value
 from .core import OBS_BOUND, EnvConfig, SuspensionCore
 
 __all__ = ["ActiveSuspensionEnv", "ActiveSuspensionVectorEnv", "VerticalActiveSuspensionEnv",
@@ -100,6 +101,7 @@ class ActiveSuspensionEnv(gym.Env):
     def __init__(self, render_mode: str | None = None, **kwargs):
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.core = SuspensionCore(self.config, n_envs=1)
+        self.core.interface_name = type(self).__name__  # named when an input is refused
         self.action_space, self.observation_space = _spaces(self.core)
         self.observation_names = self.core.observation_names()
         self.metadata = {**type(self).metadata, "render_fps": _render_fps(self.dt)}
@@ -144,7 +146,13 @@ class ActiveSuspensionEnv(gym.Env):
         return self.core.get_state(0) | {"needs_reset": self._needs_reset}
 
     def set_state(self, state: dict) -> None:
-        self.core.set_state(0, state)
+        """Put the run back to a snapshot of :meth:`get_state` (of this env's
+        configuration); any other dict is refused with a ValueError naming the key."""
+        who = f"{type(self).__name__}.set_state"
+        if not (isinstance(state, dict) and isinstance(state.get("needs_reset"), bool)):
+            raise ValueError(f"{who}: the state must be a dict from get_state() with its "
+                             f"'needs_reset' flag (a bool), got {describe_value(state)}")
+        self.core.set_state(0, {k: v for k, v in state.items() if k != "needs_reset"})
         self._needs_reset = state["needs_reset"]
 
     def render(self):
@@ -213,6 +221,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.num_envs = int(num_envs)
         self.core = SuspensionCore(self.config, n_envs=self.num_envs)
+        self.core.interface_name = f"{type(self).__name__}(num_envs={self.num_envs})"
         self.single_action_space, self.single_observation_space = _spaces(self.core)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -264,7 +273,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
     def _step(self, actions):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             return self._step_next_step(actions)
-        obs, reward, term, trunc, info = self.core.step(np.asarray(actions))
+        obs, reward, term, trunc, info = self.core.step(actions)
         if self.core.n_done:  # counted by the compiled step (term | trunc, any(): ~2 us)
             done = term | trunc
             idx = np.nonzero(done)[0]
@@ -286,7 +295,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         if idx.size:
             reset_obs = core.reset_envs(idx, None, None)
             snapshots = [core.get_state(int(i)) for i in idx]
-        obs, reward, term, trunc, info = core.step(np.asarray(actions))  # reward: a copy
+        obs, reward, term, trunc, info = core.step(actions)  # reward: a copy
         if idx.size:
             for i, state in zip(idx, snapshots, strict=True):
                 core.set_state(int(i), state)  # the reset state, as if not stepped

@@ -30,12 +30,14 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
 
+from ..arrays import as_whole_number, check_state_array, describe_value
 from ..config import ConfigError, ScenarioConfig
 from ..runtime import KernelCall, single_blas_thread
 from .bundle import BundleSlot, run_bundled, run_bundled_parallel
@@ -55,7 +57,7 @@ def _groups(runs, by):
     return out.items()
 
 __all__ = ["Channel", "ChannelLayout", "Actuator", "Sensor", "CoupledModel",
-           "UnstableTimeStepError"]
+           "StaticEquilibriumError", "UnstableTimeStepError"]
 
 
 # Sensor scales shared by the models (SI value / scale is of order one on the default
@@ -66,6 +68,11 @@ ACC_BOGIE_SCALE = 2.0  # m/s^2
 STROKE_SCALE = 0.005  # m, from static equilibrium
 STROKE_RATE_SCALE = 0.05  # m/s
 VELOCITY_SCALE = 0.02  # m/s
+
+
+class StaticEquilibriumError(ConfigError):
+    """The static solve found no finite equilibrium (parameters no vehicle can have, a
+    wheel off the rail at the start)."""
 
 
 class UnstableTimeStepError(ConfigError):
@@ -282,7 +289,23 @@ class CoupledModel:
         # model's bundled kernel arguments), gone when the solve ends
         self.__dict__["_static_memo"] = {}
         try:
-            return self._solve_statics(x_lead, env, max_iter)
+            # an absurd per-run vehicle (a mass of 1e300 kg) makes the Jacobian non-finite:
+            # no numpy warning on the way, one error that says what to check at the end
+            with np.errstate(all="ignore"), warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                X = self._solve_statics(x_lead, env, max_iter)
+            if not np.isfinite(X).all():
+                raise FloatingPointError("the solution is not finite")
+            for w in caught:  # a solve that converged: its warnings, as they were
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            return X
+        except ConfigError:
+            raise
+        except (ArithmeticError, np.linalg.LinAlgError, ValueError, RuntimeError) as exc:
+            raise StaticEquilibriumError(
+                f"no static equilibrium for run {env} at x_lead = {x_lead:g} m ({exc}); "
+                f"check the run's vehicle parameters (set_vehicle, reset option 'vehicle', "
+                f"vehicle_ranges) and the scenario's contact and track") from None
         finally:
             self.__dict__.pop("_static_memo", None)
 
@@ -456,7 +479,40 @@ class CoupledModel:
         """Copies of everything that determines run ``b``'s future."""
         return {k: np.copy(getattr(self, k)[b]) for k in self.STATE_ARRAYS}
 
+    # snapshot entries that are not arrays (e.g. what a lazily built profile is built on)
+    STATE_EXTRAS: tuple = ("profile_source",)
+
+    def get_state_keys(self, b: int) -> list[str]:
+        """The keys of :meth:`get_state` (without copying the arrays)."""
+        return list(self.STATE_ARRAYS) + list(self.STATE_EXTRAS)
+
+    # state arrays a snapshot must hold finite (the others may carry NaN by design: a
+    # per-run value left at the config's, a channel not recorded)
+    STATE_FINITE = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "actuator_force")
+
+    def check_run_index(self, b, who: str) -> int:
+        """Run index ``b`` as an int in [0, n_envs), or a ValueError (a negative index
+        would wrap round to another run)."""
+        return as_whole_number(b, who, "run index", 0, self.n_envs - 1)
+
+    def check_state(self, b: int, state, who: str = "set_state", prefix: str = "") -> None:
+        """Refuse a snapshot that is not one of this model's (``get_state``): a key missing,
+        an array of another shape or dtype, a non-finite dynamic state; ValueError naming
+        the key (``prefix`` + key), the expected and the given."""
+        if not isinstance(state, dict):
+            raise ValueError(f"{who}: the state must be a dict from get_state(), got "
+                             f"{describe_value(state)}")
+        missing = [prefix + k for k in self.STATE_ARRAYS if k not in state]
+        if missing:
+            raise ValueError(f"{who}: the state lacks {', '.join(missing)} (take it from "
+                             f"get_state())")
+        for k in self.STATE_ARRAYS:
+            check_state_array(state[k], getattr(self, k)[b], who, prefix + k,
+                              finite=k in self.STATE_FINITE)
+
     def set_state(self, b: int, state: dict) -> None:
+        b = self.check_run_index(b, f"{type(self).__name__}.set_state")
+        self.check_state(b, state, f"{type(self).__name__}.set_state")
         for k in self.STATE_ARRAYS:
             getattr(self, k)[b] = state[k]
         self.invalidate_statics()
@@ -548,9 +604,20 @@ class CoupledModel:
         if not (isinstance(track_every, int | np.integer) and track_every >= 1):
             raise ValueError(f"step(track_every = {track_every!r}): must be an integer >= 1 "
                              f"(vehicle_only=True for no track channels)")
+        n_steps = as_whole_number(n_steps, "step", "n_steps", 0)
+        decimation = as_whole_number(decimation, "step", "decimation")
         if decimation > 0:
             if rec is None:
                 rec = np.zeros((self.n_envs, n_steps // decimation, self.channels.size))
+            else:  # the kernels write rows 0 .. n_steps // decimation - 1 unchecked
+                need = (self.n_envs, n_steps // decimation, self.channels.size)
+                if not (type(rec) is np.ndarray and rec.dtype == np.float64
+                        and rec.flags.writeable
+                        and rec.ndim == 3 and rec.shape[0] == need[0]
+                        and rec.shape[1] >= need[1] and rec.shape[2] == need[2]):
+                    raise ValueError(
+                        f"step: rec must be a writeable float64 array of shape "
+                        f"({need[0]}, >= {need[1]}, {need[2]}), got {describe_value(rec)}")
         else:
             rec = np.zeros((self.n_envs, 0, self.channels.size))
         self._run_own(n_steps, max(int(decimation), 0), 0 if vehicle_only else track_every,

@@ -19,6 +19,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from ...arrays import as_finite_number, as_whole_number
 from ...config import GRAVITY_M_PER_S2, ConfigError, RigidTrackConfig, ScenarioConfig
 from ...runtime import ProcessCache, single_blas_thread
 from ..base import (
@@ -590,9 +591,9 @@ class SpatialModel(CoupledModel):
                                   f"spatial model; allowed: {', '.join(self.RANDOMISABLE)}")
             section = self.RANDOMISABLE[name]
             try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ConfigError(f"{section}.{name} must be a number, got {value!r}") from None
+                value = as_finite_number(value, "set_vehicle", f"{section}.{name}")
+            except ValueError as exc:
+                raise ConfigError(str(exc)) from None
             if "damping" in name:
                 if not (math.isfinite(value) and value >= 0):
                     raise ConfigError(f"{section}.{name} = {value} must be >= 0")
@@ -649,10 +650,10 @@ class SpatialModel(CoupledModel):
         return self._run_vehicle(0)
 
     def _check_env(self, env) -> int:
-        e = int(env)
-        if not 0 <= e < self.n_envs:
-            raise ConfigError(f"env = {env!r}: the batch has runs 0 to {self.n_envs - 1}")
-        return e
+        try:
+            return self.check_run_index(env, "env")
+        except ValueError as exc:
+            raise ConfigError(f"{exc}: the batch has runs 0 to {self.n_envs - 1}") from None
 
     # ------------------------------------------------------------------ contact variants
     def _resolve_variant(self, spec) -> tuple:
@@ -760,7 +761,10 @@ class SpatialModel(CoupledModel):
         """Run ``env`` rolls on contact variant ``variant`` (from its next reset: the
         statics follow it)."""
         env = self._check_env(env)
-        k = int(variant)
+        try:
+            k = as_whole_number(variant, "set_contact", "contact variant")
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
         if not 0 <= k < len(self._variant_keys):
             raise ConfigError(f"contact variant {variant!r}: the model has variants 0 to "
                               f"{len(self._variant_keys) - 1}")

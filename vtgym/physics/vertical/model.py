@@ -14,6 +14,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from ...arrays import as_finite_number
 from ...config import GRAVITY_M_PER_S2, ConfigError, RigidTrackConfig, ScenarioConfig
 from ...runtime import single_blas_thread
 from ..base import (
@@ -546,11 +547,16 @@ class VerticalModel(CoupledModel):
         """Per-run vehicle parameters (config names and units: full-vehicle masses, per
         box/side suspension values); unnamed ones revert to the config's. Geometry and the
         wheel radius are fixed by the model's layout."""
+        env = self.check_run_index(env, "set_vehicle")
         row = self.vehicle_params.copy()
         for name, value in values.items():
             if name not in self.RANDOMISABLE:
                 raise ConfigError(f"vehicle parameter {name!r} cannot be set per run; "
                                   f"allowed: {', '.join(self.RANDOMISABLE)}")
+            try:
+                value = as_finite_number(value, "set_vehicle", f"vehicle.{name}")
+            except ValueError as exc:
+                raise ConfigError(str(exc)) from None
             if not (math.isfinite(value) and value > 0) and "damping" not in name:
                 raise ConfigError(f"vehicle.{name} = {value} must be > 0")
             if "damping" in name and not (math.isfinite(value) and value >= 0):
