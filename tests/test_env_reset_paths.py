@@ -136,3 +136,34 @@ def test_extend_profiles_refuses_a_distance_that_is_not_one():
     for bad in (float("nan"), float("inf"), -1.0):
         with pytest.raises(ValueError, match="ahead_m"):
             core.model.extend_profiles(bad)
+
+
+@pytest.mark.parametrize("model_name", ["vertical", "spatial"])
+def test_a_per_run_reset_sizes_the_batchs_defect_tables(model_name):
+    """A run's support defects and wheel flats set by a per-run reset (the env's path,
+    set_excitation(env=b)) go into tables sized for the batch: the same tables the whole
+    batch's set-up builds; a run reset without defects then gets intact rows (the vertical
+    model had written a transition zone's table into one sized for none: a ValueError)."""
+    sc = vtgym.load_scenario("transition_zone", model=model_name, **{
+        "excitation.defects": [{"type": "wheel_flat", "wheel": 2, "length_m": 0.05,
+                                "first_impact_m": 3.0}]} if model_name == "vertical" else {})
+    batch = vtgym.make_model(sc, n_envs=2)
+    batch.set_excitation(sc, 7)  # every run at once
+    per_run = vtgym.make_model(sc, n_envs=2)
+    for b in range(2):
+        per_run.set_excitation(sc, 7, env=b)
+    assert per_run.sup_tab.shape[1] > 0 and per_run.sup_i0 == batch.sup_i0
+    np.testing.assert_array_equal(per_run.sup_tab, batch.sup_tab)
+    if model_name == "vertical":
+        np.testing.assert_array_equal(per_run.flat_tab, batch.flat_tab)
+        assert per_run.flat_tab.max() > 0
+    plain = sc.replace(**{"excitation.support_defects": [], "excitation.defects": []})
+    per_run.set_excitation(plain, 7, env=1)
+    np.testing.assert_array_equal(per_run.sup_tab[1], np.broadcast_to(
+        [1.0, 1.0, 1.0, 1.0, 0.0], per_run.sup_tab[1].shape))
+    np.testing.assert_array_equal(per_run.sup_tab[0], batch.sup_tab[0])
+    if model_name == "vertical":
+        assert not per_run.flat_tab[1].any() and per_run.flat_tab[0].max() > 0
+    per_run.reset()
+    per_run.step(50, 0)
+    assert np.isfinite(per_run.X).all()

@@ -465,6 +465,8 @@ class SpatialModel(CoupledModel):
                 self.sup_tab[b] = table
         elif env is None:
             self.sup_tab = np.zeros((self.n_envs, 0, 5))
+        elif self.sup_tab.shape[1]:  # other runs keep theirs; this one is intact
+            self.sup_tab[env] = np.array([1.0, 1.0, 1.0, 1.0, 0.0])
         for b in envs:
             self._profile_source[b] = source
             self.rails[b, :, :n_built] = rails

@@ -66,6 +66,11 @@ def _image_dofs(tr, fold_rows: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(tr.pad_sub_idx[tr.pad_sub_ptr[fold_rows.T]], dtype=np.int64)
 
 
+# a support's row of the support table without a defect: pad stiffness and damping,
+# foundation stiffness and damping factors 1, no hanging-sleeper gap
+INTACT_SUPPORT = np.array([1.0, 1.0, 1.0, 1.0, 0.0])
+
+
 class VerticalModel(CoupledModel):
     """Half vehicle (10 DOF) on a discretely supported elastic track, Hertz-coupled.
 
@@ -357,10 +362,23 @@ class VerticalModel(CoupledModel):
                 self._profile_source = [None] * self.n_envs
             self._profile_source[env] = source
             self._set_built_profile(env, elevation)
+            # one run's defects into tables sized for the batch: sized here when no run
+            # had any (the other runs' rows: intact), as the spatial model does; a run
+            # without them gets an intact row where the others keep theirs
             if flats is not None:
+                if self.flat_tab.shape[2] != flats.shape[1]:
+                    self.set_wheel_flats(np.zeros((self.n_envs,) + flats.shape))
                 self.flat_tab[env] = flats
+            elif self.flat_tab.shape[2]:
+                self.flat_tab[env] = 0.0
             if sup is not None:
-                self.sup_tab[env] = sup[1]
+                first, table = sup
+                if self.sup_tab.shape[1] != table.shape[0] or self.sup_i0 != first:
+                    self.set_support_defects(first, np.broadcast_to(
+                        INTACT_SUPPORT, (self.n_envs, table.shape[0], 5)))
+                self.sup_tab[env] = table
+            elif self.sup_tab.shape[1]:
+                self.sup_tab[env] = INTACT_SUPPORT
 
     def _set_built_profile(self, b: int, elevation_up_m: np.ndarray) -> None:
         """Run b's profile: its first points (the rest NaN until :meth:`extend_profiles`
