@@ -100,6 +100,12 @@ LATERAL_ACTUATORS = slice(0, 2)  # the spatial model's actuators 0, 1 (lateral f
 VERTICAL_ACTUATORS = slice(2, 6)  # 2..5: vertical left/right front, left/right rear
 
 
+def _beyond_if_undefined(metric) -> float:
+    """A safety index's value, +inf where it has none (Q/P with a wheel off the rail,
+    ``Metric.undefined``): beyond any limit, so the run ranks and gates as failed."""
+    return math.inf if metric.value is None else metric.value
+
+
 def metrics_table(model: str) -> tuple[dict, tuple, tuple]:
     """(metrics, relative, worst) of the figures reported for a suite's model."""
     if model == "spatial":
@@ -409,7 +415,7 @@ def spatial_case_metrics(result, stroke_limit_m: float,
         "sperling_lateral_ends": m["sperling_lateral_ends"].value,
         "sperling_vertical": m["sperling_vertical"].value,
         "sperling_vertical_ends": m["sperling_vertical_ends"].value,
-        "derailment_coefficient": m["derailment_coefficient"].value,
+        "derailment_coefficient": _beyond_if_undefined(m["derailment_coefficient"]),
         "wheel_load_reduction": m["wheel_load_reduction"].value,
         "wheel_rail_force_max_kN": m["wheel_rail_force_max"].value / 1e3,
         "wheelset_lateral_force_max_kN": h.value / 1e3,

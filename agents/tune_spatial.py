@@ -119,6 +119,12 @@ def tuning_scenario(speed_kmh: float, base: str = BASE_SCENARIO, duration_s: flo
     return load_scenario(base, overrides=over)
 
 
+def _beyond_if_undefined(metric) -> float:
+    """A safety index's value, +inf where it has none (Q/P with a wheel off the rail,
+    ``Metric.undefined``): beyond any limit, so the run ranks and gates as failed."""
+    return math.inf if metric.value is None else metric.value
+
+
 def lagged(controller, scenario):
     """The benchmark's actuator around a controller (None: the passive vehicle)."""
     if controller is None:
@@ -145,7 +151,7 @@ def case_figures(result) -> dict:
         "aw_Wd_lateral_3pt": q3([lat[:, k] for k in range(3)], "Wd"),
         "aw_Wd_floor_3pt": q3([floor[:, k] for k in range(3)], "Wd"),
         "aw_Wb_vertical_3pt": q3(vert, "Wb"),
-        "derailment_coefficient_max": m["derailment_coefficient"].value,
+        "derailment_coefficient_max": _beyond_if_undefined(m["derailment_coefficient"]),
         "wheelset_lateral_force_max_kN": m["wheelset_lateral_force"].value / 1e3,
         "wheelset_lateral_force_limit_kN": m["wheelset_lateral_force"].limit / 1e3,
         "wheel_load_reduction_max": m["wheel_load_reduction"].value,

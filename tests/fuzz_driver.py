@@ -291,8 +291,9 @@ def fuzz_simulate(target: str, n_cases: int, seed: int) -> str:
         ok = contract_accepts(value, (n_act,))
         label = f"{target} case {case}: controller returns {describe(value)}"
         result = expect_refusal_or_success(
-            lambda v=value: vtgym.simulate(cfg, duration=0.004, controller=lambda m: v,
-                                           seed=case, model=model_),
+            lambda v=value, c=case: vtgym.simulate(cfg, duration=0.004,
+                                                   controller=lambda m: v, seed=c,
+                                                   model=model_),
             ok, label, "controller")
         counts["accepted" if ok else "refused"] += 1
         if result is not None and not np.isfinite(result.wheel_rail_force).all():

@@ -230,7 +230,8 @@ def test_vehicle_and_conicity_randomisation_on_the_spatial_model():
     assert m.contact_variant_conicity(1) > 2 * m.contact_variant_conicity(0)
     env.reset(seed=0, options={"contact": 1, "vehicle": {"carbody_mass_kg": 40000.0}})
     assert core._contact[0] == 1 and m.vehicle_config(0).carbody_mass_kg == 40000.0
-    with pytest.raises(ValueError, match=r"contact \(an index into contact_choices\) = 5 must be in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"contact \(an index into contact_choices\) = 5 "
+                                         r"must be in \[0, 1\]"):
         env.reset(options={"contact": 5})
     with pytest.raises(ConfigError, match="vehicle_ranges: 'flux' cannot be randomised"):
         ActiveSuspensionEnv(**{**RIGID, "vehicle_ranges": {"flux": (1.0, 2.0)}})
