@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from vtgym.control import ActuatorLaw, LeakyIntegrator
 from vtgym.arrays import controller_forces
+from vtgym.control import ActuatorLaw, LeakyIntegrator
 
 __all__ = ["PassiveController", "HybridController", "SkyhookController", "GroundhookController",
            "LeakyIntegrator", "LaggedActuator", "ControllerPolicy"]
