@@ -54,6 +54,9 @@ def _actions(space_shape, seed=0):
     return rng.uniform(-1.0, 1.0, (N_STEPS,) + space_shape).astype(np.float32)
 
 
+# Gymnasium's own Box arithmetic in DtypeObservation and RescaleObservation warns
+@pytest.mark.filterwarnings("ignore:overflow encountered in cast:RuntimeWarning")
+@pytest.mark.filterwarnings("ignore:.*precision lowered by casting to float32")
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
 @pytest.mark.parametrize("name", list(WRAPPERS))
 def test_gymnasium_vector_wrappers_step_through_an_autoreset(env_id, name):

@@ -27,6 +27,9 @@ for _id, _kwargs in ENV_IDS.items():
             vector_entry_point="vtgym.envs.suspension:ActiveSuspensionVectorEnv",
             kwargs=dict(_kwargs),
             disable_env_checker=False,
+            # no max_episode_steps: gym.make would wrap a TimeLimit of that many steps
+            # whatever episode_s and control_dt_s it is given; the env truncates itself
+            # and its spec reports its horizon (vtgym.envs.suspension)
         )
 
 __all__ = ["ENV_ID", "SPATIAL_ENV_ID", "ENV_IDS", "EnvConfig", "SuspensionCore",
