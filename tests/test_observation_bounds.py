@@ -32,20 +32,12 @@ MAX_DRIFT = 0.5
 MAX_ABS = 50.0
 
 PRESETS = vtgym.list_presets("scenarios")
-# the vertical model's reset of a run on a preset with support defects (transition_zone)
-# writes its support table into one sized for none: a bug of the vertical model's
-# set_excitation (vtgym/physics/vertical/model.py), outside this test's subject
-KNOWN_BROKEN = {("vtgym/VerticalActiveSuspension-v0", "transition_zone")}
 
 
 def _cases():
     for env_id in ENV_IDS:
         for preset in PRESETS:
-            marks = ([pytest.mark.xfail(raises=ValueError, strict=True,
-                                        reason="vertical model: support table of a per-run "
-                                               "reset sized for no support defect")]
-                     if (env_id, preset) in KNOWN_BROKEN else [])
-            yield pytest.param(env_id, preset, marks=marks,
+            yield pytest.param(env_id, preset,
                                id=f"{env_id.split('/')[1].split('Active')[0]}-{preset}")
 
 
