@@ -185,12 +185,13 @@ def test_record_steps_is_the_decimation_simulate_uses(dt):
                rate / 3, rate / 7, rate, 2 * rate, 20000.0]:
         try:
             n = record_steps(hz, dt)
-        except ConfigError:
-            assert hz < 1000.0 and abs(rate / hz - round(rate / hz)) > 1e-9
+        except ConfigError:  # faster than the physics, or a coarse grid that does not fit
+            assert hz > rate * (1 + 1e-9) or (
+                hz < 1000.0 and abs(rate / hz - round(rate / hz)) > 1e-9)
             continue
         accepted += 1
         assert n == preset_decimation(hz, dt), hz
-    assert accepted >= 8
+    assert accepted >= 4
 
 
 def test_unknown_keys_get_the_closest_match_and_the_allowed_keys(tmp_path):

@@ -277,10 +277,14 @@ def test_record_hz_keeps_every_nth_sample_of_the_same_run():
     for k in timed:
         assert np.isfinite(low.arrays[k]).all(), k
         assert np.array_equal(low.arrays[k], full.arrays[k][4::5][:n]), k
-    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 3000 must divide the physics "
+    # the argument obeys the config's rule for numerics.record_hz (vtgym.config.record_steps)
+    fast = vtgym.simulate("default", duration=0.01, record_hz=3000.0)  # a floor, met above
+    assert fast.metadata["sample_rate_hz"] == pytest.approx(10000.0 / 3)
+    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 7 Hz must divide the physics "
                                                 r"rate 10000 Hz"):
-        vtgym.simulate("default", duration=0.01, record_hz=3000.0)
-    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 20000.0 must be in \(0, 10000\]"):
+        vtgym.simulate("default", duration=0.01, record_hz=7.0)
+    with pytest.raises(vtgym.ConfigError, match=r"record_hz = 20000 Hz is above the physics "
+                                                r"rate 10000 Hz"):
         vtgym.simulate("default", duration=0.01, record_hz=20000.0)
 
 
@@ -370,19 +374,22 @@ def test_forces_at_the_physics_rate_beside_a_decimated_record(scenario, tmp_path
 def test_record_rate_config_and_the_old_decimation_key():
     """numerics.record_hz sets the default record (null: every physics step; the dipped
     joint preset records so, for its P1 impact); a rate that does not divide the physics
-    rate is met from above (every n-th step, n the largest keeping the rate >= it: any time
-    step works); the replaced numerics.output_decimation is refused with its replacement
+    rate is met from above at or above 1 kHz (every n-th step, n the largest keeping the
+    rate >= it: any time step works with the presets' 2 kHz); the replaced numerics.output_decimation is refused with its replacement
     named."""
     every = vtgym.simulate("default", duration=0.01, overrides={"numerics.record_hz": None})
     assert every.metadata["sample_rate_hz"] == pytest.approx(10000.0)
     joint = vtgym.load_scenario("dipped_joint")
     assert joint.numerics.record_hz is None
     for hz, dt, rate in ((3000.0, 1e-4, 10000 / 3), (2000.0, 2e-3 / 15, 2500.0),
-                         (3000.0, 2e-3 / 15, 3750.0), (2000.0, 5e-5, 2000.0),
-                         (20000.0, 1e-4, 10000.0)):
+                         (3000.0, 2e-3 / 15, 3750.0), (2000.0, 5e-5, 2000.0)):
         r = vtgym.simulate("default", duration=0.01, overrides={"numerics.record_hz": hz,
                                                                 "numerics.dt_s": dt})
         assert r.metadata["sample_rate_hz"] == pytest.approx(rate), (hz, dt)
+    # a record faster than the physics is refused (it had silently been the physics rate)
+    with pytest.raises(vtgym.ConfigError, match=r"numerics.record_hz = 20000 Hz is above the "
+                                                r"physics rate 10000 Hz"):
+        vtgym.load_scenario("default", **{"numerics.record_hz": 20000.0})
     with pytest.raises(vtgym.ConfigError, match=r"numerics.output_decimation is no longer a "
                                                 r"parameter: set numerics.record_hz"):
         vtgym.load_scenario("default", **{"numerics.output_decimation": 1})

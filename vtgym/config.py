@@ -872,12 +872,12 @@ def record_steps(record_hz, dt_s: float, name: str = "numerics.record_hz") -> in
     rate = 1.0 / dt_s
     steps = 1.0 / (dt_s * record_hz)  # as preset_decimation computes it
     n = max(1, int(math.floor(steps + 1e-9)))
-    if abs(steps - round(steps)) <= 1e-9 or record_hz >= RECORD_FLOOR_HZ:
-        return n
-    if steps < 1:
+    if steps < 1.0 - 1e-9:  # no record is faster than the physics
         raise ConfigError(f"{name} = {record_hz:g} Hz is above the physics rate {rate:g} Hz "
                           f"(1/numerics.dt_s); at most {rate:g} Hz, or null (every physics "
                           f"step)", parameter=name)
+    if abs(steps - round(steps)) <= 1e-9 or record_hz >= RECORD_FLOOR_HZ:
+        return n
     raise ConfigError(
         f"{name} = {record_hz:g} Hz must divide the physics rate {rate:g} Hz (1/numerics."
         f"dt_s) into a whole number of steps (it gives {steps:.6g}): e.g. {rate / n:.6g} Hz "

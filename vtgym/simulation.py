@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .arrays import controller_forces
-from .config import ConfigError, ScenarioConfig, load_scenario
+from .config import ConfigError, ScenarioConfig, load_scenario, record_steps
 from .excitation import read_profile_csv
 from .physics import CoupledModel, make_model, model_class
 from .runtime import compile_notice, single_blas_thread
@@ -476,26 +476,17 @@ def _resolve_scenario(scenario, overrides) -> ScenarioConfig:
 
 def record_decimation(record_hz, dt: float) -> int:
     """Physics steps per recorded sample for a recording rate ``record_hz`` asked for (the
-    ``record_hz`` argument; ``"physics"``: every step); a clear error unless it divides the
-    physics rate 1/dt."""
+    ``record_hz`` argument; ``"physics"``: every step): the scenario config's rule for
+    ``numerics.record_hz`` (:func:`vtgym.config.record_steps`), whatever the route."""
     if record_hz == "physics":
         return 1
-    name = "record_hz"
-    rate = 1.0 / dt
-    try:
-        hz = float(record_hz)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} = {record_hz!r} must be a number (Hz) or 'physics' (every "
-                          f"physics step)") from None
-    if not (math.isfinite(hz) and 0 < hz <= rate * (1 + 1e-9)):
-        raise ConfigError(f"{name} = {record_hz!r} must be in (0, {rate:g}] Hz (the physics "
-                          f"rate 1/dt)")
-    dec = int(round(rate / hz))
-    if abs(dec * hz / rate - 1.0) > 1e-6:
-        options = ", ".join(f"{rate / d:g}" for d in (1, 2, 4, 5, 10, 20) if rate / d >= 100)
-        raise ConfigError(f"{name} = {hz:g} must divide the physics rate {rate:g} Hz into a "
-                          f"whole number of steps (e.g. {options} Hz, or 'physics')")
-    return dec
+    if isinstance(record_hz, str):
+        try:
+            record_hz = float(record_hz)
+        except ValueError:
+            raise ConfigError(f"record_hz = {record_hz!r} must be a number (Hz) or 'physics' "
+                              f"(every physics step)", parameter="record_hz") from None
+    return record_steps(record_hz, dt, name="record_hz")
 
 
 def preset_decimation(record_hz: float | None, dt: float) -> int:
