@@ -14,8 +14,9 @@ thread (same results; the parallel speed-up is lost only in that child, with a o
 note). A user's own choice (``NUMBA_THREADING_LAYER`` / ``NUMBA_THREADING_LAYER_PRIORITY``,
 or ``numba.config.THREADING_LAYER`` set before ``import vtgym``) is left alone.
 
-``compile_notice(what)`` tells the user, once per process and only when numba's on-disk
-cache for vtgym is cold, that the first run compiles kernels for a while.
+``compile_notice(what)`` tells the user, only when numba's on-disk cache for vtgym is
+cold and once for each set of kernels, that the first run compiles kernels for a while, and
+for how long it took on a cold cache here (``COLD_COMPILE_S``).
 
 Only the standard library is imported at module level (numba lazily), so this module can
 be imported first, before anything compiles.
@@ -32,7 +33,8 @@ __all__ = ["configure_threading", "parallel_allowed", "compile_notice", "cache_i
            "one_blas_thread", "single_blas_thread", "ProcessCache"]
 
 _lock = threading.Lock()
-_notice_shown = False
+_announced: set = set()  # ids of the dispatchers a compile notice has named
+_generic_notice_shown = False
 _fork_hook_installed = False
 _in_forked_omp_child = False
 _serial_note_shown = False
@@ -150,26 +152,127 @@ def cache_is_cold(*kernels) -> bool:
         return True
 
 
+# Cold-cache compile times, measured 2026-12-24 on a 2-vCPU AMD EPYC Zen 3 VM shared with
+# other work (NUMBA_CACHE_DIR an empty folder; from the start of the process to the end of
+# its first env step or run): (low, high) over the runs, each run's wall time where the
+# load was up to ~3.4 on the 2 vCPUs, else its CPU time (the wall time was then 2-5x
+# longer; CPU time under load reads ~20 % above the wall time of a quieter run: the
+# single vertical env 51 s against 43 s). What each compile notice quotes. Keys: (entry
+# point, model).
+COLD_COMPILE_MACHINE = "a 2-vCPU AMD EPYC Zen 3 VM"
+COLD_COMPILE_S = {
+    ("simulate", "vertical"): (37, 41),
+    ("simulate", "spatial"): (76, 76),
+    ("env", "vertical"): (43, 51),
+    ("env", "spatial"): (100, 117),
+    ("vector env", "vertical"): (63, 83),
+    ("vector env", "spatial"): (115, 115),
+    # a vector env in a process whose single env compiled the rest: its parallel step
+    ("parallel step", "vertical"): (23, 27),
+    ("parallel step", "spatial"): (49, 49),
+    # the whole default sweep, of which ~14 s is the analysis itself once cached
+    ("hunting", "spatial"): (138, 138),
+}
+_ENTRY_WORDS = {"simulate": "vtgym simulate of the {model} model",
+                "env": "the single env of the {model} model",
+                "vector env": "a vector env of the {model} model",
+                "parallel step": ("a vector env's parallel step, after the single env of the "
+                                  "{model} model compiled the rest,"),
+                "hunting": "vtgym hunting's default sweep (~14 s once cached)"}
+
+
+def _kernel_model(kernels) -> str | None:
+    """The model whose physics package defines the kernels (vtgym.physics.<model>...)."""
+    for k in kernels:
+        parts = str(getattr(getattr(k, "py_func", None), "__module__", "")).split(".")
+        if len(parts) > 2 and parts[:2] == ["vtgym", "physics"] and parts[2] != "bundle":
+            return parts[2]
+    return None
+
+
+def _is_parallel_kernel(k) -> bool:
+    name = getattr(getattr(k, "py_func", None), "__name__", "")
+    return name.endswith("_parallel") or bool(getattr(k, "targetoptions", {}).get("parallel"))
+
+
+def _cold_compile_entry(what: str, kernels, new) -> tuple | None:
+    """(entry point, model) of ``COLD_COMPILE_S`` a notice is about, from its wording
+    (simulation.py: "<model> model", envs/core.py: "environment", the CLI's "hunting
+    analysis") and its kernels; None when not measured."""
+    model = _kernel_model(kernels)
+    if what == "hunting analysis":
+        return ("hunting", "spatial")
+    if what.endswith(" model"):
+        return ("simulate", what[:-len(" model")])
+    if what == "environment" and model is not None:
+        if any(_is_parallel_kernel(k) for k in kernels):
+            if new and all(_is_parallel_kernel(k) for k in new):
+                return ("parallel step", model)
+            return ("vector env", model)
+        return ("env", model)
+    return None
+
+
+def _seconds(low_high) -> str:
+    low, high = low_high
+    return f"{low:.0f} s" if round(low) == round(high) else f"{low:.0f}-{high:.0f} s"
+
+
+def cold_compile_estimate(what: str, kernels=(), new=None) -> str:
+    """The time a compile notice quotes: the measured cold-cache figure of its entry point
+    (``COLD_COMPILE_S``), else the general range."""
+    key = _cold_compile_entry(what, tuple(kernels), tuple(kernels if new is None else new))
+    measured = COLD_COMPILE_S.get(key) if key is not None else None
+    if measured is None:
+        return "first run only, ~20-60 s"
+    entry = _ENTRY_WORDS[key[0]].format(model=key[1])
+    return (f"first run only; from a cold cache {entry} took {_seconds(measured)} on "
+            f"{COLD_COMPILE_MACHINE}")
+
+
 def compile_notice(what: str, *kernels, stream=None) -> bool:
-    """Print, once per process and only when the kernels are not cached yet,
-    "vtgym: compiling <what> kernels (first run only, ~20-60 s; cached afterwards)" to
-    stderr (or ``stream``). Returns whether it printed.
+    """Print "vtgym: compiling <what> kernels (first run only; from a cold cache <entry
+    point> took <measured time> on <machine>; cached afterwards)" to stderr (or
+    ``stream``) when the kernels are not cached yet and no earlier notice named them all
+    (an entry point without a measurement: "first run only, ~20-60 s"). Returns whether it
+    printed.
 
     ``kernels``: the numba dispatchers the coming run compiles, for an exact answer (e.g.
-    the batch kernel an environment adds to what ``simulate`` compiled); without them, the
-    notice shows when no vtgym kernel imported so far has an on-disk cache.
+    the batch kernel an environment adds to what ``simulate`` compiled: a vector env built
+    after the single env, which compiles the parallel step alone, gets its own notice);
+    without them, the notice shows, once, when no vtgym kernel imported so far has an
+    on-disk cache, and names the cold ones imported so far.
     """
-    global _notice_shown
-    if _notice_shown or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+    global _generic_notice_shown
+    if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return False
-    cold = cache_is_cold(*kernels)
-    with _lock:
-        if _notice_shown or not cold:
+    new = ()
+    if kernels:
+        try:
+            cold = [k for k in kernels if not _dispatcher_warm(k)]
+        except Exception:  # internals of numba's cache: if in doubt, say so
+            cold = list(kernels)
+        with _lock:
+            new = tuple(k for k in cold if id(k) not in _announced)
+            if not new:
+                return False
+            _announced.update(id(k) for k in new)
+    else:
+        if _generic_notice_shown or not cache_is_cold():
             return False
-        _notice_shown = True
+        with _lock:
+            if _generic_notice_shown:
+                return False
+            _generic_notice_shown = True
+            try:
+                _announced.update(id(d) for d in _vtgym_dispatchers()
+                                  if not _dispatcher_warm(d))
+            except Exception:
+                pass
     try:
-        print(f"vtgym: compiling {what} kernels (first run only, ~20-60 s; cached afterwards)",
-              file=stream if stream is not None else sys.stderr, flush=True)
+        print(f"vtgym: compiling {what} kernels ({cold_compile_estimate(what, kernels, new)}; "
+              "cached afterwards)", file=stream if stream is not None else sys.stderr,
+              flush=True)
     except Exception:  # a closed stream must not stop a run
         pass
     return True
