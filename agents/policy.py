@@ -310,7 +310,6 @@ def export_sb3_policy(model, path, check_observations: int = 2000,
     return exported.save(path)
 
 
-
 def load_policy_meta(path) -> tuple[Path, dict]:
     """(zip path, metadata dict) of a stored policy; clear errors for missing files.
     The metadata is YAML read with a safe loader (no code)."""
