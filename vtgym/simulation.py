@@ -48,8 +48,9 @@ from .physics import CoupledModel, make_model, model_class
 from .runtime import compile_notice, single_blas_thread
 from .streaming_indices import RIDE_HZ, StreamingIndices
 
-__all__ = ["simulate", "SimulationResult", "SimulationDivergedError", "configure_excitation",
-           "format_metrics_table", "result_arrays", "check_controller_model"]
+__all__ = ["simulate", "SimulationResult", "SimulationDivergedError", "diagnose_divergence",
+           "configure_excitation", "format_metrics_table", "result_arrays",
+           "check_controller_model"]
 
 
 # runs longer than this hold their rail profile as a window of PROFILE_WINDOW_M
@@ -63,7 +64,150 @@ BUFFER_S = 0.5
 
 
 class SimulationDivergedError(RuntimeError):
-    """The state became non-finite (an unstable setting or an absurd input)."""
+    """The state became non-finite (an unstable setting or an absurd input). ``diagnosis``:
+    a dict of what :func:`diagnose_divergence` found (None where it could not replay)."""
+
+    def __init__(self, message: str, diagnosis: dict | None = None):
+        super().__init__(message)
+        self.diagnosis = diagnosis
+
+
+def _dof_label(model, i: int) -> str:
+    names = getattr(model, "dof_names", None)
+    return str(names[i]) if names is not None and i < len(names) else f"DOF {i}"
+
+
+def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: int = 0) -> dict:
+    """Replay run ``b`` from ``snapshot`` (``get_state`` at most ``n_steps`` steps before
+    it went non-finite) one step at a time and say what went wrong first (issue 33):
+
+    * ``t``: the first step with a non-finite state; ``nonfinite``: the DOFs non-finite
+      there; ``wheels_off_table``: wheels whose contact force went non-finite (the contact
+      kernels mark a wheel beyond its contact table, flange climbing or derailment, so);
+    * ``grew``: the DOF whose mass-weighted motion about its mean grew most over the
+      replay, with its growth rate (1/s) and frequency (Hz, from its zero crossings);
+    * ``cause``: "contact" (a wheel left its table: physics, not the step), "step" (the
+      growing motion oscillates near 1/(2 dt): Zhai's explicit step is unstable there,
+      a smaller numerics.dt_s cures it), "physics" (a growing mode well below 1/(2 dt): a
+      smaller step will not cure it) or "input" (non-finite at once, no growth).
+    The model's run ``b`` is left at the replay's last (non-finite) state."""
+    if not all(np.all(np.isfinite(snapshot[k])) for k in ("X", "V", "A")):
+        # non-finite before the chunk: the reset's static start and pre-roll
+        bad = np.flatnonzero(~np.isfinite(snapshot["X"]))
+        return {"t": float(snapshot["t"]), "cause": "start",
+                "nonfinite": [_dof_label(model, int(i)) for i in bad[:6]],
+                "n_nonfinite": int(bad.size)}
+    model.set_state(b, snapshot)
+    dt = float(model.dt)
+    m = np.sqrt(np.asarray(model.mass_of(b) if hasattr(model, "mass_of") else model.mass, float))
+    L = model.channels
+    P_cols = L.indices("wheel_rail_force") if "wheel_rail_force" in L else None
+    hist = [model.X[b].copy()]
+    rows = [model.last[b].copy()]
+    k_bad = None
+    for k in range(n_steps):
+        model.step(1)
+        if not np.all(np.isfinite(model.X[b])):
+            k_bad = k
+            break
+        hist.append(model.X[b].copy())
+        rows.append(model.last[b].copy())
+    out = {"t": float(model.t[b]), "steps_replayed": len(hist)}
+    if k_bad is None:
+        out["cause"] = "unreproduced"
+        return out
+    bad = np.flatnonzero(~np.isfinite(model.X[b]))
+    out["nonfinite"] = [_dof_label(model, int(i)) for i in bad[:6]]
+    out["n_nonfinite"] = int(bad.size)
+    rows.append(model.last[b].copy())
+    wheels = []
+    out["last_wheel_forces_kN"] = None
+    if P_cols is not None:
+        labels = wheel_labels(len(P_cols) // 2) if len(P_cols) % 2 == 0 else None
+        # the first row with a wheel's force non-finite, and the row before it
+        Ps = np.array([r[P_cols] for r in rows])
+        first = next((j for j in range(len(Ps)) if not np.all(np.isfinite(Ps[j]))), None)
+        if first is not None:
+            for j in np.flatnonzero(~np.isfinite(Ps[first])):
+                wheels.append(labels[j] if labels else f"wheel {j}")
+            if first > 0:
+                out["last_wheel_forces_kN"] = np.round(Ps[first - 1] / 1e3, 1).tolist()
+    out["wheels_off_table"] = wheels
+    H = np.array(hist)
+    g = None
+    if H.shape[0] >= 8:
+        Hw = (H - H.mean(axis=0)) * m[None, :]
+        q = max(3, H.shape[0] // 5)
+        early = np.sqrt(np.mean(Hw[:q] ** 2, axis=0))
+        late = np.sqrt(np.mean(Hw[-q:] ** 2, axis=0))
+        ratio = late / np.maximum(early, 1e-300)
+        ratio[late < 1e-9 * max(late.max(), 1e-300)] = 0.0
+        i = int(np.argmax(ratio))
+        span = (H.shape[0] - q) * dt
+        rate = float(np.log(max(ratio[i], 1e-300)) / span) if ratio[i] > 0 else 0.0
+        half = H[H.shape[0] // 2:, i]
+        seg = np.diff(half)  # the motion's steps: their sign alternates at 1/(2 dt)
+        seg = seg - seg.mean()
+        crossings = int(np.sum(np.signbit(seg[1:]) != np.signbit(seg[:-1])))
+        freq = crossings / (2.0 * max(seg.size - 1, 1) * dt)
+        g = {"dof": _dof_label(model, i), "growth_1_per_s": rate, "frequency_hz": freq,
+             "ratio": float(ratio[i])}
+    out["grew"] = g
+    if g is not None and g["ratio"] > 10.0 and g["frequency_hz"] > 0.3 / dt:
+        out["cause"] = "step"
+    elif wheels:
+        out["cause"] = "contact"
+    elif g is not None and g["ratio"] > 10.0:
+        out["cause"] = "physics"
+    else:
+        out["cause"] = "input"
+    return out
+
+
+def divergence_message(model: CoupledModel, info: dict | None, t: float) -> str:
+    """The SimulationDivergedError's text from :func:`diagnose_divergence`'s dict."""
+    limit = model.stability["dt_limit_s"] if getattr(model, "stability", None) else None
+    lim = f"{limit:.4g} s" if limit is not None else "not checked: check_stability=False"
+    dt = float(model.dt)
+    if info is None or info.get("cause") == "unreproduced":
+        return (f"state became non-finite at t = {t:.5f} s (not reproduced step by step); "
+                f"check numerics.dt_s = {dt:g} s (limit at the static position {lim}) and the "
+                f"excitation")
+    if info.get("cause") == "start":
+        return (f"state non-finite from the start (the reset's static start and pre-roll of "
+                f"numerics.preroll_s), first in {', '.join(info['nonfinite'])}: numerics.dt_s "
+                f"= {dt:g} s is likely beyond the step's limit (at the static position "
+                f"{lim}), or a parameter is absurd")
+    head = f"state became non-finite at t = {info['t']:.5f} s"
+    first = ", ".join(info.get("nonfinite", []))
+    if info.get("n_nonfinite", 0) > 6:
+        first += f" (+{info['n_nonfinite'] - 6} more)"
+    g = info.get("grew")
+    grew = ""
+    if g:
+        grew = (f"; the largest growth before it: {g['dof']} (x{g['ratio']:.3g}, "
+                f"{g['growth_1_per_s']:.3g} 1/s, oscillating at {g['frequency_hz']:.4g} Hz)")
+    cause = info["cause"]
+    if cause == "contact":
+        why = (f"wheel(s) {', '.join(info['wheels_off_table'])} left the contact table "
+               f"(beyond its lateral range: flange climbing or derailment; wheel loads just "
+               f"before, kN: {info['last_wheel_forces_kN']}): the physics of the run, not "
+               f"the step")
+    elif cause == "step":
+        why = (f"it oscillates near 1/(2 dt) = {0.5 / dt:.4g} Hz: Zhai's explicit step is "
+               f"unstable there: reduce numerics.dt_s = {dt:g} s (limit at the static "
+               f"position {lim}; the contact state reached may need less)")
+        if info.get("wheels_off_table"):
+            why += (f"; wheel(s) {', '.join(info['wheels_off_table'])} then left the contact "
+                    f"table")
+    elif cause == "physics":
+        why = (f"the growing mode lies well below 1/(2 dt) = {0.5 / dt:.4g} Hz: a physical "
+               f"(or modelling) instability of the state reached, which a smaller "
+               f"numerics.dt_s will not cure")
+    else:
+        why = ("non-finite without a growing motion before it: a non-finite or absurd input "
+               "(excitation, controller, parameters)")
+    return f"{head}, first in {first}{grew}; {why}"
 
 
 def result_arrays(model: CoupledModel, rows: np.ndarray) -> dict:
@@ -633,6 +777,7 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     limit = ctl.actuator_force_limit_N
     while done < n_total:
         n = min(chunk, n_total - done)
+        snapshot = model.get_state(0)  # to replay a divergence (diagnose_divergence)
         if controller is not None:
             u = controller_forces(controller, controller(model.measurement(0)),
                                   model.actuator_names, model.t[0])
@@ -649,10 +794,12 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         if advance_window is not None:
             advance_window()
         if not np.all(np.isfinite(model.X[0])):
-            raise SimulationDivergedError(
-                f"state became non-finite at t = {model.t[0]:.5f} s; check numerics.dt_s "
-                f"(limit {model.stability['dt_limit_s'] if model.stability else '?'} s) and the "
-                f"excitation")
+            t_bad = float(model.t[0])
+            try:
+                info = diagnose_divergence(model, snapshot, n)
+            except Exception:  # the replay is a diagnosis only: never mask the divergence
+                info = None
+            raise SimulationDivergedError(divergence_message(model, info, t_bad), info)
         if progress and done / n_total >= next_report:
             el = time.perf_counter() - wall0
             tty = sys.stderr.isatty()

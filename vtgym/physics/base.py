@@ -474,6 +474,76 @@ class CoupledModel:
                 f"(or lengthen numerics.rail_shortest_half_wavelength_m)")
         return info
 
+    @single_blas_thread
+    def state_stability(self, X, V, x_lead: float, env: int = 0, dt: float | None = None,
+                        min_frequency_hz: float = 20.0) -> dict:
+        """Stability of run ``env`` linearised at a state it reached (X, V at ``x_lead``):
+        a curve's flange contact, which :meth:`check_time_step` (the static, centred
+        position, symmetric stiffness only) does not see (issue 33).
+
+        The first-order system [[0, I], [M^-1 dF/dX, M^-1 dF/dV]] is analysed whole (dense,
+        non-symmetric: circulatory creep terms included; ~30 s for 789 DOFs):
+
+        * ``physical``: the oscillatory eigenvalue (above ``min_frequency_hz``) with the
+          largest real part: > 0 is a growing mode of the model itself, which no step
+          cures; its frequency, growth rate and largest DOFs;
+        * ``step``: Zhai's step at ``dt`` (default the model's) for each eigenvalue:
+          an oscillatory pair by :func:`modal_stability` (omega = |lambda|, zeta =
+          -Re/|lambda|), a real one (an overdamped decay at rate a) by a dt < 1; the worst
+          as ``omega_dt`` against its ``limit``, with its DOFs, and ``dt_limit_s``.
+        Slow modes (wheelset spin, quasi-static drift) below ``min_frequency_hz`` are left
+        to ``drift`` (the largest real part among them)."""
+        dt = float(self.dt if dt is None else dt)
+        n = self.n_dof
+        m = np.asarray(self.mass_of(env) if hasattr(self, "mass_of") else self.mass, float)
+        Jx = self.jacobian(X, V, x_lead, env, "x")
+        Jv = self.jacobian(X, V, x_lead, env, "v")
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = Jx / m[:, None]
+        A[n:, n:] = Jv / m[:, None]
+        lam, vec = scipy.linalg.eig(A)
+        names = getattr(self, "dof_names", None)
+
+        def dofs(k, count=3):
+            w = np.abs(vec[:n, k]) * np.sqrt(m)
+            return [str(names[i]) if names is not None else int(i)
+                    for i in np.argsort(-w)[:count]]
+
+        om = np.abs(lam)
+        osc = np.abs(lam.imag) > 2 * np.pi * min_frequency_hz
+        out = {"dt_s": dt}
+        if osc.any():
+            k = int(np.flatnonzero(osc)[np.argmax(lam.real[osc])])
+            out["physical"] = {"growth_1_per_s": float(lam[k].real),
+                               "frequency_hz": float(abs(lam[k].imag) / (2 * np.pi)),
+                               "dofs": dofs(k)}
+        slow = ~osc & (om < 2 * np.pi * min_frequency_hz)
+        out["drift_1_per_s"] = float(lam.real[slow].max()) if slow.any() else 0.0
+        fast = ~slow & (om > 0)
+        real = fast & ~osc
+        zeta = np.clip(-lam.real / np.maximum(om, 1e-300), 0.0, None)
+        worst, k_w, limit_dt = -np.inf, None, np.inf
+        for k in np.flatnonzero(fast):
+            if real[k]:
+                lim = 1.0  # a real decay at rate a: Zhai's step needs a dt < 1
+                a = float(-lam[k].real)
+                if a > 0:
+                    limit_dt = min(limit_dt, lim / a)
+                margin = om[k] * dt / lim
+            else:
+                lim = stable_omega_dt(float(zeta[k]))
+                limit_dt = min(limit_dt, lim / om[k])
+                margin = om[k] * dt / lim
+            if margin > worst:
+                worst, k_w, worst_lim = margin, int(k), lim
+        if k_w is not None:
+            out["step"] = {"omega_dt": float(om[k_w] * dt), "limit": float(worst_lim),
+                           "zeta": float(zeta[k_w]), "real": bool(real[k_w]),
+                           "dofs": dofs(k_w)}
+        out["dt_limit_s"] = float(limit_dt)
+        return out
+
     # ------------------------------------------------------------------ per-run state
     def get_state(self, b: int) -> dict:
         """Copies of everything that determines run ``b``'s future."""

@@ -1,0 +1,153 @@
+"""Steady curving in flange contact on the elastic track (issue 33).
+
+The spatial model had left the rail's own velocity out of the creepages: the creep forces
+were then circulatory on the rail (they depend on the normal load and on the rail's roll,
+and nothing damped the rail through them), and in flange contact the inner rail's highest
+torsion mode (680 Hz) grew at +1.8 1/s (linearised at the state of the 250 km/h run on
+R 2000 m / 100 mm; the Zhai step's spectral radius 1.000178 = exp(1.78 dt): the physics,
+not the step). These tests hold the runs that diverged to their end and check the
+criteria of the issue: the quasi-static balance, no step-rate content in the wheel loads,
+and convergence in the time step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vtgym
+from vtgym import load_scenario
+from vtgym.curves import cant_angle_at, curvature_at, track_plane_lateral_acceleration
+from vtgym.physics import make_model
+
+
+def curve_case(speed_kmh=250.0, track="ballasted", law="she", circular_m=800.0, **extra):
+    over = {"model": "spatial", "track": track, "excitation.spectrum": None,
+            "excitation.defects": [], "speed_kmh": speed_kmh, "contact.creep_law": law,
+            "curve.radius_m": 2000.0, "curve.cant_mm": 100.0, "curve.start_m": 20.0,
+            "curve.transition_in_m": 100.0, "curve.circular_m": circular_m,
+            "curve.transition_out_m": 100.0}
+    over.update(extra)
+    return load_scenario("curve").replace(**over)
+
+
+def steady_figures(cfg, r, last_s):
+    """(balance error, wheel loads' step-rate content / std, first difference / std,
+    mean P, mean Q, std P, std Q) over the last ``last_s`` of a run."""
+    sel = r.t > r.t[-1] - last_s
+    P = r.wheel_rail_force[sel].reshape(sel.sum(), -1)
+    Q = r.lateral_wheel_rail_force[sel].reshape(sel.sum(), -1)
+    v = cfg.speed_kmh / 3.6
+    x = np.array([r.x_lead[sel][-1]])
+    a_u = float(track_plane_lateral_acceleration(v, float(curvature_at(cfg.curve, x)[0]),
+                                                 float(cant_angle_at(cfg.curve, x)[0])))
+    vc = cfg.vehicle
+    mass = vc.carbody_mass_kg + 2 * vc.bogie_mass_kg + 4 * vc.wheelset_mass_kg
+    H = r.axle_lateral_force[sel].sum(axis=1)
+    balance = (H.mean() + mass * a_u) / (mass * abs(a_u))
+    std = P.std(axis=0)
+    d1 = np.sqrt(np.mean(np.diff(P, axis=0) ** 2, axis=0))
+    d2 = np.sqrt(np.mean(np.diff(P, 2, axis=0) ** 2, axis=0)) / 4.0
+    return (balance, float(np.max(d2 / std)), float(np.max(d1 / std)), P.mean(axis=0),
+            Q.mean(axis=0), std, Q.std(axis=0))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("track", ["ballasted", "slab"])
+def test_the_issue_case_runs_to_its_end_and_balances(track):
+    """The issue's 250 km/h case (a_u 1.76 m/s^2, flange contact at -10 mm): it diverged
+    at 8.35 s (ballasted) and 9.45 s (slab); now it runs its 12 s, the lateral forces on
+    the circle add up to M a_u within 1 % and the wheel loads hold no step-rate content
+    (second difference / 4 below 2 % of their standard deviation)."""
+    cfg = curve_case(track=track)
+    r = vtgym.simulate(cfg, duration=12.0, seed=1, record_hz="physics")
+    assert r.t[-1] == pytest.approx(12.0, abs=2e-4)
+    # the circle from ~2.2 s (the trailing wheelset on it) to 12 s; the last 6 s
+    balance, d2, d1, *_ = steady_figures(cfg, r, 6.0)
+    assert abs(balance) < 0.01
+    assert d2 < 0.02
+    # the first difference holds the sleeper passing (69 m/s / 0.6 m: 2 pi f dt = 7 %
+    # of its amplitude) as well: bounded, not the old 43 % chatter
+    assert d1 < 0.1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("law", ["she", "linear", "fastsim", "polach"])
+def test_dt_and_half_dt_agree_in_flange_contact(law):
+    """At a_u = 2 m/s^2 (262 km/h on R 2000 m / 100 mm, ballasted): dt and dt/2 agree
+    within 1 % on the wheels' mean loads and lateral forces and within 5 % on their
+    standard deviations over the last 2 s."""
+    out = []
+    for dt in (1e-4, 5e-5):
+        cfg = curve_case(speed_kmh=262.3, law=law, circular_m=400.0,
+                         **{"numerics.dt_s": dt})
+        r = vtgym.simulate(cfg, duration=5.5, seed=1, record_hz="physics")
+        out.append(steady_figures(cfg, r, 2.0))
+    a, b = out
+    scale = np.abs(a[3]).max()
+    assert np.abs(a[3] - b[3]).max() < 0.01 * scale
+    assert np.abs(a[4] - b[4]).max() < 0.01 * scale
+    sd = max(np.abs(a[5]).max(), np.abs(a[6]).max())
+    assert np.abs(a[5] - b[5]).max() < 0.05 * sd
+    assert np.abs(a[6] - b[6]).max() < 0.05 * sd
+    assert a[1] < 0.02 and b[1] < 0.02
+
+
+@pytest.mark.slow
+def test_no_track_mode_grows_at_the_flange_contact_state():
+    """Linearised at the state 5 s into the issue's run (flange contact on the outer rail,
+    wheelsets at ~-10 mm), no oscillatory mode of the coupled system has a positive real
+    part (was: the inner rail's torsion mode at 680 Hz, +1.78 1/s, and its lateral mode at
+    582 Hz, +0.61 1/s: circulatory creep forces on an undamped rail), and Zhai's step is
+    stable for every mode there (the creep damping of the rail, ~1.2e4 1/s at the flange,
+    acts at no more than 1/(2 dt): was a dt = 1.2 with the rail's velocity in the
+    creepages as it stood)."""
+    cfg = curve_case()
+    m = make_model(cfg, n_envs=1, distance_m=cfg.speed_m_per_s * 6.0)
+    m.set_excitation(cfg, 1, None, random=False)
+    m.reset()
+    m.step(50000)
+    assert np.all(m.last[0, m.channels.slice("wheelset_lateral_disp")] < -0.008)  # flange
+    info = m.state_stability(m.X[0].copy(), m.V[0].copy(), float(m.x_lead[0]))
+    assert info["physical"]["growth_1_per_s"] < 0.0, info
+    assert info["step"]["omega_dt"] < info["step"]["limit"], info
+    assert info["dt_limit_s"] > m.dt
+
+
+def test_a_step_beyond_the_limit_is_blamed_on_the_step_from_the_start():
+    """A spatial run at dt 1.25e-4 s (limit 1.10e-4 s; the check switched off) is
+    non-finite after its pre-roll already: the error says so, names the first DOFs and
+    the step (was: 'state became non-finite at t = 0.05 s; check numerics.dt_s ... and the
+    excitation')."""
+    cfg = load_scenario("spatial").replace(**{"numerics.dt_s": 1.25e-4})
+    model = make_model(cfg, n_envs=1, distance_m=cfg.speed_m_per_s * 1.0,
+                       check_stability=False)
+    with pytest.raises(vtgym.SimulationDivergedError) as err:
+        vtgym.simulate(cfg, duration=1.0, seed=0, model=model, record_hz="physics")
+    info = err.value.diagnosis
+    assert info["cause"] == "start" and info["n_nonfinite"] > 0
+    msg = str(err.value)
+    assert "pre-roll" in msg and "numerics.dt_s = 0.000125 s" in msg
+    assert info["nonfinite"][0] in msg
+
+
+def test_a_wheelset_thrown_off_its_table_is_named_with_its_wheels():
+    """Replayed from a state whose leading wheelset moves at 3 m/s laterally, the
+    divergence is found step by step: the wheelset's lateral DOF first, the wheels that
+    left the contact table, the physics (not the step) blamed."""
+    from vtgym.simulation import diagnose_divergence, divergence_message
+
+    cfg = load_scenario("spatial").replace(**{"excitation.spectrum": None})
+    model = make_model(cfg, n_envs=1, distance_m=cfg.speed_m_per_s * 1.0)
+    model.set_excitation(cfg, 0, None, random=False)
+    model.reset()
+    snap = model.get_state(0)
+    j = model.dof_names.index("wheelset1_y")
+    snap["V"][j] = 3.0
+    info = diagnose_divergence(model, snap, 200)
+    assert info["cause"] == "contact"
+    assert "wheelset1_y" in info["nonfinite"]
+    assert set(info["wheels_off_table"]) & {"1L", "1R"}
+    msg = divergence_message(model, info, info["t"])
+    assert "left the contact table" in msg and "not the step" in msg
+    assert 0.0 < info["t"] < 0.02
