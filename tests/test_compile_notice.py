@@ -81,3 +81,29 @@ def test_each_entry_point_quotes_its_measured_cold_time():
     assert rt._seconds((43, 51)) == "43-51 s" and rt._seconds((27, 27)) == "27 s"
     # an entry point without a measurement keeps the general range
     assert rt.cold_compile_estimate("test", []) == "first run only, ~20-60 s"
+
+
+def test_set_up_that_outlasts_a_few_seconds_says_so_and_a_quick_one_stays_quiet():
+    """notice_if_slow: the message after the delay, then the time taken; nothing for a block
+    that ends sooner, nor where a compile notice has already explained the wait."""
+    import io
+    import time
+
+    from vtgym import runtime
+    from vtgym.runtime import notice_if_slow
+
+    out = io.StringIO()
+    with notice_if_slow("building something", after_s=0.05, stream=out):
+        time.sleep(0.3)
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "vtgym: building something ..."
+    assert lines[1].startswith("vtgym: building something: done in ")
+    quiet = io.StringIO()
+    with notice_if_slow("quick", after_s=1.0, stream=quiet):
+        pass
+    assert quiet.getvalue() == ""
+    explained = io.StringIO()
+    with notice_if_slow("compiling anyway", after_s=0.05, stream=explained):
+        runtime._compile_notices += 1  # as compile_notice does when it prints
+        time.sleep(0.2)
+    assert explained.getvalue() == ""

@@ -30,6 +30,7 @@ import threading
 from collections import OrderedDict
 
 __all__ = ["configure_threading", "parallel_allowed", "compile_notice", "cache_is_cold",
+           "notice_if_slow",
            "one_blas_thread", "single_blas_thread", "ProcessCache"]
 
 _lock = threading.Lock()
@@ -269,6 +270,8 @@ def compile_notice(what: str, *kernels, stream=None) -> bool:
                                   if not _dispatcher_warm(d))
             except Exception:
                 pass
+    global _compile_notices
+    _compile_notices += 1
     try:
         print(f"vtgym: compiling {what} kernels ({cold_compile_estimate(what, kernels, new)}; "
               "cached afterwards)", file=stream if stream is not None else sys.stderr,
@@ -278,8 +281,56 @@ def compile_notice(what: str, *kernels, stream=None) -> bool:
     return True
 
 
+_compile_notices = 0  # how many compile notices this process printed (notice_if_slow)
+
+
 # --------------------------------------------------------------------------- BLAS threads
 _blas = None
+
+
+class notice_if_slow:  # noqa: N801 - used as a context manager, like contextlib's
+    """``with notice_if_slow("building the spatial model for 8 runs"):`` prints "vtgym:
+    <what> ..." to stderr if the block is still running after ``after_s`` seconds (and,
+    at its end, how long it took), nothing if it finished sooner: set-up work whose length
+    depends on the configuration and the machine's load (several contact tables, many
+    runs' static solves) then never waits silently for long, and a quick one stays quiet.
+    A timer thread prints; the block itself is not touched."""
+
+    def __init__(self, what: str, after_s: float = 3.0, stream=None):
+        self.what, self.after_s, self.stream = what, float(after_s), stream
+        self._printed = False
+
+    def _say(self) -> None:
+        if _compile_notices != self._notices:  # a compile notice explains the wait
+            return
+        try:
+            print(f"vtgym: {self.what} ...", file=self.stream or sys.stderr, flush=True)
+            self._printed = True
+        except (OSError, ValueError):  # a closed stream: stay quiet
+            pass
+
+    def __enter__(self):
+        import time
+
+        self._t0 = time.perf_counter()
+        self._notices = _compile_notices
+        self._timer = threading.Timer(self.after_s, self._say)
+        self._timer.daemon = True
+        self._timer.start()
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        import time
+
+        self._timer.cancel()
+        self._timer.join()
+        if self._printed and exc[0] is None:
+            try:
+                print(f"vtgym: {self.what}: done in {time.perf_counter() - self._t0:.1f} s",
+                      file=self.stream or sys.stderr, flush=True)
+            except (OSError, ValueError):
+                pass
+        return False
 
 
 def one_blas_thread():

@@ -61,6 +61,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..arrays import describe_value
+from ..runtime import notice_if_slow
 from .core import OBS_BOUND, EnvConfig, SuspensionCore
 
 __all__ = ["ActiveSuspensionEnv", "ActiveSuspensionVectorEnv", "VerticalActiveSuspensionEnv",
@@ -100,7 +101,8 @@ class ActiveSuspensionEnv(gym.Env):
 
     def __init__(self, render_mode: str | None = None, **kwargs):
         self.config = EnvConfig.from_kwargs(**kwargs)
-        self.core = SuspensionCore(self.config, n_envs=1)
+        with notice_if_slow(f"setting up the env ({self.config.model or 'scenario'} model)"):
+            self.core = SuspensionCore(self.config, n_envs=1)
         self.core.interface_name = type(self).__name__  # named when an input is refused
         self.action_space, self.observation_space = _spaces(self.core)
         self.observation_names = self.core.observation_names()
@@ -220,7 +222,8 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.num_envs = int(num_envs)
-        self.core = SuspensionCore(self.config, n_envs=self.num_envs)
+        with notice_if_slow(f"setting up a vector env of {self.num_envs} runs"):
+            self.core = SuspensionCore(self.config, n_envs=self.num_envs)
         self.core.interface_name = f"{type(self).__name__}(num_envs={self.num_envs})"
         self.single_action_space, self.single_observation_space = _spaces(self.core)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -243,7 +246,8 @@ class ActiveSuspensionVectorEnv(VectorEnv):
             seeds = list(seed) if isinstance(seed, (list, tuple)) else [
                 seed + i for i in range(self.num_envs)]
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        obs = self.core.reset_envs(range(self.num_envs), self._rngs, options)
+        with notice_if_slow(f"resetting {self.num_envs} runs (static solves, pre-rolls)"):
+            obs = self.core.reset_envs(range(self.num_envs), self._rngs, options)
         self._reset_next[:] = False
         return obs, {}
 
