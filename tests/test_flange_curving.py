@@ -151,3 +151,19 @@ def test_a_wheelset_thrown_off_its_table_is_named_with_its_wheels():
     msg = divergence_message(model, info, info["t"])
     assert "left the contact table" in msg and "not the step" in msg
     assert 0.0 < info["t"] < 0.02
+
+
+@pytest.mark.slow
+def test_no_track_mode_grows_in_the_hunting_analysis():
+    """The same flutter at the centred running state: S1002 at gauge 1432 mm on ballasted
+    track (the issue's 'linear critical none: unstable already at 150 km/h') had the rails'
+    680 Hz torsion modes at +0.248 and +0.158 1/s at 200 km/h; with the rail's velocity in
+    the creepages every track mode is damped and the least damped modes are the vehicle's."""
+    from vtgym.hunting import _build_model, hunting_scenario, linear_modes
+
+    cfg = hunting_scenario("hunting", {"track": "ballasted",
+                                       "track.spatial.track_gauge_m": 1.432})
+    modes = linear_modes(_build_model(cfg), 200.0)
+    track = [md for md in modes if md.kind == "track"]
+    assert track and max(md.eigenvalue.real for md in track) < 0.0
+    assert modes[0].kind != "track"
