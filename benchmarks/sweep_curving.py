@@ -2,13 +2,17 @@
 creep law on the spatial model without irregularity, each case judged by
 
 * it runs to its end (no ``SimulationDivergedError``);
-* the wheel loads' step-to-step RMS (first difference, at the physics rate, over the last
-  ``steady_s`` of the circle) against their standard deviation there (criterion: below
-  2 %, reported as ``d1/std``), and the step-rate content alone, the RMS of the second
-  difference / 4 (a Nyquist-rate oscillation's amplitude; smooth content, e.g. sleeper
-  passing, contributes (2 pi f dt)^2 / 4 of its amplitude) as ``d2/std``;
+* step-rate chatter in the wheel loads (physics rate, over the last ``steady_s`` of the
+  circle): the RMS of their second difference / 4 (a Nyquist-rate oscillation's
+  amplitude) against their standard deviation there, ``d2/std`` (criterion: below 2 %).
+  The plain step-to-step RMS (first difference), ``d1/std``, is reported beside it but is
+  no measure of chatter: any smooth content at f gives 2 pi f dt of its amplitude, and
+  the sleeper passing (V / 0.6 m, ~100 Hz) alone gives 6-7 % at dt = 1e-4 s, the more so
+  where the std is a few hundred N (no irregularity);
 * the quasi-static balance: the sum of the axles' lateral forces on the rails against
-  -M a_u (a_u = v^2 kappa cos(theta) - g sin(theta) on the circle), relative error;
+  -M a_u (a_u = v^2 kappa cos(theta) - g sin(theta) on the circle), relative error
+  (criterion 1 %; the car body's slow sway needs the default 6 s window: over 2 s the
+  same runs read up to -1.6 %, on rigid track too);
 * with ``--dt-check``: the same case at dt / 2: the wheels' mean loads and lateral forces
   (quasi-static, criterion 1 % of the largest mean) and their standard deviations
   (dynamic, 5 %).
@@ -40,7 +44,7 @@ def speed_for(radius_m: float, cant_mm: float, a_u: float) -> float:
     return 3.6 * math.sqrt(max(radius_m * (a_u + G * cant_mm / 1500.0), 1.0))
 
 
-def run_case(radius_m, cant_mm, speed_kmh, track, law, dt=None, steady_s=2.0,
+def run_case(radius_m, cant_mm, speed_kmh, track, law, dt=None, steady_s=6.0,
              transition_m=100.0):
     """One curving run; returns a dict of the criteria's figures (or the error)."""
     v = speed_kmh / 3.6
@@ -124,7 +128,8 @@ def main(argv=None):
     ap.add_argument("--track", nargs="+", default=["ballasted", "slab", "rigid"])
     ap.add_argument("--law", nargs="+", default=["she"])
     ap.add_argument("--dt-check", action="store_true")
-    ap.add_argument("--steady", type=float, default=2.0)
+    ap.add_argument("--steady", type=float, default=6.0,
+                    help="the window at the circle's end the criteria use (s)")
     ap.add_argument("--quick", action="store_true", help="the issue's case only")
     a = ap.parse_args(argv)
     if a.quick:
@@ -140,7 +145,8 @@ def main(argv=None):
                     for law in a.law:
                         o = run_case(R, h, V, tr, law, steady_s=a.steady)
                         print(line(o), flush=True)
-                        bad = "error" in o or o["d1/std"] > 0.02 or abs(o["balance_err"]) > 0.01
+                        bad = ("error" in o or o["d2/std"] > 0.02
+                               or abs(o["balance_err"]) > 0.01)
                         if a.dt_check and "error" not in o:
                             o2 = run_case(R, h, V, tr, law, dt=o["dt"] / 2, steady_s=a.steady)
                             if "error" in o2:
@@ -151,7 +157,7 @@ def main(argv=None):
                                 print(f"    dt/2: quasi-static {100 * qs:.3f} %  dynamic "
                                       f"{100 * dyn:.2f} %  (d1/std {100 * o2['d1/std']:.2f} %,"
                                       f" balance {100 * o2['balance_err']:+.2f} %)", flush=True)
-                                bad |= qs > 0.01 or dyn > 0.05
+                                bad |= qs > 0.01 or dyn > 0.05 or o2["d2/std"] > 0.02
                         n_bad += bool(bad)
     print(f"{n_bad} case(s) outside the criteria")
     return 1 if n_bad else 0

@@ -77,9 +77,28 @@ def _dof_label(model, i: int) -> str:
     return str(names[i]) if names is not None and i < len(names) else f"DOF {i}"
 
 
+# per-run state arrays at most this large are what a replay snapshot copies (the dynamic
+# state; a long run's rail profile, 4e6 values, stays: stepping reads it, never writes it)
+SNAPSHOT_MAX_SIZE = 1 << 16
+
+
+def replay_snapshot(model: CoupledModel, b: int = 0) -> dict:
+    """Copies of run ``b``'s small state arrays (``STATE_ARRAYS`` up to
+    ``SNAPSHOT_MAX_SIZE`` values, not ``profile_built``): what a step changes, for
+    :func:`diagnose_divergence` (a few microseconds where ``get_state`` of a 120 s
+    spatial run copies 80 MB)."""
+    out = {}
+    for k in model.STATE_ARRAYS:
+        a = getattr(model, k)[b]
+        if k != "profile_built" and np.size(a) <= SNAPSHOT_MAX_SIZE:
+            out[k] = np.copy(a)
+    return out
+
+
 def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: int = 0) -> dict:
-    """Replay run ``b`` from ``snapshot`` (``get_state`` at most ``n_steps`` steps before
-    it went non-finite) one step at a time and say what went wrong first (issue 33):
+    """Replay run ``b`` from ``snapshot`` (:func:`replay_snapshot` or ``get_state``, at
+    most ``n_steps`` steps before it went non-finite) one step at a time and say what went
+    wrong first (issue 33):
 
     * ``t``: the first step with a non-finite state; ``nonfinite``: the DOFs non-finite
       there; ``wheels_off_table``: wheels whose contact force went non-finite (the contact
@@ -97,7 +116,9 @@ def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: in
         return {"t": float(snapshot["t"]), "cause": "start",
                 "nonfinite": [_dof_label(model, int(i)) for i in bad[:6]],
                 "n_nonfinite": int(bad.size)}
-    model.set_state(b, snapshot)
+    for k, v in snapshot.items():
+        if k in model.STATE_ARRAYS and k != "profile_built":
+            getattr(model, k)[b] = v
     dt = float(model.dt)
     m = np.sqrt(np.asarray(model.mass_of(b) if hasattr(model, "mass_of") else model.mass, float))
     L = model.channels
@@ -777,7 +798,7 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     limit = ctl.actuator_force_limit_N
     while done < n_total:
         n = min(chunk, n_total - done)
-        snapshot = model.get_state(0)  # to replay a divergence (diagnose_divergence)
+        snapshot = replay_snapshot(model)  # to replay a divergence (diagnose_divergence)
         if controller is not None:
             u = controller_forces(controller, controller(model.measurement(0)),
                                   model.actuator_names, model.t[0])
@@ -791,15 +812,15 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
             start = done // dec
             model.step(n, dec, rec[:, start:start + (done + n) // dec - start])
         done += n
-        if advance_window is not None:
-            advance_window()
-        if not np.all(np.isfinite(model.X[0])):
-            t_bad = float(model.t[0])
+        if not np.all(np.isfinite(model.X[0])):  # before the window moves: the replay's
+            t_bad = float(model.t[0])  # profile is the chunk's
             try:
                 info = diagnose_divergence(model, snapshot, n)
             except Exception:  # the replay is a diagnosis only: never mask the divergence
                 info = None
             raise SimulationDivergedError(divergence_message(model, info, t_bad), info)
+        if advance_window is not None:
+            advance_window()
         if progress and done / n_total >= next_report:
             el = time.perf_counter() - wall0
             tty = sys.stderr.isatty()
