@@ -197,6 +197,7 @@ def _kernel_args(m) -> dict:
     args["pose"] = np.zeros((K.N_BODIES, 3))  # tangent track: the frames coincide
     args["pose_rate"] = np.zeros((K.N_BODIES, 3))
     args["x_centre"] = float(args["x_lead"] - args["veh"].body_x[K.WHEELSET1])
+    args["frame_step_m"] = float(args["speed"] * m.dt)  # the integrator's (advance_run)
     args["qf"] = np.zeros(K.N_VEHICLE_DOF)  # the suspension's scratch vectors
     args["vf"] = np.zeros(K.N_VEHICLE_DOF)
     return args

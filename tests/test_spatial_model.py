@@ -244,7 +244,7 @@ def test_yaw_damper_with_series_stiffness_is_a_maxwell_element():
     tau = c / ks
     n = int(round(tau / dt))
     for _ in range(n):
-        K.update_yaw_dampers(V, veh, f, dt)
+        K.update_yaw_dampers(V, veh, f, dt, np.zeros(N_VEHICLE_DOF))  # tangent: no frames
     f_law = float(K._yaw_damper_law(v_e, c, veh.params[K.P_YAW_FSAT]))
     # linear range here (|f| well below saturation): f(tau) = f_law (1 - e^-1)
     assert abs(f_law) < 0.2 * veh.params[K.P_YAW_FSAT]

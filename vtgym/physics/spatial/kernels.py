@@ -81,13 +81,28 @@ CHANNELS = ChannelLayout([
     Channel("carbody_acc_front", (), "m/s^2", "car body above the front bogie, vertical (up +)"),
     Channel("carbody_acc_rear", (), "m/s^2", "car body above the rear bogie, vertical (up +)"),
     Channel("carbody_lateral_acc", (3,), "m/s^2",
-            "car-body lateral acceleration in the track plane: centre, above the front and "
-            "the rear bogie (towards the right rail +)"),
-    Channel("carbody_roll_acc", (), "rad/s^2", "car-body roll acceleration (right side down +)"),
+            "car-body lateral acceleration in the track plane relative to the track's own "
+            "(curves: its centripetal acceleration and gravity's track-plane component, a_u, "
+            "left out; the cant's roll about the rail-level centre line in), at the centre "
+            "of gravity's height: centre, above the front and the rear bogie (towards the "
+            "right rail +); the ride metrics and the observations use it; what an "
+            "accelerometer reads: carbody_lateral_accelerometer"),
+    Channel("carbody_lateral_accelerometer", (3,), "m/s^2",
+            "what a lateral accelerometer on the car body reads (same points): the specific "
+            "force along the body's lateral axis, a_u of the curve and the gravity tilt "
+            "-g phi of the body's roll relative to the track included (towards the right "
+            "rail +)"),
+    Channel("carbody_roll_acc", (), "rad/s^2",
+            "car-body absolute roll acceleration (right side down +; a cant ramp's roll "
+            "included)"),
     Channel("carbody_pitch_acc", (), "rad/s^2", "car-body pitch acceleration (nose up +)"),
     Channel("carbody_yaw_acc", (), "rad/s^2", "car-body yaw acceleration (nose right +)"),
     Channel("bogie_acc", (2,), "m/s^2", "bogie vertical accelerations (up +)"),
-    Channel("bogie_lateral_acc", (2,), "m/s^2", "bogie lateral accelerations (right +)"),
+    Channel("bogie_lateral_acc", (2,), "m/s^2", "bogie lateral accelerations relative to the "
+            "track's, as carbody_lateral_acc (right +)"),
+    Channel("bogie_lateral_accelerometer", (2,), "m/s^2",
+            "what a lateral accelerometer on each bogie frame reads, as "
+            "carbody_lateral_accelerometer (right +)"),
     Channel("bogie_yaw_acc", (2,), "rad/s^2", "bogie yaw accelerations (nose right +)"),
     Channel("wheelset_acc", (4,), "m/s^2", "wheelset vertical accelerations (up +)"),
     Channel("wheelset_lateral_disp", (4,), "m", "wheelset lateral displacement (right +)"),
@@ -115,7 +130,7 @@ CHANNELS = ChannelLayout([
             "(up +)", saved=False),
     Channel("bogie_vel", (2,), "m/s", "absolute bogie vertical velocities (up +)", saved=False),
     Channel("carbody_lateral_vel", (2,), "m/s", "car-body lateral velocity above each bogie "
-            "(right +)", saved=False),
+            "relative to the track's, as carbody_lateral_acc (right +)", saved=False),
 ])
 N_CHANNELS = CHANNELS.size
 CH_T = CHANNELS.offset("t")
@@ -124,11 +139,13 @@ CH_CB = CHANNELS.offset("carbody_acc")
 CH_CB_FRONT = CHANNELS.offset("carbody_acc_front")
 CH_CB_REAR = CHANNELS.offset("carbody_acc_rear")
 CH_CB_LAT = CHANNELS.offset("carbody_lateral_acc")
+CH_CB_LAT_METER = CHANNELS.offset("carbody_lateral_accelerometer")
 CH_CB_ROLL = CHANNELS.offset("carbody_roll_acc")
 CH_CB_PITCH = CHANNELS.offset("carbody_pitch_acc")
 CH_CB_YAW = CHANNELS.offset("carbody_yaw_acc")
 CH_BOGIE = CHANNELS.offset("bogie_acc")
 CH_BOGIE_LAT = CHANNELS.offset("bogie_lateral_acc")
+CH_BOGIE_LAT_METER = CHANNELS.offset("bogie_lateral_accelerometer")
 CH_BOGIE_YAW = CHANNELS.offset("bogie_yaw_acc")
 CH_WS = CHANNELS.offset("wheelset_acc")
 CH_WS_Y = CHANNELS.offset("wheelset_lateral_disp")
@@ -155,6 +172,7 @@ VehicleArrays = namedtuple("VehicleArrays", [
     "mass",  # (35,) generalised masses
     "body_mass",  # (7,)
     "body_x",  # (7,) longitudinal positions from the vehicle centre, m (front +)
+    "body_height",  # (7,) heights of the centres of gravity above the rail top, m (up +)
     "actuator_rows", "actuator_sign",  # (6, 35), (6,)
     "yaw_damper_rows",  # (4, 35)
     "bump_rows",  # (2, 35)
@@ -221,7 +239,10 @@ RunExcitation = namedtuple("RunExcitation", [
     "support_table",  # (n, 5): pad k, pad c, foundation k, foundation c factors, gap (m)
     "rails",  # (4, n_grid): left/right vertical (down +), left/right lateral (right +), m
     "curve",  # (6, n_grid): curvature 1/m, d curvature/dx, cant angle, d2 cant/dx2,
-    #           heading Psi rad, lateral position Y m of the centre line (see frame_pose)
+    #           heading Psi rad, lateral position Y m of the centre line (see frame_pose);
+    #           the kernels take the frames' rates and accelerations from differences of
+    #           the cant angle and curvature rows (frame_cant_rate, _body_loads), so rows 1
+    #           and 3 are not read
     "x0", "dx",
 ])
 BatchExcitation = namedtuple("BatchExcitation", RunExcitation._fields)
@@ -252,29 +273,69 @@ def _interp(table, row, x, x0, dx):
     return table[row, i] * (1.0 - f) + table[row, i + 1] * f
 
 
+@njit(cache=True, inline="always")
+def frame_cant_rate(c, x, frame_step_m, x0, dx):
+    """d theta / dx (rad/m) of the cant angle at x, as the centred difference over
+    +-``frame_step_m`` of the tabulated angle: the same differences of the same row give the
+    frames' roll rates here and their roll accelerations in :func:`_body_loads`, so the
+    rate's jumps at the curve's kinks are exactly the integral of those accelerations."""
+    if frame_step_m <= 0.0:
+        return 0.0
+    return (_interp(c, CURVE_CANT, x + frame_step_m, x0, dx)
+            - _interp(c, CURVE_CANT, x - frame_step_m, x0, dx)) / (2.0 * frame_step_m)
+
+
+@njit(cache=True, inline="always")
+def frame_angular_accelerations(c, x, theta, frame_step_m, speed, x0, dx):
+    """(roll, yaw) angular accelerations (rad/s^2) of the track frame at x (cant theta
+    there): V^2 theta'' and V^2 kappa' as differences over +-``frame_step_m`` of the cant
+    and curvature rows (see :func:`_body_loads`); zero without a step."""
+    h = frame_step_m
+    if h <= 0.0:
+        return 0.0, 0.0
+    v2 = speed * speed
+    roll = v2 * (_interp(c, CURVE_CANT, x + h, x0, dx) - 2.0 * theta
+                 + _interp(c, CURVE_CANT, x - h, x0, dx)) / (h * h)
+    yaw = v2 * (_interp(c, CURVE_KAPPA, x + h, x0, dx)
+                - _interp(c, CURVE_KAPPA, x - h, x0, dx)) / (2.0 * h)
+    return roll, yaw
+
+
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def frame_pose(x_centre, veh, exc, pose, pose_rate, speed):
+def frame_pose(x_centre, veh, exc, pose, pose_rate, speed, frame_step_m):
     """Each body's track-following frame relative to the car body's (at the vehicle centre):
-    pose[b] = (lateral, cant, heading) offsets, the frame's lateral position and heading
-    relative to the car body's frame projected to the body's position, so that a point
-    fixed in frame b lies at y_c-frame = pose[b, 0] + pose[b, 2] a + ... (small angles).
-    ``pose_rate`` = d pose / dt = V d pose / dx."""
+    pose[b] = (lateral, cant, heading) offsets of frame b at the body's nominal centre of
+    gravity, seen in the car body's frame, so that a point fixed in frame b lies at
+    y_c-frame = pose[b, 0] + pose[b, 2] a - pose[b, 1] h + ... (small angles; a, h its
+    offsets from the body's centre of gravity, h down). Each frame is the track's at the
+    body's position, rolled by the cant about the track's centre line at RAIL level: so
+    the lateral offset is the centre line's (Y(x_b) - Y(x_c) - Psi_c a_b) plus the relative
+    cant times the body's height above the rail, (theta_b - theta_c) H_b.
+    ``pose_rate`` = d pose / dt = V d pose / dx, the cant rate included (first order, like
+    the yaw rate); ``frame_step_m``: the length over which the cant rate is differenced
+    (the step's run V dt in the integrator, see :func:`frame_cant_rate`)."""
     c = exc.curve
-    y_c = _interp(c, CURVE_Y, x_centre, exc.x0, exc.dx)
-    psi_c = _interp(c, CURVE_HEADING, x_centre, exc.x0, exc.dx)
-    th_c = _interp(c, CURVE_CANT, x_centre, exc.x0, exc.dx)
-    k_c = _interp(c, CURVE_KAPPA, x_centre, exc.x0, exc.dx)
+    x0, dx = exc.x0, exc.dx
+    y_c = _interp(c, CURVE_Y, x_centre, x0, dx)
+    psi_c = _interp(c, CURVE_HEADING, x_centre, x0, dx)
+    th_c = _interp(c, CURVE_CANT, x_centre, x0, dx)
+    k_c = _interp(c, CURVE_KAPPA, x_centre, x0, dx)
+    rate_c = frame_cant_rate(c, x_centre, frame_step_m, x0, dx)
     for b in range(N_BODIES):
-        xb = x_centre + veh.body_x[b]
-        yb = _interp(c, CURVE_Y, xb, exc.x0, exc.dx)
-        psib = _interp(c, CURVE_HEADING, xb, exc.x0, exc.dx)
-        pose[b, 0] = yb - y_c - psi_c * veh.body_x[b]
-        pose[b, 1] = _interp(c, CURVE_CANT, xb, exc.x0, exc.dx) - th_c
+        a = veh.body_x[b]
+        xb = x_centre + a
+        height = veh.body_height[b]
+        yb = _interp(c, CURVE_Y, xb, x0, dx)
+        psib = _interp(c, CURVE_HEADING, xb, x0, dx)
+        dth = _interp(c, CURVE_CANT, xb, x0, dx) - th_c
+        dth_rate = speed * (frame_cant_rate(c, xb, frame_step_m, x0, dx) - rate_c)
+        pose[b, 0] = yb - y_c - psi_c * a + dth * height
+        pose[b, 1] = dth
         pose[b, 2] = psib - psi_c
-        kb = _interp(c, CURVE_KAPPA, xb, exc.x0, exc.dx)
+        kb = _interp(c, CURVE_KAPPA, xb, x0, dx)
         # d/dt at speed V: dY/dx = Psi, dPsi/dx = kappa
-        pose_rate[b, 0] = speed * ((psib - psi_c) - k_c * veh.body_x[b])
-        pose_rate[b, 1] = 0.0  # cant rate differences: second order, left out
+        pose_rate[b, 0] = speed * ((psib - psi_c) - k_c * a) + dth_rate * height
+        pose_rate[b, 1] = dth_rate
         pose_rate[b, 2] = speed * (kb - k_c)
 
 
@@ -311,11 +372,13 @@ def _yaw_damper_law(v, c, f_sat):
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def update_yaw_dampers(V, veh, damper_force, dt):
+def update_yaw_dampers(V, veh, damper_force, dt, vf):
     """Maxwell yaw dampers (series stiffness k_s, damper law F(v_d)): advance their forces
     by one step, f' = k_s (v_e - v_d(f)), v_d the damper velocity at force f (the law's
-    inverse), v_e the element's elongation rate. Explicit: the relaxation time c / k_s
-    (0.03-0.3 s for the presets) is far above the step."""
+    inverse), v_e the element's elongation rate between the bodies, their frames' rates
+    ``vf`` included (the bogie's yaw relative to the car body's in a transition curve: see
+    :func:`_suspension`). Explicit: the relaxation time c / k_s (0.03-0.3 s for the presets)
+    is far above the step."""
     p = veh.params
     ks, c, f_sat = p[P_YAW_KS], p[P_YAW_C], p[P_YAW_FSAT]
     if ks <= 0.0 or c <= 0.0:
@@ -325,7 +388,7 @@ def update_yaw_dampers(V, veh, damper_force, dt):
         row = veh.yaw_damper_rows[e]
         v = 0.0
         for j in range(n):
-            v += row[j] * V[j]
+            v += row[j] * (V[j] + vf[j])
         f = damper_force[e]
         w = f
         if f_sat > 0.0:
@@ -335,9 +398,12 @@ def update_yaw_dampers(V, veh, damper_force, dt):
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def _nonlinear_elements(X, V, A, veh, u, damper_force):
+def _nonlinear_elements(X, V, A, veh, u, damper_force, qf, vf):
     """Yaw dampers (saturating force-velocity; with a series stiffness their forces are a
-    state, ``damper_force``), lateral bump stops, actuators."""
+    state, ``damper_force``), lateral bump stops, actuators. The dampers and stops act on
+    the relative displacement of the bodies in the curve: DOF plus their frames' offsets
+    ``qf``, ``vf`` (as :func:`_suspension` fills them), as the linear springs do; on the DOF
+    alone a bump stop would read the chord offset l^2 / 2R as stroke."""
     p = veh.params
     c_yaw, f_sat = p[P_YAW_C], p[P_YAW_FSAT]
     n = N_VEHICLE_DOF
@@ -350,7 +416,7 @@ def _nonlinear_elements(X, V, A, veh, u, damper_force):
             else:
                 v = 0.0
                 for j in range(n):
-                    v += row[j] * V[j]
+                    v += row[j] * (V[j] + vf[j])
                 f = _yaw_damper_law(v, c_yaw, f_sat)
             for j in range(n):
                 A[j] -= row[j] * f
@@ -360,7 +426,7 @@ def _nonlinear_elements(X, V, A, veh, u, damper_force):
             row = veh.bump_rows[e]
             d = 0.0
             for j in range(n):
-                d += row[j] * X[j]
+                d += row[j] * (X[j] + qf[j])
             f = 0.0
             if d > gap:
                 f = kb * (d - gap)
@@ -378,26 +444,58 @@ def _nonlinear_elements(X, V, A, veh, u, damper_force):
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def _body_loads(A, veh, exc, x_centre, speed):
+def _body_loads(A, veh, exc, x_centre, speed, frame_step_m):
     """Gravity in each body's frame, the frame's centripetal acceleration and angular
-    accelerations (curves), as generalised forces."""
+    accelerations (curves), as generalised forces.
+
+    Frame b rolls with the cant about the track's centre line at rail level, the body's
+    centre of gravity H_b above it: its roll acceleration alpha = V^2 theta'' moves that
+    point laterally by alpha H_b, a force -m H_b alpha on the lateral DOF besides the torque
+    -I alpha (first order; the Coriolis and centripetal terms of the frame's rotation are
+    products of small rates). The accelerations are differences of the cant and curvature
+    rows over +-``frame_step_m``: theta'' = (theta(x+h) - 2 theta(x) + theta(x-h)) / h^2,
+    kappa' = (kappa(x+h) - kappa(x-h)) / 2h. With h = V dt (the integrator's step run) their
+    sums over the steps telescope: the impulse of the cant's kinks (a Dirac theta'') is
+    V times the jump in the cant rate wherever the steps fall, and it acts on the tangent
+    side of a kink as well (no gate on the local curvature)."""
     g = veh.params[P_GRAVITY]
     c = exc.curve
+    x0, dx = exc.x0, exc.dx
     v2 = speed * speed
     for b in range(N_BODIES):
         xb = x_centre + veh.body_x[b]
-        kappa = _interp(c, CURVE_KAPPA, xb, exc.x0, exc.dx)
-        th = _interp(c, CURVE_CANT, xb, exc.x0, exc.dx)
+        kappa = _interp(c, CURVE_KAPPA, xb, x0, dx)
+        th = _interp(c, CURVE_CANT, xb, x0, dx)
         m = veh.body_mass[b]
         base = N_BODY_DOF * b
         ct, st = math.cos(th), math.sin(th)
         A[base + Y] += m * (g * st - v2 * kappa * ct)
         A[base + Z] += m * (g * ct + v2 * kappa * st)
-        if kappa != 0.0 or th != 0.0:
-            A[base + ROLL] -= veh.mass[base + ROLL] * v2 * _interp(c, CURVE_DDCANT, xb, exc.x0,
-                                                                  exc.dx)
-            A[base + YAW] -= veh.mass[base + YAW] * v2 * _interp(c, CURVE_DKAPPA, xb, exc.x0,
-                                                                exc.dx)
+        if frame_step_m > 0.0:
+            roll_acc, yaw_acc = frame_angular_accelerations(c, xb, th, frame_step_m, speed,
+                                                            x0, dx)
+            A[base + Y] -= m * veh.body_height[b] * roll_acc
+            A[base + ROLL] -= veh.mass[base + ROLL] * roll_acc
+            A[base + YAW] -= veh.mass[base + YAW] * yaw_acc
+
+
+@njit(cache=True, fastmath=FASTMATH, _nrt=False)
+def _wheelset_gyroscopic(V, A, x_lead, speed, veh, con, exc, frame_step_m):
+    """Gyroscopic moments of the spinning wheelsets (spin -omega about the axle), from
+    their ABSOLUTE yaw and roll rates: the DOF rates plus the track frame's, V kappa and the
+    cant rate V theta' (a cant ramp rolls the axle as a curve yaws it)."""
+    spin_inertia = veh.params[P_SPIN_INERTIA]
+    c = exc.curve
+    for i in range(N_WHEELSETS):
+        w = WHEELSET1 + i
+        base = N_BODY_DOF * w
+        xw = x_lead - (veh.body_x[WHEELSET1] - veh.body_x[w])
+        yaw_rate_abs = V[base + YAW] + speed * _interp(c, CURVE_KAPPA, xw, exc.x0, exc.dx)
+        roll_rate_abs = V[base + ROLL] + speed * frame_cant_rate(c, xw, frame_step_m,
+                                                                  exc.x0, exc.dx)
+        omega = speed / con.r0 - V[base + PITCH]  # spin about -axle: forward rolling +
+        A[base + ROLL] -= spin_inertia * omega * yaw_rate_abs
+        A[base + YAW] += spin_inertia * omega * roll_rate_abs
 
 
 @njit(cache=True, inline="always")
@@ -459,7 +557,6 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
     cf = scratch[1, 2]  # creep forces
     r0, y_ref = con.r0, con.y_ref
     nm_rail = trk.mode_omega2.shape[1]
-    spin_inertia = veh.params[P_SPIN_INERTIA]
     kappa0 = 0.0
     for i in range(N_WHEELSETS):
         w = WHEELSET1 + i
@@ -592,9 +689,7 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
             out_wheel[i, s, 0] = p_sum
             out_wheel[i, s, 1] = q_sum
             out_wheel[i, s, 2] = approach
-        # gyroscopic moments of the spinning wheelset (spin -omega about the axle)
-        A[base + ROLL] -= spin_inertia * omega * yaw_rate_abs
-        A[base + YAW] += spin_inertia * omega * phid
+        # (the wheelset's gyroscopic moments: _wheelset_gyroscopic, after the contacts)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -920,17 +1015,22 @@ def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, 
                   wheel_basis, scratch, frames, damper_force, ws):
     """Accelerations A of one run at (X, V); per-wheel (P, Q) into ``out_wheel``.
     ``frames``: (4, N_BODIES, ...) scratch, see :func:`new_frames`; ``ws``: the run's
-    :data:`vtgym.physics.folding.FoldScratch` (6 families)."""
+    :data:`vtgym.physics.folding.FoldScratch` (6 families). Outside the integrator the
+    curve frames' rates and accelerations are differenced over one grid step (the table's
+    own resolution; the integrator uses its step's run, see :func:`_body_loads`)."""
     run_accelerations(by_reference(RunArguments(X, V, A, u, veh, con, trk, exc, P0, out_wheel,
                                                 rail_state, wheel_basis, scratch, frames,
-                                                damper_force, ws)), x_lead, speed)
+                                                damper_force, ws)), x_lead, speed, exc.dx)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def run_accelerations(run, x_lead, speed):
+def run_accelerations(run, x_lead, speed, frame_step_m):
     """:func:`accelerations` on the run's other arguments by reference (``run``: its
     :data:`RunArguments`, :func:`vtgym.physics.byref.by_reference`): the loops' form, one
-    pointer passed where the arguments are ~630 words."""
+    pointer passed where the arguments are ~630 words. ``frame_step_m``: the length the
+    curve frames' rates and accelerations are differenced over (:func:`_body_loads`). The
+    frames' offsets (35-vectors q_f, v_f) are left in ``frames[2, 0]``, ``frames[3, 0]``
+    for the yaw dampers' update and the recorder."""
     args = dereference(run)
     X, V, A, u, veh, con, trk, exc = (args.X, args.V, args.A, args.u, args.veh, args.con,
                                       args.trk, args.exc)
@@ -941,13 +1041,15 @@ def run_accelerations(run, x_lead, speed):
         A[i] = 0.0
     x_centre = x_lead - veh.body_x[WHEELSET1]
     pose, pose_rate = frames[0], frames[1]
-    frame_pose(x_centre, veh, exc, pose, pose_rate, speed)
-    _suspension(X, V, A, veh, pose, pose_rate, frames[2, 0], frames[3, 0])
-    _nonlinear_elements(X, V, A, veh, u, damper_force)
-    _body_loads(A, veh, exc, x_centre, speed)
+    frame_pose(x_centre, veh, exc, pose, pose_rate, speed, frame_step_m)
+    qf, vf = frames[2, 0], frames[3, 0]
+    _suspension(X, V, A, veh, pose, pose_rate, qf, vf)
+    _nonlinear_elements(X, V, A, veh, u, damper_force, qf, vf)
+    _body_loads(A, veh, exc, x_centre, speed, frame_step_m)
     _rails_under_wheels(X, V, x_lead, veh, trk, exc, rail_state, wheel_basis)
     _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
                     scratch)
+    _wheelset_gyroscopic(V, A, x_lead, speed, veh, con, exc, frame_step_m)
     _rail_reactions(run)
     _track_forces(run, x_lead)
     for i in range(N_VEHICLE_DOF):
@@ -959,35 +1061,74 @@ def run_accelerations(run, x_lead, speed):
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
-def record_channels(run, t, x_lead, stroke_ref, rows, row):
+def record_channels(run, t, x_lead, stroke_ref, rows, row, speed, frame_step_m):
     """The run's channels into ``rows[row]`` (the row taken here, where no reference is
     counted: see the vertical kernels' advance_run); ``run``: its :data:`RunArguments` by
-    reference (the state and wheel forces after :func:`run_accelerations`)."""
+    reference (the state and wheel forces after :func:`run_accelerations`, at ``speed``
+    with the frames differenced over ``frame_step_m``).
+
+    The DOF are relative to each body's track frame, which rolls about the rail-level
+    centre line: at a cant ramp's kink its roll acceleration is a Dirac, and the DOF
+    accelerations carry its reflection (-H alpha laterally, -alpha in roll). The channels
+    add the frame's part back where a body's motion is read: lateral accelerations and
+    velocities relative to the track's quasi-static motion (its centripetal and gravity
+    component, a_u, left out), absolute roll acceleration, and what accelerometers read
+    (a_u and the gravity tilt included)."""
     args = dereference(run)
     X, V, A, u, veh, P0 = args.X, args.V, args.A, args.u, args.veh, args.P0
     out_wheel, rail_state = args.out_wheel, args.rail_state
+    # the frames' offsets of the force routine's last call: the strokes are relative
+    # displacements of the bodies in the curve, as the suspension sees them
+    qf, vf = args.frames[2, 0], args.frames[3, 0]
     out = rows[row]
     out[CH_T] = t
     out[CH_X_LEAD] = x_lead
     bx = veh.body_x
+    hgt = veh.body_height
+    g = veh.params[P_GRAVITY]
+    exc = args.exc
+    c, x0, dx = exc.curve, exc.x0, exc.dx
+    v2 = speed * speed
     cb = N_BODY_DOF * CARBODY
+    x_centre = x_lead - bx[WHEELSET1]
+    # the car body's track frame: roll and yaw accelerations, cant rate, a_u and the
+    # track-plane normal acceleration (the effective gravity the body's roll tilts)
+    th = _interp(c, CURVE_CANT, x_centre, x0, dx)
+    kappa = _interp(c, CURVE_KAPPA, x_centre, x0, dx)
+    roll_acc, yaw_acc = frame_angular_accelerations(c, x_centre, th, frame_step_m, speed,
+                                                    x0, dx)
+    roll_rate = speed * frame_cant_rate(c, x_centre, frame_step_m, x0, dx)
+    ct, st = math.cos(th), math.sin(th)
+    a_u = v2 * kappa * ct - g * st
+    g_n = g * ct + v2 * kappa * st
     out[CH_CB] = -A[cb + Z]
     out[CH_CB_FRONT] = -(A[cb + Z] - bx[1] * A[cb + PITCH])
     out[CH_CB_REAR] = -(A[cb + Z] - bx[2] * A[cb + PITCH])
-    out[CH_CB_LAT] = A[cb + Y]
-    out[CH_CB_LAT + 1] = A[cb + Y] + bx[1] * A[cb + YAW]
-    out[CH_CB_LAT + 2] = A[cb + Y] + bx[2] * A[cb + YAW]
-    out[CH_CB_ROLL] = A[cb + ROLL]
+    tilt = a_u - g_n * X[cb + ROLL]
+    for k in range(3):
+        a = bx[k]  # the centre (0), above the front and the rear bogie
+        rel = A[cb + Y] + a * A[cb + YAW] + hgt[CARBODY] * roll_acc
+        out[CH_CB_LAT + k] = rel
+        out[CH_CB_LAT_METER + k] = rel + a * yaw_acc + tilt
+    out[CH_CB_ROLL] = A[cb + ROLL] + roll_acc
     out[CH_CB_PITCH] = A[cb + PITCH]
     out[CH_CB_YAW] = A[cb + YAW]
     for j in range(2):
         b = N_BODY_DOF * (1 + j)
+        xb = x_centre + bx[1 + j]
+        th_b = _interp(c, CURVE_CANT, xb, x0, dx)
+        kappa_b = _interp(c, CURVE_KAPPA, xb, x0, dx)
+        roll_acc_b = frame_angular_accelerations(c, xb, th_b, frame_step_m, speed, x0, dx)[0]
+        ct_b, st_b = math.cos(th_b), math.sin(th_b)
         out[CH_BOGIE + j] = -A[b + Z]
-        out[CH_BOGIE_LAT + j] = A[b + Y]
+        rel = A[b + Y] + hgt[1 + j] * roll_acc_b
+        out[CH_BOGIE_LAT + j] = rel
+        out[CH_BOGIE_LAT_METER + j] = (rel + v2 * kappa_b * ct_b - g * st_b
+                                       - (g * ct_b + v2 * kappa_b * st_b) * X[b + ROLL])
         out[CH_BOGIE_YAW + j] = A[b + YAW]
         out[CH_CBV + j] = -(V[cb + Z] - bx[1 + j] * V[cb + PITCH])
         out[CH_BV + j] = -V[b + Z]
-        out[CH_CB_LAT_V + j] = V[cb + Y] + bx[1 + j] * V[cb + YAW]
+        out[CH_CB_LAT_V + j] = V[cb + Y] + bx[1 + j] * V[cb + YAW] + hgt[CARBODY] * roll_rate
     for i in range(N_WHEELSETS):
         w = N_BODY_DOF * (WHEELSET1 + i)
         out[CH_WS + i] = -A[w + Z]
@@ -1006,13 +1147,15 @@ def record_channels(run, t, x_lead, stroke_ref, rows, row):
             out[CH_ZR + k] = -rail_state[i, s, 9]  # elastic deflection, up +
             h += q
         out[CH_H + i] = h
-    # strokes: vertical (mean of the sides; rows 2.. are z down, so extension = -row.q)
+    # strokes: vertical (mean of the sides; rows 2.. are z down, so extension = -row.q);
+    # each the bodies' relative displacement, their frames' offsets included (on the DOF
+    # alone a curve's chord offset l^2 / 2R would read as lateral stroke)
     for j in range(2):
         lat = 0.0
         latv = 0.0
         for n in range(N_VEHICLE_DOF):
-            lat += veh.stroke_rows[j, n] * X[n]
-            latv += veh.stroke_rows[j, n] * V[n]
+            lat += veh.stroke_rows[j, n] * (X[n] + qf[n])
+            latv += veh.stroke_rows[j, n] * (V[n] + vf[n])
         out[CH_LAT_STROKE + j] = lat - stroke_ref[j]
         out[CH_LAT_STROKE_RATE + j] = latv
         zs = 0.0
@@ -1020,8 +1163,8 @@ def record_channels(run, t, x_lead, stroke_ref, rows, row):
         for side in range(2):
             r = 2 + 2 * j + side
             for n in range(N_VEHICLE_DOF):
-                zs += veh.stroke_rows[r, n] * X[n]
-                zv += veh.stroke_rows[r, n] * V[n]
+                zs += veh.stroke_rows[r, n] * (X[n] + qf[n])
+                zv += veh.stroke_rows[r, n] * (V[n] + vf[n])
         out[CH_STROKE + j] = -0.5 * zs - stroke_ref[2 + j]
         out[CH_STROKE_RATE + j] = -0.5 * zv
     for a in range(N_ACTUATORS):
@@ -1039,7 +1182,7 @@ def run_vehicle(veh, j):
     """Kernel run j's VehicleArrays from a BatchVehicle (views of its slot)."""
     s = veh.run[j]
     return VehicleArrays(veh.K[s], veh.C[s], veh.mass[s], veh.body_mass[s], veh.body_x,
-                         veh.actuator_rows, veh.actuator_sign, veh.yaw_damper_rows,
+                         veh.body_height, veh.actuator_rows, veh.actuator_sign, veh.yaw_damper_rows,
                          veh.bump_rows, veh.stroke_rows, veh.params[s])
 
 
@@ -1077,6 +1220,9 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     # the run's clock, position and first-step flag in locals, stored once at the end (see
     # the vertical kernels' advance_run: aliasing and shared cache lines)
     t, x_lead, first, speed = state.t[b], state.x_lead[b], state.first[b], state.speed[b]
+    # the curve frames' rates and accelerations differenced over one step's run: their
+    # impulses then do not depend on where the steps fall (_body_loads)
+    frame_step_m = speed * dt
     run = by_reference(RunArguments(Xb, Vb, Ab, ub, veh, con, trk, run_exc, P0, out_wheel,
                                     rail_state, wheel_basis, scratch, frames, dfb, ws))
     for n in range(n_steps):
@@ -1084,14 +1230,15 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
         first = False
         t += dt
         x_lead += speed * dt
-        run_accelerations(run, x_lead, speed)
-        update_yaw_dampers(Vb, veh, dfb, dt)
+        run_accelerations(run, x_lead, speed, frame_step_m)
+        update_yaw_dampers(Vb, veh, dfb, dt, frames[3, 0])
         if decimation > 0 and (n + 1) % decimation == 0:
-            record_channels(run, t, x_lead, stroke_ref, run_rec, (n + 1) // decimation - 1)
+            record_channels(run, t, x_lead, stroke_ref, run_rec, (n + 1) // decimation - 1,
+                            speed, frame_step_m)
     state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
     if n_steps == 0:
-        run_accelerations(run, x_lead, speed)
-    record_channels(run, t, x_lead, stroke_ref, state.last, b)
+        run_accelerations(run, x_lead, speed, frame_step_m)
+    record_channels(run, t, x_lead, stroke_ref, state.last, b, speed, frame_step_m)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)

@@ -157,6 +157,12 @@ class SpatialModel(CoupledModel):
         Actuator("vertical_right_rear", "secondary vertical, rear bogie, right; N, up",
                  velocity_estimate="carbody_vel_est_rear"),
     )
+    # what the observations read: lateral and roll accelerations relative to the track
+    # (carbody_lateral_acc, bogie_lateral_acc: a curve's a_u and the gravity tilt left out,
+    # so that a steady curve reads ~0 and the velocity estimates do not drift; the
+    # accelerometers' readings are the *_lateral_accelerometer channels), the strokes as
+    # the displacement transducers read them (the bodies' relative displacement in the
+    # curve, the frames' offsets included)
     sensors = (
         Sensor("carbody_lateral_acc_front", "carbody_lateral_acc", (1,), ACC_LATERAL_SCALE),
         Sensor("carbody_lateral_acc_rear", "carbody_lateral_acc", (2,), ACC_LATERAL_SCALE),
@@ -273,7 +279,7 @@ class SpatialModel(CoupledModel):
         self.vehicle_statics = per_run(rows["guess"])
         self._batch_vehicle = K.BatchVehicle(
             self.vehicle_K, self.vehicle_C, self.vehicle_mass, self.body_mass, a.body_x,
-            np.ascontiguousarray(a.actuator_rows), a.actuator_sign,
+            a.body_height, np.ascontiguousarray(a.actuator_rows), a.actuator_sign,
             np.ascontiguousarray(a.yaw_damper_rows), np.ascontiguousarray(a.bump_stop_rows),
             np.ascontiguousarray(a.stroke_rows), self.vehicle_params,
             np.arange(n, dtype=np.int64))
@@ -643,8 +649,9 @@ class SpatialModel(CoupledModel):
         bv = self._batch_vehicle
         return K.VehicleArrays(self.vehicle_K[env], self.vehicle_C[env],
                                self.vehicle_mass[env], self.body_mass[env], bv.body_x,
-                               bv.actuator_rows, bv.actuator_sign, bv.yaw_damper_rows,
-                               bv.bump_rows, bv.stroke_rows, self.vehicle_params[env])
+                               bv.body_height, bv.actuator_rows, bv.actuator_sign,
+                               bv.yaw_damper_rows, bv.bump_rows, bv.stroke_rows,
+                               self.vehicle_params[env])
 
     @property
     def _vehicle(self) -> K.VehicleArrays:
@@ -980,9 +987,10 @@ class SpatialModel(CoupledModel):
                 Xm = self.static_equilibrium(x_start[j] - h, env=b)
                 V[j] = self.speed[b] * (Xp - Xm) / (2 * h)
                 V[j, :N_VEHICLE_DOF] = 0.0
-            self.stroke_ref[b] = self._strokes(X[j])
             self.accelerations(X[j], np.zeros(self.n_dof), x_start[j], None, b)
             self.P0[b] = self._out_wheel[..., 0]
+            # the strokes as the recorder reads them: DOF plus the frames' offsets there
+            self.stroke_ref[b] = self._strokes(X[j, :N_VEHICLE_DOF] + self._frames[2, 0])
         A = np.zeros_like(X)
         for j, b in enumerate(envs):
             A[j] = self.accelerations(X[j], V[j], x_start[j], None, b)

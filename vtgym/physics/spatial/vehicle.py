@@ -98,6 +98,10 @@ class VehicleAssembly:
     G: np.ndarray  # (n_elements, 35)
     body_x: np.ndarray  # (7,) longitudinal positions of the bodies, m (front +)
     body_z: np.ndarray  # (7,) heights of the centres of gravity above the axles, m (up +)
+    # (7,) heights of the centres of gravity above the rail top (body_z + the wheel radius),
+    # m (up +): the lever of each track frame's cant, which rolls about the track's centre
+    # line at rail level (the curve frames, kernels.frame_pose)
+    body_height: np.ndarray
     weight_N: np.ndarray  # (35,) gravity's generalised forces (z down)
     actuator_rows: np.ndarray  # (6, 35) lateral front/rear, vertical left/right front/rear
     actuator_sign: np.ndarray  # (6,) generalised force = sign * row * u
@@ -213,6 +217,7 @@ def assemble_vehicle(v: VehicleConfig, gravity: float) -> VehicleAssembly:
     total = v.carbody_mass_kg + 2 * v.bogie_mass_kg + 4 * v.wheelset_mass_kg
     return VehicleAssembly(
         mass=mass, K=K, C=C, elements=tuple(elements), G=G, body_x=body_x, body_z=body_z,
+        body_height=body_z + float(v.wheel_radius_m),
         weight_N=weight, actuator_rows=np.array(act_rows), actuator_sign=np.array(act_sign),
         actuator_names=tuple(act_names), yaw_damper_rows=np.array(yaw_rows),
         bump_stop_rows=np.array(bump_rows), stroke_rows=np.array(stroke_rows),
