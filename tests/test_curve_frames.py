@@ -200,6 +200,31 @@ def test_the_cant_kinks_impulse_does_not_depend_on_where_the_steps_fall(kink):
         assert yaw == pytest.approx(v * kappa_rate * 40 * h, rel=0.015)
 
 
+@pytest.mark.slow
+def test_a_ramp_run_does_not_depend_on_where_the_steps_fall():
+    """The same 150 mm / 100 m ramp at 300 km/h, its start moved by 0.37 and 0.71 of a
+    step's run: the front secondary stroke and the leading wheel's load, read at the same
+    track position, agree (measured: 0.002 / 0.004 mm of a 25.3 mm swing, 0.26 / 0.42 kN;
+    the frames sampled by the steps had given 0.004 / 0.38 mm of 6.1 mm and 2.7 / 4.5 kN)."""
+    speed_kmh, cant_mm, L = 300.0, 150.0, 100.0
+    v = speed_kmh / 3.6
+    R = v * v / (G * math.tan(math.asin(cant_mm * 1e-3 / (2 * HALF_SPACING))))
+    runs = []
+    for phase in (0.0, 0.37, 0.71):
+        start = 20.0 + phase * v * 1e-4
+        cfg = _curve(R, cant_mm, L, speed_kmh, start_m=start, circular_m=500.0)
+        assert cfg.numerics.dt_s == 1e-4
+        r = vtgym.simulate(cfg, duration=1.6, seed=0, record_hz="physics")
+        runs.append((r.x_lead - (start - 20.0), r.secondary_lateral_stroke[:, 0],
+                     r.wheel_rail_force[:, 0, 0]))
+    x0, stroke0, load0 = runs[0]
+    swing = stroke0.max() - stroke0.min()
+    assert swing > 0.02
+    for x, stroke, load in runs[1:]:
+        assert np.abs(np.interp(x0, x, stroke) - stroke0).max() < 1e-3 * swing
+        assert np.abs(np.interp(x0, x, load) - load0).max() < 1e3
+
+
 def test_frames_roll_about_the_centre_line_at_rail_level_with_the_cant_rate():
     """With the car body on the tangent and its front bogie and leading wheelsets in the
     cant ramp, each of those frames is rolled by theta(x_b) relative to the car body's,
