@@ -693,7 +693,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                     help="override a config value, e.g. --set "
                          "vehicle.spatial.yaw_damper_damping_Ns_per_m=2e5 (repeatable)")
     hu.add_argument("--duration", type=float, default=6.0, metavar="S",
-                    help="simulated time per speed of the time-domain sweeps (default 6)")
+                    help="simulated time per speed of the time-domain sweeps (default 6); a "
+                         "run whose growth time constant exceeds it is reported as not "
+                         "judged, and a verdict resting on such runs as undetermined")
     hu.add_argument("--disturbance-mm", type=float, default=1.0, metavar="MM",
                     help="initial lateral shift of every wheelset, upward sweep (default 1)")
     hu.add_argument("--linear-only", action="store_true", help="eigenvalues only")

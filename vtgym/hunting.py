@@ -20,8 +20,12 @@ frames: lateral, roll, yaw; wheelsets: lateral, yaw: bogie/wheelset hunting), ``
 (car-body lateral, roll, yaw: body hunting), ``vertical`` (bounce, pitch, spin, wheelset
 roll on its contact springs), ``track`` (elastic track DOFs). Oscillatory modes have
 ``|Im lambda| > 2 pi * MIN_OSCILLATION_HZ``. The linear critical speed is where the largest
-real part of the oscillatory modes crosses zero (sign change between sweep points, then
-Brent's method to ``tol_kmh``).
+real part of the vehicle's oscillatory modes crosses zero (sign change between sweep points,
+then Brent's method to ``tol_kmh``); the track's modes are reported apart (an unstable one
+is a track or contact-model defect, flagged in the summary, not the vehicle's critical
+speed). The running state's spin rates start from the contact's rolling radius and its
+Newton steps are damped, so that steep cones (tan gamma to 0.3 and beyond) converge; one
+that cannot converge is an error naming the DOF and the wheel profile.
 
 **Non-linear** (:func:`nonlinear_sweep`, :func:`critical_speed_nonlinear`): the full model
 in the time domain on perfect track. Upwards: every speed from the running state with every
@@ -34,6 +38,13 @@ over the last ``window_s`` (the leading wheelset's alone is reported as well: it
 rear bogie that hunts on its own); the growth rate ln(A_last / A_early) / (their distance),
 A_early over the second window (the first holds the disturbance's fast transients). A
 sustained limit cycle: amplitude >= ``threshold_mm`` and growth > -``decay_tol_per_s``. A
+run is evidence only when it is long enough to judge (:func:`_resolved`: its growth
+time constant 1/|g| is no longer than the run, or its amplitude settled away from the
+disturbance): near the linear critical speed 1/|Re lambda| is tens of seconds, and a
+short run's slow growth from the disturbance is no limit cycle. Runs not judged are listed
+in the summary, the downward sweep starts from a large disturbance where the top speed's
+run is not judged, and a verdict that would rest on them is ``undetermined (runs too
+short ...)``. A
 wheelset beyond ``OFF_RAIL_M`` (or a non-finite state) is off the rail: that run is stopped
 and flagged. The non-linear critical speed is the lowest speed with a sustained limit
 cycle, refined by bisection between it and the next lower swept speed (each trial started
@@ -77,15 +88,51 @@ DEFAULT_SCENARIO = "hunting"
 CSV_COLUMNS = ("speed_kmh", "least_damping_ratio", "frequency_hz", "mode", "max_real_1_per_s",
                "hunting_damping_ratio", "hunting_frequency_hz", "amplitude_up_mm",
                "amplitude_down_mm", "growth_up_1_per_s", "growth_down_1_per_s",
-               "leading_amplitude_up_mm", "leading_amplitude_down_mm")
+               "leading_amplitude_up_mm", "leading_amplitude_down_mm",
+               "track_max_real_1_per_s", "track_max_real_frequency_hz", "resolved_up",
+               "resolved_down")
 
 
 # ----------------------------------------------------------------------------- scenario
-def hunting_scenario(scenario=DEFAULT_SCENARIO, overrides: dict | None = None,
-                     keep_lateral_defects: bool = True) -> ScenarioConfig:
-    """The scenario on perfect tangent track: no random profile, no vertical defects (the
-    lateral defects are kept as a disturbance unless ``keep_lateral_defects`` is False)."""
+# the contact-geometry keys of track.spatial: on rigid track (no track.spatial section: no
+# elastic rail) they still define the wheel-rail pair, and are applied as the model's contact
+# variant (SpatialModel.CONTACT_VARIANT_KEYS)
+_CONTACT_TRACK_KEYS = ("rail_profile", "rail_inclination", "track_gauge_m", "gauge_depth_m")
+_TRACK_SPATIAL = "track.spatial"
+
+
+def _hunting_setup(scenario=DEFAULT_SCENARIO, overrides: dict | None = None,
+                   keep_lateral_defects: bool = True) -> tuple[ScenarioConfig, dict]:
+    """(config, contact) of :func:`hunting_scenario`; ``contact``: the wheel-rail pair's
+    track-side keys given for a rigid track (a contact variant, {} for none). On rigid
+    track the other track.spatial keys (the elastic rail's) are refused by name, in one
+    message, where the config layer would first ask for the whole section and then refuse
+    it as unknown (issue 33)."""
     over = dict(overrides or {})
+    spatial = {}
+    for key in [k for k in over if k == _TRACK_SPATIAL or k.startswith(_TRACK_SPATIAL + ".")]:
+        value = over.pop(key)
+        if key == _TRACK_SPATIAL:
+            if not isinstance(value, dict):
+                raise ConfigError(f"{_TRACK_SPATIAL} must be a mapping of parameters, got "
+                                  f"{value!r}")
+            spatial.update({str(k): v for k, v in value.items()})
+        else:
+            spatial[key[len(_TRACK_SPATIAL) + 1:]] = value
+    contact = {}
+    if spatial:
+        base = load_scenario(scenario, over)
+        if base.track.type == "rigid":
+            rail = sorted(k for k in spatial if k not in _CONTACT_TRACK_KEYS)
+            if rail:
+                raise ConfigError(
+                    f"{', '.join(f'{_TRACK_SPATIAL}.{k}' for k in rail)}: the rigid track "
+                    f"has no elastic rail; on it only the wheel-rail pair's "
+                    f"{', '.join(f'{_TRACK_SPATIAL}.{k}' for k in _CONTACT_TRACK_KEYS)} "
+                    f"apply (or --set track=ballasted / slab)")
+            contact = dict(spatial)
+        else:
+            over.update({f"{_TRACK_SPATIAL}.{k}": v for k, v in spatial.items()})
     cfg = load_scenario(scenario, over)
     if cfg.model != "spatial":
         raise ConfigError(f"the hunting analysis needs model = spatial (scenario "
@@ -97,7 +144,24 @@ def hunting_scenario(scenario=DEFAULT_SCENARIO, overrides: dict | None = None,
            "excitation.profile_file": None}
     if not keep_lateral_defects:
         fix["excitation.lateral_defects"] = []
-    return cfg.replace(**fix)
+    return cfg.replace(**fix), contact
+
+
+def hunting_scenario(scenario=DEFAULT_SCENARIO, overrides: dict | None = None,
+                     keep_lateral_defects: bool = True) -> ScenarioConfig:
+    """The scenario on perfect tangent track: no random profile, no vertical defects (the
+    lateral defects are kept as a disturbance unless ``keep_lateral_defects`` is False).
+    A rigid track's contact geometry (``track.spatial.track_gauge_m`` etc.) is no part of
+    a config (the rigid track has no track.spatial section): :func:`linear_stability`,
+    :func:`nonlinear_sweep` and :func:`hunting_analysis` take it in ``overrides`` and
+    apply it to the model as its wheel-rail pair."""
+    cfg, contact = _hunting_setup(scenario, overrides, keep_lateral_defects)
+    if contact:
+        raise ConfigError(f"{', '.join(f'{_TRACK_SPATIAL}.{k}' for k in contact)}: the "
+                          f"rigid track has no track.spatial section in a config; give "
+                          f"these overrides to linear_stability / nonlinear_sweep / "
+                          f"hunting_analysis (they set the model's wheel-rail pair)")
+    return cfg
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -140,14 +204,21 @@ def _defect_end_m(cfg: ScenarioConfig) -> float:
     return end
 
 
-def _build_model(cfg: ScenarioConfig, n_envs: int = 1):
+def _build_model(cfg: ScenarioConfig, n_envs: int = 1, contact: dict | None = None):
     """A spatial model for speed sweeps: the excitation grid only needs to cover the lateral
-    defects (beyond its end the perfect track's zero geometry is held)."""
+    defects (beyond its end the perfect track's zero geometry is held). ``contact``: the
+    wheel-rail pair's keys not in the config (a rigid track's gauge etc.,
+    :func:`_hunting_setup`), set as the model's one contact variant."""
     from .physics import make_model
 
     span = 2 * (cfg.vehicle.half_bogie_spacing_m + cfg.vehicle.half_wheelbase_m)
     m = make_model(cfg, n_envs=n_envs, distance_m=_defect_end_m(cfg) + span + 50.0,
                    check_stability=False)
+    if contact:
+        try:
+            m.set_contact_variants([contact])
+        except ConfigError as exc:
+            raise ConfigError(f"{_TRACK_SPATIAL} on rigid track: {exc}") from None
     m.set_excitation(cfg, seed=0)
     return m
 
@@ -219,10 +290,24 @@ def _dof_groups(n_dof: int):
     return {k: np.array(v, dtype=int) for k, v in groups.items()}
 
 
+def _rolling_spin_rates(model, speed_m_per_s: float) -> np.ndarray:
+    """The spin rates (relative to rolling at the nominal radius) at which a centred
+    wheelset rolls without longitudinal creep at its contact's rolling radius."""
+    r_contact = model.wheelset_geometry.solve(0.0).main("right").rolling_radius_m
+    r0 = float(model.scenario.vehicle.wheel_radius_m)
+    return np.full(4, -(speed_m_per_s / r_contact - speed_m_per_s / r0))
+
+
 def steady_running_state(model, speed_m_per_s: float, env: int = 0, tol_N: float = 1e-3):
     """(X, V) of the centred vehicle running at ``speed`` on perfect tangent track: static
     equilibrium of every DOF but the spins, and the spin rates at which the wheels roll
-    without longitudinal creep (Newton on both)."""
+    without longitudinal creep (Newton on both).
+
+    The spin rates start from the rolling-radius guess (:func:`_rolling_spin_rates`), and
+    each Newton step is halved until the residual falls: from zero spin (rolling at the
+    nominal radius) a steep cone's rolling-radius offset (4.6 mm at tan gamma 0.15, S1002's
+    is ~0) saturates the longitudinal creep, where its slope is nearly zero, and the plain
+    Newton step overshot into full slip and a singular Jacobian (issue 33)."""
     model.speed[env] = speed_m_per_s
     if getattr(model, "damper_force", None) is not None:
         model.damper_force[env] = 0.0  # centred: no damper force
@@ -231,21 +316,42 @@ def steady_running_state(model, speed_m_per_s: float, env: int = 0, tol_N: float
     V = np.zeros(model.n_dof)
     free = model.static_dofs
     spin = _spin_dofs()
+    V[spin] = _rolling_spin_rates(model, speed_m_per_s)
     rows = np.concatenate([free, spin])
-    for _ in range(30):
-        F = model.forces(X, V, 0.0, env=env)
-        r = F[rows]
+    r = model.forces(X, V, 0.0, env=env)[rows]
+    for _ in range(40):
         if np.abs(r).max() < tol_N:
             break
         Jx = model.jacobian(X, V, 0.0, env, "x")
         Jv = model.jacobian(X, V, 0.0, env, "v")
         J = np.hstack([Jx[np.ix_(rows, free)], Jv[np.ix_(rows, spin)]])
-        d = np.linalg.solve(J, -r)
-        X[free] += d[:len(free)]
-        V[spin] += d[len(free):]
-    else:
-        raise RuntimeError(f"the running state at {speed_m_per_s * 3.6:g} km/h did not "
-                           f"converge (residual {np.abs(r).max():g} N)")
+        try:
+            d = np.linalg.solve(J, -r)
+        except np.linalg.LinAlgError:
+            d = np.linalg.lstsq(J, -r, rcond=None)[0]
+        norm = np.linalg.norm(r)
+        for _half in range(30):  # backtracking: accept the first step that lowers |r|
+            Xt, Vt = X.copy(), V.copy()
+            Xt[free] += d[:len(free)]
+            Vt[spin] += d[len(free):]
+            rt = model.forces(Xt, Vt, 0.0, env=env)[rows]
+            if np.all(np.isfinite(rt)) and np.linalg.norm(rt) < norm:
+                break
+            d *= 0.5
+        else:
+            break  # no step lowers the residual: reported below
+        X, V, r = Xt, Vt, rt
+    if not np.abs(r).max() < tol_N:
+        from .physics.spatial.vehicle import DOF_NAMES
+
+        k = int(rows[np.argmax(np.abs(r))])
+        name = DOF_NAMES[k] if k < len(DOF_NAMES) else f"track DOF {k}"
+        sp = model.scenario.vehicle.spatial
+        raise RuntimeError(
+            f"the centred running state at {speed_m_per_s * 3.6:g} km/h did not converge: "
+            f"residual {np.abs(r).max():.3g} N in {name} (wheel profile "
+            f"{sp.wheel_profile!r}); the linearisation needs a centred equilibrium of the "
+            f"wheel-rail pair with the wheels rolling without longitudinal creep")
     return X, V
 
 
@@ -330,13 +436,23 @@ def linear_modes(model, speed_kmh: float, env: int = 0) -> list[Mode]:
 
 
 def _linear_row(model, speed_kmh: float) -> dict:
+    """One speed of the linear sweep. The stability criterion (``max_real_1_per_s``) is
+    the vehicle's oscillatory modes' largest real part; the elastic track's modes (kinetic
+    energy mostly in the track DOFs) are reported apart (``track_max_real_*``): a track
+    mode that went unstable would be a track or contact-model defect, not the vehicle's
+    critical speed (issue 33: before 5d82db3 two 680 Hz rail torsion/lateral modes had a
+    real part of +0.25 1/s at every speed, the creep forces pumping a rail whose velocity
+    was missing from the creepages, and hid the bogie hunting mode at ~447 km/h)."""
     modes = linear_modes(model, speed_kmh)
     osc = [md for md in modes if md.oscillatory]
-    lateral = [md for md in osc if md.kind in ("running_gear", "carbody")] or osc
+    track = [md for md in osc if md.kind == "track"]
+    vehicle = [md for md in osc if md.kind != "track"]
+    lateral = [md for md in vehicle if md.kind in ("running_gear", "carbody")] or vehicle
     least = min(lateral, key=lambda md: md.damping_ratio)
-    gear = [md for md in osc if md.kind == "running_gear"]
+    gear = [md for md in vehicle if md.kind == "running_gear"]
     hunt = min(gear, key=lambda md: md.damping_ratio) if gear else None
-    top = osc[0] if osc else None
+    top = vehicle[0] if vehicle else None
+    top_track = track[0] if track else None
     return {
         "speed_kmh": float(speed_kmh),
         "least_damping_ratio": least.damping_ratio,
@@ -350,6 +466,8 @@ def _linear_row(model, speed_kmh: float) -> dict:
         "hunting_real_1_per_s": hunt.real if hunt else math.nan,
         "max_real_nonoscillatory_1_per_s": max([md.real for md in modes
                                                 if not md.oscillatory], default=-math.inf),
+        "track_max_real_1_per_s": top_track.real if top_track else math.nan,
+        "track_max_real_frequency_hz": top_track.frequency_hz if top_track else math.nan,
     }
 
 
@@ -380,14 +498,17 @@ def linear_stability(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     """One row per speed (km/h): the least-damped lateral oscillatory mode (smallest
     damping ratio of the running-gear and car-body modes: ``least_damping_ratio``,
     ``frequency_hz``, ``mode``; the vertical modes, which creep hardly couples, are left
-    out), the largest real part of all oscillatory modes (``max_real_1_per_s``, with
-    ``max_real_kind`` and ``max_real_frequency_hz``: the stability criterion), the
+    out), the largest real part of the vehicle's oscillatory modes (``max_real_1_per_s``,
+    with ``max_real_kind`` and ``max_real_frequency_hz``: the stability criterion), the
     running-gear hunting mode (the running-gear mode of the smallest damping ratio:
-    ``hunting_*``) and the
-    largest real part of the non-oscillatory modes. ``progress``: a callable given one line
-    per speed as it is done (see :func:`hunting_analysis`)."""
+    ``hunting_*``), the largest real part of the non-oscillatory modes and, on an elastic
+    track, of the track's oscillatory modes (``track_max_real_1_per_s``,
+    ``track_max_real_frequency_hz``: reported apart, see :func:`_linear_row`).
+    ``progress``: a callable given one line per speed as it is done (see
+    :func:`hunting_analysis`)."""
     if model is None:
-        model = _build_model(hunting_scenario(scenario, overrides, keep_lateral_defects=False))
+        cfg, contact = _hunting_setup(scenario, overrides, keep_lateral_defects=False)
+        model = _build_model(cfg, contact=contact)
     done = _as_progress(progress)
     v = _as_speeds(speeds)
     rows = []
@@ -401,7 +522,8 @@ def critical_speed_linear(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
                           overrides: dict | None = None, rows: list[dict] | None = None,
                           tol_kmh: float = 0.1, model=None) -> dict:
     """The linear critical speed: the lowest speed at which the largest real part of the
-    oscillatory modes crosses zero (between two sweep points, refined by Brent's method).
+    vehicle's oscillatory modes crosses zero (the track's modes are not the vehicle's
+    critical speed: :func:`_linear_row`) (between two sweep points, refined by Brent's method).
 
     Returns ``speed_kmh`` (None if no crossing in the range), ``frequency_hz``,
     ``damping_ratio`` (of that mode, ~0), ``mode`` (its kind), ``bracket`` (km/h) and
@@ -410,7 +532,8 @@ def critical_speed_linear(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     import scipy.optimize
 
     if model is None:
-        model = _build_model(hunting_scenario(scenario, overrides, keep_lateral_defects=False))
+        cfg, contact = _hunting_setup(scenario, overrides, keep_lateral_defects=False)
+        model = _build_model(cfg, contact=contact)
     if rows is None:
         rows = linear_stability(speeds=speeds, model=model)
     re = np.array([r["max_real_1_per_s"] for r in rows])
@@ -587,6 +710,39 @@ def _sustained(meas: dict, threshold_mm: float, decay_tol: float) -> bool:
     return meas["amplitude_mm"] >= threshold_mm and meas["growth"] > -decay_tol
 
 
+def _resolved(meas: dict, duration_s: float, decay_tol: float,
+              start_mm: float | None = None) -> bool:
+    """Whether a run is long enough to judge: its amplitude's time constant 1/|growth| is
+    no longer than the run (it clearly grows or decays), or it is stationary in a way the
+    run can tell. From a small disturbance (``start_mm``, the upward runs) a stationary
+    amplitude counts only once it has moved a factor e away from the disturbance (a limit
+    cycle reached); at the disturbance's own size a near-zero growth is a slow linear
+    transient (near the linear critical speed 1/|Re lambda| is tens of seconds: at 480 km/h
+    on the preset 19 s, and a 4 s run read its 1.2 mm as a limit cycle, issue 33). From a
+    limit cycle (the downward runs) it counts when the growth is within ``decay_tol``: the
+    cycle holds. An off-rail run is judged (it left the rail)."""
+    if meas["off_rail"]:
+        return True
+    g = meas["growth"]
+    if abs(g) * duration_s >= 1.0:
+        return True
+    if start_mm is not None:
+        return abs(math.log(max(meas["amplitude_mm"], 1e-12) / start_mm)) >= 1.0
+    return abs(g) <= decay_tol
+
+
+def _time_constant_s(row: dict, branch: str) -> float:
+    g = row.get(f"growth_{branch}_1_per_s")
+    return math.inf if not g or not math.isfinite(g) else 1.0 / abs(g)
+
+
+def unresolved_runs(rows: list[dict]) -> list[tuple]:
+    """(speed km/h, branch, growth time constant s) of the runs too short to judge
+    (:func:`_resolved`)."""
+    return [(r["speed_kmh"], b, _time_constant_s(r, b)) for r in rows for b in ("up", "down")
+            if r.get(f"resolved_{b}") is False]
+
+
 def _check_run_settings(duration_s=6.0, window_s=1.0, disturbance_mm=1.0, **_):
     if not (math.isfinite(duration_s) and math.isfinite(window_s)
             and duration_s >= 3 * window_s > 0):
@@ -621,10 +777,12 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     v = _as_speeds(speeds)
     _check_run_settings(duration_s, window_s, disturbance_mm)
     done = _as_progress(progress)
-    cfg = hunting_scenario(scenario, overrides)
+    cfg, contact = _hunting_setup(scenario, overrides)
     dt_rec = RECORD_DECIMATION * cfg.numerics.dt_s
 
     def classify_run(meas, branch, row):
+        row[f"resolved_{branch}"] = _resolved(meas, duration_s, decay_tol_per_s,
+                                              disturbance_mm if branch == "up" else None)
         row[f"amplitude_{branch}_mm"] = meas["amplitude_mm"]
         row[f"leading_amplitude_{branch}_mm"] = meas["leading_mm"]
         row[f"growth_{branch}_1_per_s"] = meas["growth"]
@@ -633,7 +791,7 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
         row[f"sustained_{branch}"] = _sustained(meas, threshold_mm, decay_tol_per_s)
 
     # upwards: every speed from the small disturbance (one batch)
-    up = _build_model(cfg, n_envs=len(v))
+    up = _build_model(cfg, n_envs=len(v), contact=contact)
     _start_disturbed(up, range(len(v)), v, disturbance_mm)
     y, off = _run(up, duration_s, on_second=lambda t: done(
         f"time domain upwards, {len(v)} speeds at once: {t:g} of {duration_s:g} s simulated"))
@@ -644,7 +802,7 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
 
     def one():  # the one-run model (built when first needed)
         if single[0] is None:
-            single[0] = _build_model(cfg, n_envs=1)
+            single[0] = _build_model(cfg, n_envs=1, contact=contact)
         return single[0]
 
     trials = [0]
@@ -677,10 +835,11 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
             r.update({"amplitude_down_mm": math.nan, "leading_amplitude_down_mm": math.nan,
                       "growth_down_1_per_s": math.nan, "sustained_down": False,
                       "grows_down": False, "off_rail_down": False})
-        if cycles:
+        if cycles and rows[top]["resolved_up"]:
             m.set_state(0, up.get_state(top))
             _restart_integrator(m, 0)
-        else:  # no limit cycle from the small disturbance: try a large one
+        else:  # no limit cycle from the small disturbance (or one still growing slowly
+            # from it, not yet the limit cycle: issue 33): try a large one
             _start_disturbed(m, [0], [v[top]], limit_cycle_disturbance_mm)
             _run(m, duration_s)
             done(f"limit cycle from a {limit_cycle_disturbance_mm:g} mm disturbance at "
@@ -738,13 +897,15 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
 
 
 def critical_speed_nonlinear(rows: list[dict]) -> dict:
-    """The lowest swept speed with a sustained limit cycle (either branch), the bracket
+    """The lowest swept speed with a sustained limit cycle (either branch, a run long
+    enough to judge: ``resolved_*``), the bracket
     (with the next lower swept speed; None below the lowest) and the branch it was found
     on (``down``: the limit cycle followed downwards, preferred on a tie)."""
     v = [r["speed_kmh"] for r in rows]
     best = None
-    for branch in ("down", "up"):
-        on = [j for j, r in enumerate(rows) if r.get(f"sustained_{branch}")]
+    for branch in ("down", "up"):  # runs too short to judge (_resolved) are no evidence
+        on = [j for j, r in enumerate(rows) if r.get(f"sustained_{branch}")
+              and r.get(f"resolved_{branch}", True)]
         if on and (best is None or v[on[0]] < v[best[0]]):
             best = (on[0], branch)
     if best is None:
@@ -773,7 +934,8 @@ class HuntingResult:
 
     @property
     def case(self) -> str:
-        return classify(self.linear, self.nonlinear, self.rows)
+        return classify(self.linear, self.nonlinear, self.rows,
+                        self.settings.get("duration_s"))
 
     def write_csv(self, path) -> Path:
         path = Path(path)
@@ -798,6 +960,15 @@ class HuntingResult:
         else:
             lines.append(f"linear critical     none: unstable already at "
                          f"{lin['bracket'][1]:g} km/h")
+        track = [r for r in self.rows if math.isfinite(r.get("track_max_real_1_per_s",
+                                                              math.nan))]
+        if track:  # the elastic track's modes, apart from the vehicle's (see _linear_row)
+            w = max(track, key=lambda r: r["track_max_real_1_per_s"])
+            verdict = ("UNSTABLE (a track or contact-model defect, not the vehicle's "
+                       "critical speed)" if w["track_max_real_1_per_s"] >= 0 else "damped")
+            lines.append(f"track modes         {verdict}: largest real part "
+                         f"{w['track_max_real_1_per_s']:+.3g} 1/s at "
+                         f"{w['track_max_real_frequency_hz']:.0f} Hz ({w['speed_kmh']:g} km/h)")
         if nl is not None:
             if nl["speed_kmh"] is not None and nl["bracket"][0] is None:
                 lines.append(f"non-linear critical <= {nl['speed_kmh']:.1f} km/h (a limit "
@@ -816,6 +987,17 @@ class HuntingResult:
             if off:
                 lines.append(f"off the rail        at {', '.join(off)} km/h (|y| > "
                              f"{OFF_RAIL_M * 1e3:g} mm: counted as limit cycles)")
+            short = unresolved_runs(self.rows)
+            if short:
+                dur = self.settings.get("duration_s")
+                need = max(t for _, _, t in short)
+                lines.append(
+                    f"too short           {len(short)} run(s) not judged, "
+                    + ", ".join(f"{sp:g} km/h {b} (1/|growth| {_seconds(t)})"
+                                for sp, b, t in short)
+                    + f": longer than the {dur:g} s runs; no evidence either way (--duration "
+                    + (f">= {math.ceil(need):g}" if math.isfinite(need) and need < 600
+                       else "longer") + ", or speeds further from the critical speed)")
             lines.append(f"bifurcation         {self.case}")
             if lin["speed_kmh"] is not None and nl["speed_kmh"] is not None:
                 d = (nl["speed_kmh"] - lin["speed_kmh"]) / lin["speed_kmh"]
@@ -908,27 +1090,48 @@ def _fmt(x):
     return f"{x:.6g}"
 
 
-def classify(linear: dict, nonlinear: dict | None, rows: list[dict]) -> str:
+def classify(linear: dict, nonlinear: dict | None, rows: list[dict],
+             duration_s: float | None = None) -> str:
     """``subcritical`` when the diagram shows hysteresis (at some speed the small
     disturbance decays while the limit cycle followed downwards persists) or the lowest
     limit cycle lies more than 3 % below the linear critical speed; ``supercritical`` when
     there is a limit cycle, neither holds and the limit cycle was followed down on the rail;
-    ``none`` without a limit cycle."""
+    ``none`` without a limit cycle. Only runs long enough to judge (``resolved_*``,
+    :func:`_resolved`) count as evidence; where the others could decide it (no hysteresis
+    seen among the judged runs) the verdict is ``undetermined (runs too short ...)``: a
+    supercritical verdict claims that no speed shows hysteresis, which an unjudged run
+    cannot support."""
     if nonlinear is None:
         return "undetermined"
-    if nonlinear["speed_kmh"] is None:
-        return "none"
-    hysteresis = any(r.get("sustained_down") and not r.get("grows_up")
-                     and not r.get("sustained_up") for r in rows)
+
+    def judged(r, b):
+        return r.get(f"resolved_{b}", True)
+
+    hysteresis = any(r.get("sustained_down") and judged(r, "down") and judged(r, "up")
+                     and not r.get("grows_up") and not r.get("sustained_up") for r in rows)
     vl = linear.get("speed_kmh")
-    below = vl is not None and nonlinear["speed_kmh"] < 0.97 * vl
+    below = (nonlinear["speed_kmh"] is not None and vl is not None
+             and nonlinear["speed_kmh"] < 0.97 * vl)
     if hysteresis or below:
         return "subcritical"
+    short = unresolved_runs(rows)
+    if short:
+        worst = max(t for _, _, t in short)
+        return (f"undetermined (runs too short to judge at "
+                f"{', '.join(sorted({f'{s:g}' for s, _, _ in short}, key=float))} km/h: "
+                f"growth time constant up to {_seconds(worst)} against "
+                f"{f'{duration_s:g} s' if duration_s else 'the'} runs)")
+    if nonlinear["speed_kmh"] is None:
+        return "none"
     followed = [r for r in rows if r.get("amplitude_down_mm") is not None
                 and math.isfinite(r["amplitude_down_mm"])]
     if not followed or any(r.get("off_rail_down") for r in rows):
         return "undetermined (the limit cycle could not be followed down on the rail)"
     return "supercritical"
+
+
+def _seconds(t: float) -> str:
+    return "infinite" if not math.isfinite(t) else f"{t:.3g} s"
 
 
 def hunting_analysis(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
@@ -944,8 +1147,8 @@ def hunting_analysis(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     if nonlinear:
         _check_run_settings(**nonlinear_kw)
     done = _as_progress(progress)
-    cfg = hunting_scenario(scenario, overrides, keep_lateral_defects=False)
-    model = _build_model(cfg)
+    cfg, contact = _hunting_setup(scenario, overrides, keep_lateral_defects=False)
+    model = _build_model(cfg, contact=contact)
     done("model built")
     rows = linear_stability(speeds=v, model=model, progress=done)
     lin = critical_speed_linear(rows=rows, model=model)
@@ -953,7 +1156,7 @@ def hunting_analysis(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     nl = onset = None
     settings = {}
     if nonlinear:
-        same = cfg == hunting_scenario(scenario, overrides)  # no lateral defects: reuse it
+        same = cfg == _hunting_setup(scenario, overrides)[0]  # no lateral defects: reuse it
         res = nonlinear_sweep(scenario, v, overrides, _model=model if same else None,
                               progress=done, **nonlinear_kw)
         nl, onset, settings = res["critical"], res["onset"], res["settings"]
