@@ -310,10 +310,18 @@ def test_critical_speed_against_an_independent_planar_model():
     0.30      312 / 291  (+7 %)      355  (+22 %)
     ========  =====================  ================================
 
-    Where the planar model holds its assumptions (no roll, no spin: the bodies' CGs put at
-    axle height in vtgym) the two agree within 4 % up to tan gamma 0.15 and part above it:
-    the contact's spin creepage (sin delta / r0 at the contact angle delta ~ gamma: 0.65 1/m
-    at 0.3), which the planar model leaves out, grows with the cone. With the real heights
+    Where the planar model holds its assumptions (no roll, little spin: the bodies' CGs put
+    at axle height in vtgym) the two agree within 4 % up to tan gamma 0.15 and part above
+    it, vtgym higher. What the planar model leaves out and the cone makes large is the
+    centred contact's spin creepage sin(delta)/r0 (0.11, 0.43, 0.62 1/m at tan gamma 0.05,
+    0.2, 0.3): its lateral force per wheel is 2.3, 10, 15 kN (FASTSIM; 13, 59, 88 % of
+    mu N), opposite on the two wheels, and it partly saturates the contact (SHE's lateral
+    creep slope 91, 65, 50 % of Kalker's f22). The slope alone is not why vtgym is higher
+    (the planar model with SHE's slopes falls to 205 km/h at 0.3): the rest comes with the
+    spin forces themselves, which only the spatial model has (their preload acting through
+    the contact geometry as the wheelset moves: not isolated here), and it depends on the
+    creep law (vtgym flat, linear law: 533, 583, 581 km/h at 0.05, 0.2, 0.3, where SHE
+    gives 473, 398, 355). With the real heights
     vtgym's critical speed is 11-14 % lower at small conicity: the car body's and bogies'
     roll couple into the lateral motion through the secondary suspension at its height (the
     planar model has none); the two errors cross near tan gamma 0.25, so agreement there is
