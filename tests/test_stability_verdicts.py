@@ -168,6 +168,19 @@ def test_the_issues_short_sweep_no_longer_reads_supercritical(capsys):
     assert 360 < float(nl.split()[2]) < 400
 
 
+@pytest.mark.slow
+def test_a_limit_cycle_start_that_leaves_the_rail_is_not_followed_down():
+    """A flangeless cone (tan gamma 0.2) above its linear critical speed (347.5 km/h): the
+    1 mm run grows slowly (not judged in 3 s), the 6 mm start leaves the rail. The
+    downward sweep had followed the parked, centred run and read 0 mm; now the speed is
+    marked off the rail downwards and no lower speed is read from it."""
+    res = H.nonlinear_sweep("hunting", [330.0, 360.0], {CONE: "cone:0.2"}, duration_s=3.0,
+                            refine=False)
+    low, high = res["rows"]
+    assert high["resolved_up"] is False and high["off_rail_down"]
+    assert math.isnan(low["amplitude_down_mm"]) and not low["sustained_down"]
+
+
 # ----------------------------------------------------------------------------- overrides
 def test_track_overrides_on_rigid_track_give_one_message():
     """The rigid track has no elastic rail: a rail parameter is refused by name (the config

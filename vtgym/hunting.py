@@ -841,9 +841,22 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
         else:  # no limit cycle from the small disturbance (or one still growing slowly
             # from it, not yet the limit cycle: issue 33): try a large one
             _start_disturbed(m, [0], [v[top]], limit_cycle_disturbance_mm)
-            _run(m, duration_s)
+            _, lost = _run(m, duration_s)
             done(f"limit cycle from a {limit_cycle_disturbance_mm:g} mm disturbance at "
                  f"{v[top]:g} km/h")
+            if lost[0]:  # it left the rail (a flangeless cone): parked centred, there is
+                # no limit cycle on the rail to follow down (the parked run would read 0)
+                rows[top].update({"amplitude_down_mm": math.inf,
+                                  "leading_amplitude_down_mm": math.inf,
+                                  "growth_down_1_per_s": math.inf, "sustained_down": True,
+                                  "grows_down": True, "off_rail_down": True,
+                                  "resolved_down": True})
+                for r in rows[:top]:
+                    r.update({"amplitude_down_mm": math.nan,
+                              "leading_amplitude_down_mm": math.nan,
+                              "growth_down_1_per_s": math.nan, "sustained_down": False,
+                              "grows_down": False, "off_rail_down": False})
+                top = -1  # no downward runs
         for n_down, j in enumerate(range(top, -1, -1)):
             _set_speed(m, 0, v[j] / 3.6)
             meas = _measure(*_run(m, duration_s), dt_rec, window_s)[0]
