@@ -1,13 +1,17 @@
 """Steady curving in flange contact on the elastic track (issue 33).
 
-The spatial model had left the rail's own velocity out of the creepages: the creep forces
-were then circulatory on the rail (they depend on the normal load and on the rail's roll,
-and nothing damped the rail through them), and in flange contact the inner rail's highest
-torsion mode (680 Hz) grew at +1.8 1/s (linearised at the state of the 250 km/h run on
+The spatial model leaves the rail's own velocity out of the creepages: the creep forces
+are then circulatory on the rail (they depend on the normal load and on the rail's roll,
+and nothing damps the rail through them), and in flange contact the inner rail's highest
+torsion mode (680 Hz) grows at +1.8 1/s (linearised at the state of the 250 km/h run on
 R 2000 m / 100 mm; the Zhai step's spectral radius 1.000178 = exp(1.78 dt): the physics,
-not the step). These tests hold the runs that diverged to their end and check the
-criteria of the issue: the quasi-static balance, no step-rate content in the wheel loads,
-and convergence in the time step.
+not the step). With the rail's velocity in, the creep damping on the rail's point mass at
+the contact is stiff (c dt / m ~ 1.2 at a flange); at the step's decay rate it cured the
+flutter but made the tangent track's lateral forces depend on dt by 10-17 %, so it was
+taken back: the tests of the cure are strict xfails (OPEN_FLUTTER) until the contact's
+tangential flexibility (a creep relaxation) makes that term accurate for the step. The
+others check the criteria of the issue where the runs are clean: convergence in the time
+step at a_u = 2 for four creep laws, and the divergence diagnosis.
 """
 
 from __future__ import annotations
@@ -51,9 +55,17 @@ def steady_figures(cfg, r, last_s):
     return (balance, float(np.max(d2 / std)), float(np.max(d1 / std)), P.mean(axis=0),
             Q.mean(axis=0), std, Q.std(axis=0))
 
+OPEN_FLUTTER = pytest.mark.xfail(strict=True, reason=(
+    "issue 33 open: the inner rail's 680 Hz torsion mode flutters in flange contact (+1.8 1/s "
+    "at 250 km/h, R 2000 m) because the rail's velocity is not in the creepages; putting it "
+    "in at the step's decay rate (5d82db3) cured this but made the tangent track's lateral "
+    "wheel-rail forces depend on dt by 10-17 % (dt/2, dt/4) and was taken back"))
+
+
 
 @pytest.mark.slow
 @pytest.mark.parametrize("track", ["ballasted", "slab"])
+@OPEN_FLUTTER
 def test_the_issue_case_runs_to_its_end_and_balances(track):
     """The issue's 250 km/h case (a_u 1.76 m/s^2, flange contact at -10 mm): it diverged
     at 8.35 s (ballasted) and 9.45 s (slab); now it runs its 12 s, the lateral forces on
@@ -94,6 +106,7 @@ def test_dt_and_half_dt_agree_in_flange_contact(law):
 
 
 @pytest.mark.slow
+@OPEN_FLUTTER
 def test_no_track_mode_grows_at_the_flange_contact_state():
     """Linearised at the state 5 s into the issue's run (flange contact on the outer rail,
     wheelsets at ~-10 mm), no oscillatory mode of the coupled system has a positive real
@@ -154,6 +167,7 @@ def test_a_wheelset_thrown_off_its_table_is_named_with_its_wheels():
 
 
 @pytest.mark.slow
+@OPEN_FLUTTER
 def test_no_track_mode_grows_in_the_hunting_analysis():
     """The same flutter at the centred running state: S1002 at gauge 1432 mm on ballasted
     track (the issue's 'linear critical none: unstable already at 150 km/h') had the rails'

@@ -375,8 +375,8 @@ def test_record_rate_config_and_the_old_decimation_key():
     """numerics.record_hz sets the default record (null: every physics step; the dipped
     joint preset records so, for its P1 impact); a rate that does not divide the physics
     rate is met from above at or above 1 kHz (every n-th step, n the largest keeping the
-    rate >= it: any time step works with the presets' 2 kHz); the replaced numerics.output_decimation is refused with its replacement
-    named."""
+    rate >= it: any time step works with the presets' 2 kHz); the replaced
+    numerics.output_decimation is refused with its replacement named."""
     every = vtgym.simulate("default", duration=0.01, overrides={"numerics.record_hz": None})
     assert every.metadata["sample_rate_hz"] == pytest.approx(10000.0)
     joint = vtgym.load_scenario("dipped_joint")

@@ -26,7 +26,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from ...contact.creep import creep_forces_nb, creepages_nb, kalker_tuple_nb
+from ...contact.creep import creep_forces_nb, creepages_nb
 from ...contact.geometry import (
     F_ANGLE,
     F_GAP,
@@ -230,9 +230,6 @@ TrackArrays = namedtuple("TrackArrays", [
     # j's entry q at image m of group g, (2, J, 4, G) those springs' stiffness and
     # damping; J = 0: the pad loop
     "fold_spring_slots", "fold_spring_coef", "fold_spring_dof", "fold_spring_kc",
-    # the physics step (s): the creep damping of the rail's contact-point velocity acts
-    # with its decay over a step (_rail_creep_factor)
-    "dt",
 ])
 RunExcitation = namedtuple("RunExcitation", [
     "support_first",  # absolute support number of support_table's first row
@@ -507,39 +504,6 @@ def _residual(s, period, table):
     return table[i] * (1.0 - f) + table[i + 1] * f
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def _rail_creep_factor(trk, speed, alpha, rail_ry, rail_rz, a, b, G, nu, table, law):
-    """The share g of the rail's contact-point velocity in the creepages (issue 33): the
-    creep damping of the rail with its decay over one step.
-
-    Lateral creep (along e2 = (0, cos alpha, sin alpha)) acts on the rail as a damper
-    c = G a b C22 / V (Kalker's linear coefficient, the saturated laws' largest slope) on
-    the rail's point mass at the contact, 1/m = sum_k (shape_k . e2)^2 over its vertical,
-    lateral and torsion modes (ring basis: sum_k b_k^2 = n_harmonics + 1/2 at every s; the
-    torsion's lever h - r_z laterally, r_y vertically). At a flange contact c/m reaches
-    ~1.2e4 1/s, beyond Zhai's bound c dt / m < 1 for a damped mode (the step rings at
-    1/(2 dt) there). The damper acts at the rate (1 - exp(-2 x)) / (2 dt), x = c dt / m:
-    c/m itself for x << 1 (O(dt) below it), never above 1/(2 dt), where a velocity's exact
-    decay over a step, e^-x, is below e^-1/2: the rail's motion relative to the wheel is
-    damped out within a step either way."""
-    if law < 0 or not (a > 0.0 and b > 0.0) or speed <= 0.0:
-        return 0.0
-    c22 = kalker_tuple_nb(a / b, nu, table)[1]
-    c = G * a * b * c22 / speed
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    if trk.basis == 0:  # ring: the same at every s
-        s2 = trk.n_harmonics + 0.5
-    else:
-        s2 = 0.5 * trk.mode_omega2.shape[1]
-    lever = ca * (trk.head_height - rail_rz) + sa * rail_ry
-    fn = trk.family_norm
-    inv_m = s2 * ((fn[0] * sa) ** 2 + (fn[1] * ca) ** 2 + (fn[2] * lever) ** 2)
-    x = c * inv_m * trk.dt
-    if x < 1e-6:
-        return 1.0
-    return (1.0 - math.exp(-2.0 * x)) / (2.0 * x)
-
-
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
                     scratch):
@@ -556,7 +520,6 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
     cr = scratch[1, 1]  # creepages
     cf = scratch[1, 2]  # creep forces
     r0, y_ref = con.r0, con.y_ref
-    nm_rail = trk.mode_omega2.shape[1]
     kappa0 = 0.0
     for i in range(N_WHEELSETS):
         w = WHEELSET1 + i
@@ -646,20 +609,8 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
                 # its vibration velocity: with it, creep acts as a ~1e5 N s/m damper on the
                 # light rail lateral/torsion modes and Zhai's explicit step rings at 1/(2 dt)
                 # (measured: +-8 kN at 5 kHz at 1e-4 s); the rail's velocity is below 1e-4 V
-                # the rail's contact-point velocity (its modes' rates, rs[3:6]) in the
-                # creepages: relative velocities (issue 33). Without it the creep forces were
-                # circulatory on the rail (their dependence on N and on the rail's roll, with
-                # no creep damping) and drove its light torsion/lateral modes unstable in
-                # flange contact (680 Hz, +1.8 1/s at 250 km/h on R 2000 m); its damping
-                # rate on the rail's point mass exceeds 1/dt at a flange, so it acts with
-                # its decay over a step (_rail_creep_factor)
-                g = 0.0
-                if nm_rail > 0:
-                    g = _rail_creep_factor(trk, speed, alpha, rail_ry, rail_rz, hz[0], hz[1],
-                                           con.shear_modulus, con.poisson, con.kalker_table,
-                                           con.law)
                 creepages_nb(speed, vy, vz, phid, psi, yaw_rate_abs, omega, phi, px, py, pz,
-                             alpha, g * rs[3], g * rs[4], g * rs[5], rail_ry, rail_rz, cr)
+                             alpha, 0.0, 0.0, 0.0, rail_ry, rail_rz, cr)
                 if con.law >= 0:
                     creep_forces_nb(con.law, cr[0], cr[1], cr[2], N, hz[0], hz[1],
                                     con.friction, con.shear_modulus, con.poisson,

@@ -346,7 +346,7 @@ class SpatialModel(CoupledModel):
             np.ascontiguousarray(tr.elem_owner) if not rigid else np.zeros(0, np.int64),
             np.ascontiguousarray(tr.elem_kind) if not rigid else np.zeros(0, np.int64),
             *diagonals, diagonal_spans(*diagonals),
-            *lanes, *_fastener_slots(tr, lanes[0], rigid), self.dt)
+            *lanes, *_fastener_slots(tr, lanes[0], rigid))
         self._fold_scratch = fold_scratch(6, self._track_arrays.fold_idx4.shape[0],
                                           self._track_arrays.fold_block4.shape[0])
         self.n_dof = N_VEHICLE_DOF + 6 * nm + sub_mass.size
