@@ -91,7 +91,26 @@ def _spaces(core):
     return act, obs
 
 
-class ActiveSuspensionEnv(gym.Env):
+class _ControlStepAndHorizon:
+    """``dt`` (the control step, one ``step``, s, as MuJoCo's envs have it) and a ``spec``
+    whose ``max_episode_steps`` is the env's own horizon (``episode_s / control_dt_s``
+    steps), whatever spec ``gym.make`` or ``gym.make_vec`` hands it; for the env and the
+    vector env alike (both hold their task as ``self.core``)."""
+
+    @property
+    def dt(self) -> float:
+        return self.core.control_dt
+
+    @property
+    def spec(self):
+        return self.__dict__.get("_spec")
+
+    @spec.setter
+    def spec(self, spec) -> None:
+        self._spec = _spec_with_horizon(spec, self.core.episode_steps)
+
+
+class ActiveSuspensionEnv(_ControlStepAndHorizon, gym.Env):
     """Active suspension of a rail vehicle on an elastic track; ``model`` names the coupled
     model (default: the scenario's); every other kwarg is an :class:`EnvConfig` field."""
 
@@ -109,21 +128,6 @@ class ActiveSuspensionEnv(gym.Env):
         self.metadata = {**type(self).metadata, "render_fps": _render_fps(self.dt)}
         self.render_mode = render_mode
         self._needs_reset = True
-
-    @property
-    def dt(self) -> float:
-        """The control step (one ``step``), s."""
-        return self.core.control_dt
-
-    @property
-    def spec(self):
-        """The env's spec (set by ``gym.make``), its ``max_episode_steps`` this env's
-        horizon (``episode_s / control_dt_s`` steps)."""
-        return self.__dict__.get("_spec")
-
-    @spec.setter
-    def spec(self, spec) -> None:
-        self._spec = _spec_with_horizon(spec, self.core.episode_steps)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -183,7 +187,7 @@ _AUTORESET_MODES = {"same_step": AutoresetMode.SAME_STEP, "samestep": AutoresetM
                     AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP}
 
 
-class ActiveSuspensionVectorEnv(VectorEnv):
+class ActiveSuspensionVectorEnv(_ControlStepAndHorizon, VectorEnv):
     """Native batched version: one compiled kernel advances all runs (threads over runs).
 
     Autoreset (``autoreset_mode``, declared in ``metadata["autoreset_mode"]``):
@@ -250,21 +254,6 @@ class ActiveSuspensionVectorEnv(VectorEnv):
             obs = self.core.reset_envs(range(self.num_envs), self._rngs, options)
         self._reset_next[:] = False
         return obs, {}
-
-    @property
-    def dt(self) -> float:
-        """The control step (one ``step``), s."""
-        return self.core.control_dt
-
-    @property
-    def spec(self):
-        """The env's spec (set by ``gym.make_vec``), its ``max_episode_steps`` this env's
-        horizon (``episode_s / control_dt_s`` steps)."""
-        return self.__dict__.get("_spec")
-
-    @spec.setter
-    def spec(self, spec) -> None:
-        self._spec = _spec_with_horizon(spec, self.core.episode_steps)
 
     def step(self, actions):
         if self._renderers is not None:  # the traces of the pictures (after the step)
