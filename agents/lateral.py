@@ -38,6 +38,16 @@ forgets that drift, but when it stops at the transition's end the estimate swing
 way and the skyhook pushes the car body outwards for about ``1 / (2 pi highpass_hz)``: the
 tuned corners (0.5-1 Hz, ``configs/agents/controllers.yaml``) keep that within a few mm.
 
+A centring loop (:class:`StrokeCentring`, in every lateral controller here and in the
+lateral LQG) keeps the car body off the bump stops where a curve's quasi-static stroke
+comes near them, as active lateral suspensions in service do (their "centring" or
+"hold-off" control): a spring ``centring_stiffness_N_per_m`` on the measured stroke beyond
+``centring_onset_m`` (by default 0.6 of the bump stops' clearance). Within the onset it
+gives nothing, so on tangent track and in gentle curves the controllers are as without it;
+in the benchmark's curve (R 5500 m at 350 km/h, a passive stroke of 34 mm against 40 mm
+stops) it holds the stroke near 26 mm, where the skyhook's swing at the transition's end
+cannot reach the stops.
+
 Caveat (the design model of :mod:`agents.lqg_lateral` shows it): a lateral skyhook on the
 velocity at the centre of gravity, strong enough to hold it still, leaves the car body free
 to roll about it on the primary springs and the anti-roll bar with little damping (a 0.9 Hz
@@ -53,7 +63,7 @@ import numpy as np
 
 from vtgym.control import LeakyIntegrator
 
-__all__ = ["LateralSkyhookController", "ModalSkyhookController",
+__all__ = ["LateralSkyhookController", "ModalSkyhookController", "StrokeCentring",
            "SpatialVerticalSkyhookController", "SpatialCombinedController", "N_ACTUATORS",
            "LATERAL", "VERTICAL"]
 
@@ -91,11 +101,45 @@ def check_velocity(velocity: str) -> str:
     return velocity
 
 
+# the centring loop's defaults: onset as a share of the bump stops' clearance, stiffness
+CENTRING_ONSET_SHARE = 0.6
+CENTRING_STIFFNESS_N_PER_M = 2.0e6
+DEFAULT_BUMP_STOP_CLEARANCE_M = 0.04  # without a scenario (hs_passenger's)
+
+
+class StrokeCentring:
+    """The centring loop of an active lateral suspension: per bogie, a force
+    ``-k sign(s) (|s| - onset)`` on the measured secondary lateral stroke s beyond
+    ``onset_m`` (m, > 0), none within it; ``stiffness_N_per_m`` k >= 0 (0: off). It acts on
+    the displacement transducers' reading (the bodies' relative displacement in the curve),
+    so a curve's quasi-static stroke is what it limits."""
+
+    def __init__(self, onset_m: float = CENTRING_ONSET_SHARE * DEFAULT_BUMP_STOP_CLEARANCE_M,
+                 stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
+        self.onset_m = check_positive("centring_onset_m", onset_m)
+        self.stiffness = check_gain("centring_stiffness_N_per_m", stiffness_N_per_m)
+
+    @staticmethod
+    def onset_for(scenario) -> float:
+        """The default onset for a scenario's vehicle: 0.6 of its bump stops' clearance."""
+        spatial = getattr(scenario.vehicle, "spatial", None)
+        clearance = (spatial.lateral_bump_stop_clearance_m if spatial is not None
+                     else DEFAULT_BUMP_STOP_CLEARANCE_M)
+        return CENTRING_ONSET_SHARE * float(clearance)
+
+    def __call__(self, m) -> np.ndarray:
+        """The two lateral actuators' centring forces (front, rear), N."""
+        s = np.asarray(m["secondary_lateral_stroke"], float)
+        beyond = np.maximum(np.abs(s) - self.onset_m, 0.0)
+        return -self.stiffness * np.sign(s) * beyond
+
+
 class _SpatialController:
     """Shared: the velocity mode, the control rate, the force limit and ``from_scenario``."""
 
     kind = "spatial"
     models = ("spatial",)  # reads the spatial model's measurement keys, six actuators
+    centres = False  # drives the lateral actuators, with a centring loop
 
     def _setup(self, velocity, control_rate_hz, force_limit_N, name):
         self.velocity = check_velocity(velocity)
@@ -108,9 +152,12 @@ class _SpatialController:
 
     @classmethod
     def from_scenario(cls, scenario, **gains):
-        """With the control rate and the force limit taken from a ``ScenarioConfig``."""
+        """With the control rate and the force limit taken from a ``ScenarioConfig`` (and a
+        lateral controller's centring onset from its vehicle's bump stops)."""
         gains.setdefault("control_rate_hz", scenario.control.control_rate_hz)
         gains.setdefault("force_limit_N", scenario.control.actuator_force_limit_N)
+        if cls.centres:
+            gains.setdefault("centring_onset_m", StrokeCentring.onset_for(scenario))
         return cls(**gains)
 
 
@@ -121,19 +168,24 @@ class ModalSkyhookController(_SpatialController):
     ``velocity``: "estimated" (leaky-integrated ``carbody_lateral_acc`` above the bogies) or
     "privileged" (``carbody_lateral_vel``); ``highpass_hz``: the estimator's corner;
     ``control_rate_hz``: the rate it is called at (the estimator's step); ``force_limit_N``:
-    saturation (the simulator saturates again at its actuator limit). The vertical actuators
-    get zero.
+    saturation (the simulator saturates again at its actuator limit);
+    ``centring_onset_m``, ``centring_stiffness_N_per_m``: the centring loop
+    (:class:`StrokeCentring`). The vertical actuators get zero.
     """
 
     kind = "modal_skyhook"
+    centres = True
 
     def __init__(self, c_sway_Ns_per_m: float = 1.0e5, c_yaw_Ns_per_m: float = 1.0e5,
                  velocity: str = "estimated", highpass_hz: float = 0.2,
                  control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
-                 name: str | None = None):
+                 name: str | None = None,
+                 centring_onset_m: float = CENTRING_ONSET_SHARE * DEFAULT_BUMP_STOP_CLEARANCE_M,
+                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
         self.c_sway = check_gain("c_sway_Ns_per_m", c_sway_Ns_per_m)
         self.c_yaw = check_gain("c_yaw_Ns_per_m", c_yaw_Ns_per_m)
         self.highpass_hz = check_positive("highpass_hz", highpass_hz)
+        self.centring = StrokeCentring(centring_onset_m, centring_stiffness_N_per_m)
         self._setup(velocity, control_rate_hz, force_limit_N, name)
         self._body = LeakyIntegrator(self.highpass_hz, 1.0 / self.control_rate_hz)
         self.reset()
@@ -162,7 +214,7 @@ class ModalSkyhookController(_SpatialController):
 
     def __call__(self, m) -> np.ndarray:
         u = np.zeros(N_ACTUATORS)
-        u[LATERAL] = self.lateral_forces(m)
+        u[LATERAL] = self.lateral_forces(m) + self.centring(m)
         return self._clip(u)
 
 
@@ -233,12 +285,15 @@ class SpatialCombinedController(_SpatialController):
     bogie, ``vertical_highpass_hz``) on the vertical ones; see the two classes."""
 
     kind = "spatial_combined"
+    centres = True
 
     def __init__(self, c_sway_Ns_per_m: float = 1.0e5, c_yaw_Ns_per_m: float = 1.0e5,
                  c_sky_vertical_Ns_per_m: float = 1.0e6, velocity: str = "estimated",
                  lateral_highpass_hz: float = 0.2, vertical_highpass_hz: float = 0.2,
                  control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
-                 name: str | None = None):
+                 name: str | None = None,
+                 centring_onset_m: float = CENTRING_ONSET_SHARE * DEFAULT_BUMP_STOP_CLEARANCE_M,
+                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
         # checked here first, so that an error names this class's parameters
         check_gain("c_sway_Ns_per_m", c_sway_Ns_per_m)
         check_gain("c_yaw_Ns_per_m", c_yaw_Ns_per_m)
@@ -248,7 +303,9 @@ class SpatialCombinedController(_SpatialController):
         self._setup(velocity, control_rate_hz, force_limit_N, name)
         self.lateral = ModalSkyhookController(
             c_sway_Ns_per_m, c_yaw_Ns_per_m, velocity=velocity, highpass_hz=lateral_highpass_hz,
-            control_rate_hz=control_rate_hz, force_limit_N=force_limit_N)
+            control_rate_hz=control_rate_hz, force_limit_N=force_limit_N,
+            centring_onset_m=centring_onset_m,
+            centring_stiffness_N_per_m=centring_stiffness_N_per_m)
         self.vertical = SpatialVerticalSkyhookController(
             c_sky_vertical_Ns_per_m, velocity=velocity, highpass_hz=vertical_highpass_hz,
             control_rate_hz=control_rate_hz, force_limit_N=force_limit_N)
@@ -260,6 +317,6 @@ class SpatialCombinedController(_SpatialController):
 
     def __call__(self, m) -> np.ndarray:
         u = np.zeros(N_ACTUATORS)
-        u[LATERAL] = self.lateral.lateral_forces(m)
+        u[LATERAL] = self.lateral.lateral_forces(m) + self.lateral.centring(m)
         u[VERTICAL] = self.vertical.vertical_forces(m)
         return self._clip(u)

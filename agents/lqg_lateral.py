@@ -56,7 +56,13 @@ import numpy as np
 
 from vtgym.physics.spatial.kernels import CHANNELS
 
-from .lateral import LATERAL, N_ACTUATORS, check_positive
+from .lateral import (
+    CENTRING_STIFFNESS_N_PER_M,
+    LATERAL,
+    N_ACTUATORS,
+    StrokeCentring,
+    check_positive,
+)
 from .lqg import discretise_van_loan, kalman_gain, lqr_gain
 
 __all__ = ["LateralDesignModel", "LateralLQGController", "design_scenario",
@@ -364,7 +370,10 @@ class LateralLQGController:
     m/s^2; ``*_noise`` are the sensor noise standard deviations the filter assumes
     (the bogie accelerometers' is large: they see the wheelsets' and the rails'
     high-frequency content the design model leaves out). ``speed_m_per_s``: the design
-    speed. Returns the six forces, the vertical ones zero.
+    speed. ``centring_onset_m`` (default 0.6 of the vehicle's bump-stop clearance),
+    ``centring_stiffness_N_per_m``: the centring loop added to the LQR's force
+    (:class:`agents.lateral.StrokeCentring`). Returns the six forces, the vertical ones
+    zero.
     """
 
     models = ("spatial",)
@@ -382,7 +391,8 @@ class LateralLQGController:
                  bogie_acc_noise_m_s2: float = 0.5, stroke_noise_m: float = 2.0e-4,
                  stroke_rate_noise_m_s: float = 2.0e-3,
                  actuator_bandwidth_hz: float | None = 15.0, sensors=None,
-                 name: str = "lqg_lateral"):
+                 name: str = "lqg_lateral", centring_onset_m: float | None = None,
+                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
         for n, v in (("q_stroke", q_stroke), ("q_velocity", q_velocity), ("q_floor", q_floor),
                      ("q_roll", q_roll),
                      ("floor_below_cg_m", floor_below_cg_m), ("r_force", r_force)):
@@ -404,6 +414,11 @@ class LateralLQGController:
                      ("stroke_rate_noise_m_s", stroke_rate_noise_m_s)):
             check_positive(n, v)
         self.limit = check_positive("force_limit_N", force_limit_N, allow_inf=True)
+        # the centring loop beside the LQR (agents.lateral.StrokeCentring): the strokes it
+        # reads carry a curve's quasi-static offset, which the design model leaves out
+        self.centring = StrokeCentring(
+            StrokeCentring.onset_for(scenario) if centring_onset_m is None
+            else centring_onset_m, centring_stiffness_N_per_m)
         self.name = name
         from vtgym.simulation import check_controller_model
 
@@ -469,7 +484,7 @@ class LateralLQGController:
         self.x = self.x + self.L @ (y - self.Cy @ self.x - self.Dy @ u_prev)
         if self.actuator_states:
             self.x[-2:] = u_prev
-        u_lat = np.clip(-self.K @ self.x, -self.limit, self.limit)
+        u_lat = np.clip(-self.K @ self.x + self.centring(m), -self.limit, self.limit)
         self.u_cmd = u_lat
         u = np.zeros(N_ACTUATORS)
         u[LATERAL] = u_lat

@@ -14,6 +14,7 @@ from vtgym.agents.lateral import (
     ModalSkyhookController,
     SpatialCombinedController,
     SpatialVerticalSkyhookController,
+    StrokeCentring,
 )
 from vtgym.agents.lqg_lateral import LateralLQGController, least_damped
 from vtgym.agents.registry import load_controller_specs, make_controller
@@ -326,9 +327,26 @@ def test_skyhook_does_not_fight_quasi_static_curving(curve, specs, name):
     assert s_p > 0.015  # a real curving load: the passive stroke is well off centre
     assert s_c < 0.04  # off the bump stops
     assert s_c <= s_p + CURVE_STROKE_MARGIN_M  # stroke use close to passive's
-    # on the circle the stroke settles where passive's does (no force against the load)
-    assert _circle_mean_stroke(r) == pytest.approx(_circle_mean_stroke(passive_curve), abs=3e-3)
+    # on the circle the skyhook pushes nothing against the load (its estimate high-passed)
+    # and the centring loop holds the stroke between its onset and passive's (measured:
+    # 24.5-25.0 mm against passive's 31.9 mm; the maximum 28.8-29.6 mm against 34.1 mm)
+    onset = StrokeCentring.onset_for(sc)
+    circle = abs(_circle_mean_stroke(r))
+    assert onset < circle < abs(_circle_mean_stroke(passive_curve)) - 3e-3
     assert _wd3(r) < 0.6 * _wd3(passive_curve)
+
+
+def test_centring_gives_nothing_within_its_onset_and_a_spring_beyond():
+    """The centring loop: zero force within the onset (tangent track: the controllers as
+    without it), -k (|s| - onset) sign(s) beyond, per bogie."""
+    c = StrokeCentring(0.024, 2.0e6)
+    f = c({"secondary_lateral_stroke": np.array([0.0239, -0.030])})
+    assert f[0] == 0.0
+    assert f[1] == pytest.approx(2.0e6 * 0.006)
+    with pytest.raises(ValueError, match="centring_onset_m"):
+        StrokeCentring(0.0, 1e6)
+    with pytest.raises(ValueError, match="centring_stiffness_N_per_m"):
+        StrokeCentring(0.02, -1.0)
 
 
 def test_lqg_in_the_curve_stays_off_the_bump_stops(curve, specs):

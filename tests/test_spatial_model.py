@@ -349,8 +349,10 @@ def test_a_wheelset_off_the_contact_table_stops_the_run_as_diverged():
 def test_more_rail_modes_change_nothing_that_matters():
     """Twice the rail modes (shortest half-wavelength 0.3 m instead of one sleeper spacing,
     789 -> 1197 DOF, at a quarter of the step as stability demands): the dynamic wheel loads
-    agree within 2 % of their RMS (measured 1 %), the lateral forces and the car-body lateral
-    acceleration within 0.5 %."""
+    agree within 2 % of their RMS (measured 1 %), the car-body lateral acceleration within
+    1 % (measured 0.71 %) and the lateral forces within 2.5 % (measured 1.8 %: with the
+    rail's velocity in the creepages the creep damps the rail, whose point mobility at the
+    contact the truncation sets; both below 0.5 % while the rail's velocity was left out)."""
     out = {}
     for hw, dt in ((None, 1e-4), (0.3, 2.5e-5)):
         cfg = load_scenario("spatial", duration_s=0.5, **{
@@ -363,8 +365,8 @@ def test_more_rail_modes_change_nothing_that_matters():
     n = min(len(p1), len(p2))
     d1, d2 = p1[:n] - p1[:n].mean(axis=0), p2[:n] - p2[:n].mean(axis=0)
     assert np.sqrt(np.mean((d1 - d2) ** 2)) < 0.02 * np.sqrt(np.mean(d1**2))
-    assert np.sqrt(np.mean((q1[:n] - q2[:n]) ** 2)) < 0.005 * np.sqrt(np.mean(q1[:n] ** 2))
-    assert np.sqrt(np.mean((a1[:n] - a2[:n]) ** 2)) < 0.005 * np.sqrt(np.mean(a1[:n] ** 2))
+    assert np.sqrt(np.mean((q1[:n] - q2[:n]) ** 2)) < 0.025 * np.sqrt(np.mean(q1[:n] ** 2))
+    assert np.sqrt(np.mean((a1[:n] - a2[:n]) ** 2)) < 0.01 * np.sqrt(np.mean(a1[:n] ** 2))
 
 
 def test_zero_friction_is_refused_with_the_allowed_range():

@@ -78,17 +78,17 @@ def test_every_shipped_wheel_rail_pair_gives_a_result_or_a_named_error():
 @pytest.mark.slow
 def test_track_modes_are_reported_apart_from_the_vehicles():
     """S1002 at gauge 1432 mm on ballasted track had read 'unstable already at 150 km/h'
-    from a 680 Hz rail mode (+0.25 1/s: the creep pumps a rail whose velocity is missing
-    from the creepages, issue 33, still open). The track's modes are reported in their own
-    columns, far above the vehicle's frequencies, and the criterion is the vehicle's: its
-    modes are stable at 150 km/h whatever the rail's flutter does."""
+    from a 680 Hz rail mode (+0.25 1/s: the creep pumped a rail whose velocity was missing
+    from the creepages, issue 33). The track's modes are reported in their own columns,
+    far above the vehicle's frequencies, and the criterion is the vehicle's: its modes are
+    stable at 150 km/h; with the rail's velocity in the creepages the track's are damped."""
     rows = H.linear_stability(speeds=[150.0], overrides={
         "track": "ballasted", "track.spatial.track_gauge_m": 1.432})
     r = rows[0]
     assert r["max_real_kind"] != "track"
     assert r["max_real_1_per_s"] < 0
     assert r["track_max_real_frequency_hz"] > 20.0
-    assert 0.0 < r["track_max_real_1_per_s"] < 1.0  # the rail's flutter, reported apart
+    assert r["track_max_real_1_per_s"] < 0.0  # reported apart, and damped
 
 
 def test_an_unstable_track_mode_is_flagged_not_taken_for_the_critical_speed():

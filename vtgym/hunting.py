@@ -577,7 +577,10 @@ def _wheelset_lateral_shift(model, X: np.ndarray, shift_m: float) -> None:
 
 
 def _restart_integrator(model, b: int) -> None:
-    """Accelerations of run ``b`` at its (changed) state; the next step starts afresh."""
+    """Accelerations of run ``b`` at its (changed) state; the next step starts afresh (with
+    the creep laws' steady forces: the relaxed ones stored belong to the old state)."""
+    if getattr(model, "creep_state", None) is not None:
+        model.creep_state[b, ..., 3] = np.nan
     model.A[b] = model.accelerations(model.X[b], model.V[b], float(model.x_lead[b]),
                                      model.actuator_force[b], b)
     model.Aprev[b] = model.A[b]
@@ -605,7 +608,8 @@ def _start_disturbed(model, envs, speeds_kmh, disturbance_mm: float) -> None:
         _restart_integrator(model, b)
 
 
-_DYNAMIC = ("X", "V", "A", "Aprev", "t", "x_lead", "first", "last", "damper_force")
+_DYNAMIC = ("X", "V", "A", "Aprev", "t", "x_lead", "first", "last", "damper_force",
+            "creep_state")
 
 
 def _wheelset_y(model) -> np.ndarray:

@@ -26,7 +26,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from ...contact.creep import creep_forces_nb, creepages_nb
+from ...contact.creep import creep_forces_nb, creepages_nb, kalker_tuple_nb
 from ...contact.geometry import (
     F_ANGLE,
     F_GAP,
@@ -247,6 +247,10 @@ BatchState = namedtuple("BatchState", [
     "X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "actuator_force",
     "stroke_ref", "last", "P0",
     "damper_force",  # (n_envs, 4) yaw-damper forces (Maxwell elements: their own state)
+    # (n_envs, 4, 2, 2, 4): each wheel's two contact slots' relaxed creep forces (Fx, Fy,
+    # Mz) and the contact's lateral position in its side frame (NaN: no contact), the
+    # contacts' tangential flexibility (_relax_creep)
+    "creep_state",
 ])
 CURVE_KAPPA, CURVE_DKAPPA, CURVE_CANT, CURVE_DDCANT, CURVE_HEADING, CURVE_Y = range(6)
 # one run's arguments of the force routine but its position and speed, handed to it (and to
@@ -254,6 +258,10 @@ CURVE_KAPPA, CURVE_DKAPPA, CURVE_CANT, CURVE_DDCANT, CURVE_HEADING, CURVE_Y = ra
 RunArguments = namedtuple("RunArguments", [
     "X", "V", "A", "u", "veh", "con", "trk", "exc", "P0", "out_wheel", "rail_state",
     "wheel_basis", "scratch", "frames", "damper_force", "ws",
+    # the contacts' relaxed creep forces (BatchState.creep_state's run) and the time since
+    # they were stored: the step's dt in the integrator, 0 elsewhere (the steady creep
+    # forces, the state left as it is: statics, Jacobians, diagnostics)
+    "creep_state", "relax_dt",
 ])
 
 
@@ -504,9 +512,47 @@ def _residual(s, period, table):
     return table[i] * (1.0 - f) + table[i + 1] * f
 
 
+# a contact found at the last step within this of its lateral position is the same contact
+# patch, whose relaxed creep forces carry on (a jump of the point is a new patch)
+SAME_PATCH_M = 1e-3
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _relax_creep(cf, prev, relax_dt, speed, a, b, nu, table, mu, normal_force):
+    """The creep forces ``cf`` (Fx, Fy, Mz: the law's steady values at this step's
+    creepages) relaxed from ``prev`` (their values a step ``relax_dt`` ago) by the
+    contact's tangential flexibility, in place.
+
+    The contact patch is a spring in series with the creep: its tangential stiffness (an
+    elastic circle of radius c = sqrt(ab), Mindlin: k = 8 G c / (2 - nu)) against the creep
+    coefficient G c^2 C_ii sets a relaxation length L_i = C_ii c (2 - nu) / 8 (about the
+    semi-axis: 0.9 c for a circle), and the forces follow their steady values with the time
+    constant L_i / V, tau dF/dt + F = F_ss (Knothe and Gross-Thebing's first-order creep
+    relaxation). Integrated exactly for F_ss held over the step: F = F_ss + (F_prev - F_ss)
+    exp(-dt / tau), which is F_ss itself for dt >> tau. Where the normal load falls within
+    a step the relaxed tangential force is held to Coulomb's mu N (or the steady force, if
+    the law's is above it)."""
+    c11, c22 = kalker_tuple_nb(a / b, nu, table)[0:2]
+    steady = math.sqrt(cf[0] * cf[0] + cf[1] * cf[1])
+    c = math.sqrt(a * b)
+    lx = c11 * c * (2.0 - nu) / 8.0
+    ly = c22 * c * (2.0 - nu) / 8.0
+    ex = math.exp(-relax_dt * speed / lx)
+    ey = math.exp(-relax_dt * speed / ly)
+    cf[0] += (prev[0] - cf[0]) * ex
+    cf[1] += (prev[1] - cf[1]) * ey
+    cf[2] += (prev[2] - cf[2]) * ey  # the spin moment with the lateral length
+    ft = math.sqrt(cf[0] * cf[0] + cf[1] * cf[1])
+    limit = max(mu * normal_force, steady)  # (the linear law's steady force is unbounded)
+    if ft > limit:
+        f = limit / ft
+        cf[0] *= f
+        cf[1] *= f
+
+
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
-                    scratch):
+                    scratch, creep_state, relax_dt):
     """Contact forces of the eight wheels on the wheelsets (and their reactions on the
     rails, returned in ``rail_state[..., 6:9]``); per wheel the vertical and lateral force
     on the rail and its largest vertical approach (penetration, m; negative: the gap) into
@@ -514,6 +560,11 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
 
     ``rail_state[i, s]`` = (dy, dz, roll, vy, vz, roll rate) of wheel (i, s)'s rail under
     it, irregularity included (track frame; z down), filled by the caller.
+
+    ``creep_state[i, s, k]``: contact slot k's relaxed creep forces and lateral position a
+    step ``relax_dt`` ago (:func:`_relax_creep`), overwritten with this step's where
+    ``relax_dt`` > 0; at ``relax_dt`` = 0 the forces are the laws' steady values and the
+    state is left as it is.
     """
     cp = scratch[0]  # (2, N_FIELDS) contact slots
     hz = scratch[1, 0]  # (5,) Hertz output (a, b, N, C_H, p0)
@@ -535,6 +586,16 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
         for s in range(2):
             sg = -1.0 if s == LEFT else 1.0
             rs = rail_state[i, s]
+            # the last step's two contacts, kept before this step's overwrite them
+            relaxed = creep_state[i, s]
+            prev = scratch[1, 3]
+            prev_y0, prev_y1 = relaxed[0, 3], relaxed[1, 3]
+            for f in range(3):
+                prev[f] = relaxed[0, f]
+                prev[3 + f] = relaxed[1, f]
+            if relax_dt > 0.0:
+                relaxed[0, 3] = np.nan
+                relaxed[1, 3] = np.nan
             # the wheel's taping-line centre (track frame, z down)
             yc = yw + sg * y_ref * cphi
             zc = zw - r0 + sg * y_ref * sphi
@@ -605,16 +666,31 @@ def _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, 
                 # the contact point relative to its rail's reference point (track frame)
                 rail_ry = sg * (ys_c - con.rail_ref_y - rdy)
                 rail_rz = zs_c - con.rail_ref_z - rs[1]
-                # creepages against the rail's surface as it lies (displaced and rolled), not
-                # its vibration velocity: with it, creep acts as a ~1e5 N s/m damper on the
-                # light rail lateral/torsion modes and Zhai's explicit step rings at 1/(2 dt)
-                # (measured: +-8 kN at 5 kHz at 1e-4 s); the rail's velocity is below 1e-4 V
+                # creepages from the wheel's velocity relative to the rail's material point
+                # (its modes' rates, rs[3:6]): without the rail's, the creep forces were
+                # circulatory on the rail and drove its light torsion and lateral modes
+                # unstable in flange contact (680 Hz, +1.8 1/s at 250 km/h on R 2000 m).
+                # Creep then damps the rail's point mass at a flange at ~1e4 1/s, beyond
+                # Zhai's step; the contact's tangential flexibility (_relax_creep) bounds it
                 creepages_nb(speed, vy, vz, phid, psi, yaw_rate_abs, omega, phi, px, py, pz,
-                             alpha, 0.0, 0.0, 0.0, rail_ry, rail_rz, cr)
+                             alpha, rs[3], rs[4], rs[5], rail_ry, rail_rz, cr)
                 if con.law >= 0:
                     creep_forces_nb(con.law, cr[0], cr[1], cr[2], N, hz[0], hz[1],
                                     con.friction, con.shear_modulus, con.poisson,
                                     con.kalker_table, con.n_strips, con.n_cells, cf)
+                    if relax_dt > 0.0:
+                        # the same patch as a step ago (either slot: slots renumber when
+                        # a second contact appears) carries its relaxed forces on
+                        d0, d1 = abs(prev_y0 - ys_c), abs(prev_y1 - ys_c)
+                        if d0 < SAME_PATCH_M and not d1 < d0:
+                            _relax_creep(cf, prev[0:3], relax_dt, speed, hz[0], hz[1],
+                                         con.poisson, con.kalker_table, con.friction, N)
+                        elif d1 < SAME_PATCH_M:
+                            _relax_creep(cf, prev[3:6], relax_dt, speed, hz[0], hz[1],
+                                         con.poisson, con.kalker_table, con.friction, N)
+                        for f in range(3):
+                            relaxed[k, f] = cf[f]
+                        relaxed[k, 3] = ys_c
                 else:  # frictionless contact (creep_law: none)
                     cf[0] = 0.0
                     cf[1] = 0.0
@@ -963,15 +1039,17 @@ def _track_forces(run, x_lead):
 # the ballasted spatial scenario).
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
 def accelerations(X, V, A, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_state,
-                  wheel_basis, scratch, frames, damper_force, ws):
+                  wheel_basis, scratch, frames, damper_force, ws, creep_state):
     """Accelerations A of one run at (X, V); per-wheel (P, Q) into ``out_wheel``.
     ``frames``: (4, N_BODIES, ...) scratch, see :func:`new_frames`; ``ws``: the run's
     :data:`vtgym.physics.folding.FoldScratch` (6 families). Outside the integrator the
     curve frames' rates and accelerations are differenced over one grid step (the table's
-    own resolution; the integrator uses its step's run, see :func:`_body_loads`)."""
+    own resolution; the integrator uses its step's run, see :func:`_body_loads`). The
+    creep forces are the laws' steady values (``creep_state`` read, not written)."""
     run_accelerations(by_reference(RunArguments(X, V, A, u, veh, con, trk, exc, P0, out_wheel,
                                                 rail_state, wheel_basis, scratch, frames,
-                                                damper_force, ws)), x_lead, speed, exc.dx)
+                                                damper_force, ws, creep_state, 0.0)),
+                      x_lead, speed, exc.dx)
 
 
 @njit(cache=True, fastmath=FASTMATH, _nrt=False)
@@ -999,7 +1077,7 @@ def run_accelerations(run, x_lead, speed, frame_step_m):
     _body_loads(A, veh, exc, x_centre, speed, frame_step_m)
     _rails_under_wheels(X, V, x_lead, veh, trk, exc, rail_state, wheel_basis)
     _wheel_contacts(X, V, A, x_lead, speed, veh, con, trk, exc, rail_state, P0, out_wheel,
-                    scratch)
+                    scratch, args.creep_state, args.relax_dt)
     _wheelset_gyroscopic(V, A, x_lead, speed, veh, con, exc, frame_step_m)
     _rail_reactions(run)
     _track_forces(run, x_lead)
@@ -1122,6 +1200,14 @@ def record_channels(run, t, x_lead, stroke_ref, rows, row, speed, frame_step_m):
         out[CH_U + a] = u[a]
 
 
+def new_creep_state(n_runs: int) -> np.ndarray:
+    """``BatchState.creep_state`` of ``n_runs`` runs with no contact's forces stored: the
+    first step takes the laws' steady values."""
+    state = np.zeros((n_runs, N_WHEELSETS, 2, 2, 4))
+    state[..., 3] = np.nan
+    return state
+
+
 @njit(cache=True)
 def new_frames():
     """Scratch of the force routine: frame poses and rates, two 35-vectors."""
@@ -1156,7 +1242,7 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     out_wheel = np.zeros((N_WHEELSETS, 2, 3))
     rail_state = np.zeros((N_WHEELSETS, 2, 10))
     wheel_basis = np.zeros((N_WHEELSETS, trk.mode_omega2.shape[1]))
-    scratch = np.zeros((2, 3, N_FIELDS))
+    scratch = np.zeros((2, 4, N_FIELDS))
     frames = new_frames()
     ws = new_fold_scratch(6, trk.fold_idx4.shape[0], trk.fold_block4.shape[0])
     Xb, Vb, Ab, Apb = state.X[b], state.V[b], state.A[b], state.Aprev[b]
@@ -1175,7 +1261,8 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
     # impulses then do not depend on where the steps fall (_body_loads)
     frame_step_m = speed * dt
     run = by_reference(RunArguments(Xb, Vb, Ab, ub, veh, con, trk, run_exc, P0, out_wheel,
-                                    rail_state, wheel_basis, scratch, frames, dfb, ws))
+                                    rail_state, wheel_basis, scratch, frames, dfb, ws,
+                                    state.creep_state[b], dt))
     for n in range(n_steps):
         zhai_step(Xb, Vb, Ab, Apb, dt, first)
         first = False
@@ -1187,7 +1274,10 @@ def advance_run(b, n_steps, decimation, track_every, dt, state, veh, con, trk, e
             record_channels(run, t, x_lead, stroke_ref, run_rec, (n + 1) // decimation - 1,
                             speed, frame_step_m)
     state.t[b], state.x_lead[b], state.first[b] = t, x_lead, first
-    if n_steps == 0:
+    if n_steps == 0:  # the state as it stands: no time for the creep forces to relax
+        run = by_reference(RunArguments(Xb, Vb, Ab, ub, veh, con, trk, run_exc, P0,
+                                        out_wheel, rail_state, wheel_basis, scratch, frames,
+                                        dfb, ws, state.creep_state[b], 0.0))
         run_accelerations(run, x_lead, speed, frame_step_m)
     record_channels(run, t, x_lead, stroke_ref, state.last, b, speed, frame_step_m)
 
@@ -1203,7 +1293,7 @@ def run_batch(n_steps, decimation, track_every, dt, state, veh, con, trk, exc, r
 
 @njit(cache=True)
 def fd_jacobian(X, V, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_state,
-                wheel_basis, scratch, frames, damper_force, ws, mass, h, wrt_x, J):
+                wheel_basis, scratch, frames, damper_force, ws, creep_state, mass, h, wrt_x, J):
     """J[:, j] = (F(. + h e_j) - F(. - h e_j)) / 2h with F = M * accelerations, perturbing X
     (``wrt_x``) or V: the central differences of ``CoupledModel.jacobian`` in one compiled
     loop (the same arithmetic, column by column; no Python call per column)."""
@@ -1219,14 +1309,14 @@ def fd_jacobian(X, V, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel, rail_
             Vp[j] = V[j] + h
         Ap[:] = 0.0
         accelerations(Xp, Vp, Ap, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel,
-                      rail_state, wheel_basis, scratch, frames, damper_force, ws)
+                      rail_state, wheel_basis, scratch, frames, damper_force, ws, creep_state)
         if wrt_x:
             Xp[j] = X[j] - h
         else:
             Vp[j] = V[j] - h
         Am[:] = 0.0
         accelerations(Xp, Vp, Am, x_lead, speed, u, veh, con, trk, exc, P0, out_wheel,
-                      rail_state, wheel_basis, scratch, frames, damper_force, ws)
+                      rail_state, wheel_basis, scratch, frames, damper_force, ws, creep_state)
         if wrt_x:
             Xp[j] = X[j] + 0.0
         else:

@@ -227,7 +227,7 @@ class SpatialModel(CoupledModel):
     }
     STATE_ARRAYS = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "actuator_force",
                     "stroke_ref", "last", "rails", "curve", "profile_built", "P0",
-                    "damper_force", "sup_tab",
+                    "damper_force", "creep_state", "sup_tab",
                     # the run's vehicle (set_vehicle) and contact variant (set_contact)
                     "vehicle_values", "vehicle_K", "vehicle_C", "vehicle_mass", "body_mass",
                     "vehicle_params", "dof_mass", "vehicle_statics", "contact_variant")
@@ -390,10 +390,12 @@ class SpatialModel(CoupledModel):
         self.last = np.zeros((self.n_envs, K.N_CHANNELS))
         self.P0 = np.full((self.n_envs, 4, 2), a.wheel_load_N)  # statics (reset)
         self.damper_force = np.zeros((self.n_envs, 4))  # yaw dampers (Maxwell state)
+        # the contacts' relaxed creep forces (kernels._relax_creep); none stored yet
+        self.creep_state = K.new_creep_state(self.n_envs)
         self._out_wheel = np.zeros((4, 2, 3))
         self._rail_state = np.zeros((4, 2, 10))
         self._wheel_basis = np.zeros((4, nm))
-        self._scratch = np.zeros((2, 3, K.N_FIELDS))
+        self._scratch = np.zeros((2, 4, K.N_FIELDS))
         self._frames = K.new_frames()
         self._static_key = None
         self.invalidate_statics()
@@ -836,7 +838,8 @@ class SpatialModel(CoupledModel):
                         self._contacts[self.contact_variant[env]],
                         self._track_arrays, self._run_excitation(env), self.P0[env],
                         self._out_wheel, self._rail_state, self._wheel_basis, self._scratch,
-                        self._frames, self.damper_force[env], self._fold_scratch)
+                        self._frames, self.damper_force[env], self._fold_scratch,
+                        self.creep_state[env])
         if out_P is not None:
             out_P[...] = self._out_wheel[..., 0]
         return out
@@ -854,8 +857,92 @@ class SpatialModel(CoupledModel):
                       self._track_arrays, self._run_excitation(env), self.P0[env],
                       self._out_wheel, self._rail_state, self._wheel_basis, self._scratch,
                       self._frames, self.damper_force[env], self._fold_scratch,
-                      self.dof_mass[env], h, wrt == "x", J)
+                      self.creep_state[env], self.dof_mass[env], h, wrt == "x", J)
         return J
+
+    @single_blas_thread
+    def step_map_stability(self, env: int = 0, rel_h: float = 1e-9,
+                           min_frequency_hz: float = 20.0) -> dict:
+        """The spectral radius of one physics step at run ``env``'s present state: the
+        compiled step (Zhai's method, the yaw dampers' and the contacts' relaxed creep
+        forces included) linearised by central differences on its whole state (X, V and
+        the two accelerations it carries, the damper forces, the creep forces of the
+        contacts it has) and analysed dense (~1 min for the ballasted track's 3,200 states).
+        Where :meth:`state_stability` judges the step mode by mode from the continuous
+        system, this is the step itself: a radius above 1 rings or grows at the step.
+        Returns ``radius``, its ``growth_1_per_s`` (log radius / dt), ``frequency_hz`` (its
+        angle / 2 pi dt) and largest ``states``; the same for the largest eigenvalue above
+        ``min_frequency_hz`` as ``oscillatory``; the state counts. The run is left as it
+        was."""
+        b = self.check_run_index(env, "step_map_stability")
+        snap = self.get_state(b)
+        n = self.n_dof
+        contact = np.isfinite(self.creep_state[b, ..., 3])  # the contacts it has
+        n_creep = 3 * int(contact.sum())
+        names = [f"{k}:{self.dof_names[i]}" for k in ("X", "V", "A", "Aprev") for i in range(n)]
+        names += [f"damper_force[{e}]" for e in range(self.damper_force.shape[1])]
+        idx = np.argwhere(contact)
+        names += [f"creep[{i}{'LR'[s]} slot {k}].{c}" for i, s, k in idx
+                  for c in ("Fx", "Fy", "Mz")]
+
+        def pack():
+            creep = self.creep_state[b][contact][:, :3].ravel()
+            return np.concatenate([self.X[b], self.V[b], self.A[b], self.Aprev[b],
+                                   self.damper_force[b], creep])
+
+        def unpack(z):
+            self.X[b], self.V[b] = z[:n], z[n:2 * n]
+            self.A[b], self.Aprev[b] = z[2 * n:3 * n], z[3 * n:4 * n]
+            nd = self.damper_force.shape[1]
+            self.damper_force[b] = z[4 * n:4 * n + nd]
+            cs = self.creep_state[b]
+            cs[contact, :3] = z[4 * n + nd:].reshape(-1, 3)
+
+        self.set_state(b, snap)
+        z0 = pack()
+        m = z0.size
+        # the state in units that make the step's matrix O(1) (X, V dt, A dt^2; forces in
+        # 10 kN): its eigenvalues are the step's, and an unbalanced matrix (dA/dX ~ omega^2
+        # up to 1e9) gives the dense solver spurious ones above 1 (seen: 1.74 at 1/(2 dt)
+        # where the run and a power iteration decay)
+        nd = self.damper_force.shape[1]
+        scale = np.concatenate([np.ones(n), np.full(n, 1.0 / self.dt),
+                                np.full(2 * n, 1.0 / self.dt ** 2), np.full(nd, 1e4),
+                                np.full(m - 4 * n - nd, 1e4)])
+
+        def advance(z):
+            self.set_state(b, snap)
+            unpack(z)
+            self.first[b] = False
+            self.step(1)
+            return pack()
+
+        J = np.empty((m, m))
+        for j in range(m):
+            h = rel_h * scale[j]
+            zp = z0.copy()
+            zp[j] += h
+            fp = advance(zp)
+            zp[j] -= 2 * h
+            fm = advance(zp)
+            J[:, j] = (fp - fm) / (2 * rel_h) / scale  # D^-1 J D
+        self.set_state(b, snap)
+        lam, vec = np.linalg.eig(J)
+        freq = np.abs(np.angle(lam)) / (2 * math.pi * self.dt)
+
+        def report(k):
+            top = [names[i] for i in np.argsort(-np.abs(vec[:, k]))[:4]]
+            radius = float(abs(lam[k]))
+            return {"radius": radius,
+                    "growth_1_per_s": float(math.log(max(radius, 1e-300)) / self.dt),
+                    "frequency_hz": float(freq[k]), "states": top}
+
+        out = report(int(np.argmax(np.abs(lam))))
+        osc = np.flatnonzero(freq > min_frequency_hz)
+        if osc.size:  # the vibrations' worst (the slow drift of spins and yaw apart)
+            out["oscillatory"] = report(int(osc[np.argmax(np.abs(lam[osc]))]))
+        out.update(n_states=m, n_creep_states=n_creep)
+        return out
 
     def forces(self, X, V, x_lead, u=None, env: int = 0, out_P=None):
         """Generalised forces M*A at one state of run ``env`` (its own masses)."""
@@ -936,12 +1023,13 @@ class SpatialModel(CoupledModel):
             preroll_s = self.scenario.numerics.preroll_s
         n_pre = int(round(preroll_s / self.dt))
         self.damper_force[np.array(envs)] = 0.0  # the statics and P0 without the last run's
+        self.creep_state[np.array(envs)] = K.new_creep_state(1)[0]
         self._reset_runs(envs, n_pre, quasi_static_velocity)
 
     # a run's state after the flat part of its pre-roll, and what the pre-roll leaves
     PREROLLED = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "stroke_ref", "P0",
-                 "damper_force")
-    PREROLL_RESULT = ("X", "V", "A", "Aprev", "first", "damper_force")
+                 "damper_force", "creep_state")
+    PREROLL_RESULT = ("X", "V", "A", "Aprev", "first", "damper_force", "creep_state")
 
     def _preroll_plan(self, b: int, n_pre: int, quasi_static_velocity: bool):
         """(cache key or None, flat steps) of run b's pre-roll (see
@@ -997,12 +1085,13 @@ class SpatialModel(CoupledModel):
         return K.BatchState(X, V, A, np.zeros_like(X), np.zeros(n), x_start,
                             self.speed[idx].copy(), np.ones(n, dtype=np.bool_),
                             np.zeros((n, self.n_actuators)), self.stroke_ref[idx].copy(),
-                            np.zeros((n, K.N_CHANNELS)), self.P0[idx].copy(), np.zeros((n, 4)))
+                            np.zeros((n, K.N_CHANNELS)), self.P0[idx].copy(), np.zeros((n, 4)),
+                            K.new_creep_state(n))
 
     def _batch_state(self) -> K.BatchState:
         return K.BatchState(self.X, self.V, self.A, self.Aprev, self.t, self.x_lead, self.speed,
                             self.first, self.actuator_force, self.stroke_ref, self.last, self.P0,
-                            self.damper_force)
+                            self.damper_force, self.creep_state)
 
     def _kernel_args(self) -> tuple:
         return (self.dt, self._batch_state(), self._batch_vehicle, self._batch_contact,
