@@ -35,6 +35,9 @@ from vtgym.simulation import check_controller_model, is_spatial_arrays
 from .controllers import LaggedActuator, PassiveController
 from .registry import load_controller_specs, make_controller
 
+# the exit code of a suite that ran with failed runs (0: all finished, 2: refused before)
+EXIT_RUNS_FAILED = 4
+
 __all__ = ["Suite", "SuiteCase", "load_suite", "run_benchmark", "run_case", "case_metrics",
            "METRICS", "SPATIAL_METRICS", "metrics_table"]
 
@@ -435,16 +438,64 @@ def spatial_case_metrics(result, stroke_limit_m: float,
     }
 
 
-def run_case(suite: Suite, scenario, controller, seed: int):
-    """One run: the controller (behind the suite's actuator) on a scenario and seed."""
+class _Watched:
+    """A controller seen from the outside: the simulated time of its last call (where a run
+    failed), everything else its own."""
+
+    def __init__(self, controller):
+        self.controller = controller
+        self.t = None
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["controller"], name)
+
+    def reset(self, seed=None):
+        if hasattr(self.controller, "reset"):
+            self.controller.reset(seed=seed)
+
+    def __call__(self, m):
+        self.t = m.get("t")
+        return self.controller(m)
+
+
+def check_control_rate(controller, suite: Suite) -> None:
+    """Refuse a controller designed for another control rate than the suite's."""
+    rate = getattr(controller, "control_rate_hz", None)
+    if rate is not None and not math.isclose(float(rate), suite.control_rate_hz, rel_tol=1e-9):
+        raise ValueError(f"controller {getattr(controller, 'name', type(controller).__name__)!r}"
+                         f" was built for {float(rate):g} Hz; the suite {suite.name} controls "
+                         f"at {suite.control_rate_hz:g} Hz")
+
+
+def run_case(suite: Suite, scenario, controller, seed: int, watch: _Watched | None = None):
+    """One run: the controller (behind the suite's actuator) on a scenario and seed;
+    ``watch`` (a :class:`_Watched` around it) keeps the simulated time of its last call."""
     if isinstance(controller, PassiveController):
         ctl = None  # exactly the passive vehicle
     else:
-        ctl = LaggedActuator(controller, suite.force_limit_N, suite.control_rate_hz,
-                             suite.actuator_bandwidth_hz, suite.actuator_rate_limit_N_per_s)
+        check_control_rate(controller, suite)
+        ctl = LaggedActuator(watch if watch is not None else controller, suite.force_limit_N,
+                             suite.control_rate_hz, suite.actuator_bandwidth_hz,
+                             suite.actuator_rate_limit_N_per_s)
     # every physics step: the suite's scores (actuator power peaks, force spectra above
     # 40 Hz) are defined on the physics-rate record, whatever the scenarios' record_hz
     return vtgym.simulate(scenario, controller=ctl, seed=int(seed), record_hz="physics")
+
+
+def failed_row(base: dict, error: BaseException, t_s) -> dict:
+    """A run that did not finish: its reason (the error's type and message) and the
+    simulated time of the controller's last call (None: before the run started)."""
+    return {**base, "failed": f"{type(error).__name__}: {error}".replace("\n", " "),
+            "failed_at_t_s": None if t_s is None else float(t_s)}
+
+
+def completed(rows) -> list[dict]:
+    """The rows of runs that finished."""
+    return [r for r in rows if not r.get("failed")]
+
+
+def failed_controllers(rows) -> set:
+    return {r["controller"] for r in rows if r.get("failed")}
 
 
 @single_blas_thread  # the same numbers in any process (a Ray worker, the driver)
@@ -453,12 +504,24 @@ def run_pair(suite: Suite, run: SuiteCase, name: str, spec: dict):
     result or None, wall time s). One task of :func:`run_benchmark` (serial or on Ray)."""
     t0 = time.time()
     sc = run.scenario
-    ctl = make_controller(name, spec, sc)
     rows, trace = [], None
+    try:
+        ctl = make_controller(name, spec, sc)
+    except Exception as e:  # noqa: BLE001 - a failed row, the suite goes on
+        ctl, build_error = None, e
     for seed in suite.seeds:
-        r = run_case(suite, sc, ctl, seed)
-        row = {"suite": suite.name, "version": suite.version, **run.row,
-               "controller": name, "seed": int(seed)}
+        base = {"suite": suite.name, "version": suite.version, **run.row,
+                "controller": name, "seed": int(seed)}
+        if ctl is None:
+            rows.append(failed_row(base, build_error, None))
+            continue
+        watch = _Watched(ctl)
+        try:
+            r = run_case(suite, sc, ctl, seed, watch)
+        except Exception as e:  # noqa: BLE001 - raise, NaN, shape, rate: a failed row
+            rows.append(failed_row(base, e, watch.t))
+            continue
+        row = dict(base)
         row.update(case_metrics(r, suite.stroke_limit_m, suite.lateral_stroke_limit_m))
         rows.append(row)
         if _is_plot_case(suite, run, seed):
@@ -473,7 +536,10 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     scenario columns are ``spectrum, speed_kmh`` (spectra x speeds) or ``case, speed_kmh``
     (a suite with ``cases``). ``cases``: only the scenarios of these names (see
     :meth:`Suite.runs`)."""
-    specs = specs if specs is not None else load_controller_specs()
+    specs = dict(specs if specs is not None else load_controller_specs())
+    if isinstance(controllers, dict):  # {name: spec mapping, factory or instance}
+        specs.update(controllers)
+        controllers = list(controllers)
     names = list(controllers or suite.controllers)
     if "passive" not in names:
         names.insert(0, "passive")
@@ -492,7 +558,11 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     # refuse a controller that cannot drive the suite's model before any run starts
     sc0 = runs[0].scenario
     for name in names:
-        check_controller_model(make_controller(name, specs[name], sc0), suite.model)
+        try:
+            ctl = make_controller(name, specs[name], sc0)
+        except Exception:  # noqa: BLE001 - recorded as its failed rows by run_pair
+            continue
+        check_controller_model(ctl, suite.model)
     rows, traces = [], {}
     pc = suite.plot_case or {}
     t0 = time.time()
@@ -507,24 +577,35 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     else:
         def results():
             yield from executor(run_pair, tasks)
+    out = Path(out_dir) if out_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
     for (_, run, name, _), (pair_rows, trace, t_pair) in zip(tasks, results(), strict=True):
         rows.extend(pair_rows)
+        if out is not None:  # the rows so far, as they finish
+            write_csv(rows, out / "benchmark.csv")
         if trace is not None:
             traces[name] = trace
-        aw = np.mean([q["weighted_rms_Wb_3pt"] for q in pair_rows])
+        done = completed(pair_rows)
+        for q in pair_rows:
+            if q.get("failed"):
+                t_at = q["failed_at_t_s"]
+                log(f"[benchmark] FAILED {name} on {run.name}, seed {q['seed']}"
+                    f"{'' if t_at is None else f' at t = {t_at:.4f} s'}: {q['failed']}")
+        if not done:
+            continue
+        aw = np.mean([q["weighted_rms_Wb_3pt"] for q in done])
         if suite.cases is None:
             log(f"[benchmark] {run.row['spectrum']:>12s} {run.speed_kmh:5.0f} km/h  "
                 f"{name:<18s} a_w {aw:.4f}  ({time.time() - t0:5.0f} s)")
         else:
-            lat = ("" if "weighted_rms_Wd_lateral_3pt" not in pair_rows[0] else
-                   f"a_w lat {np.mean([q['weighted_rms_Wd_lateral_3pt'] for q in pair_rows]):.4f}"
+            lat = ("" if "weighted_rms_Wd_lateral_3pt" not in done[0] else
+                   f"a_w lat {np.mean([q['weighted_rms_Wd_lateral_3pt'] for q in done]):.4f}"
                    " ")
             log(f"[benchmark] {run.name:>18s} {run.speed_kmh:5.0f} km/h  {name:<22s} "
                 f"{lat}a_w vert {aw:.4f}  ({t_pair:5.1f} s; total "
                 f"{time.time() - t0:5.0f} s)")
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         write_csv(rows, out / "benchmark.csv")
         (out / "benchmark.md").write_text(markdown_report(suite, rows, names, runs))
         if plots and traces:
@@ -553,10 +634,14 @@ def _is_plot_case(suite: Suite, run: SuiteCase, seed) -> bool:
 
 # ------------------------------------------------------------------------------ tables
 def write_csv(rows, path):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+    """The rows (a failed run's metric columns empty, its reason in ``failed``)."""
+    fields = list(dict.fromkeys(k for r in rows for k in r))
+    tmp = Path(path).with_suffix(".csv.part")
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, restval="")
         w.writeheader()
         w.writerows(rows)
+    tmp.replace(path)  # whole, even if the suite is stopped while it writes
 
 
 def _scenario_columns(rows) -> tuple:
@@ -590,9 +675,38 @@ def relative_to_passive(agg, relative=RELATIVE) -> dict:
     return out
 
 
+def tabled(rows, names) -> tuple[list, list]:
+    """(rows, names) of the tables: the controllers whose every run finished (one with a
+    failed run is left out of them and listed under the failures), their rows."""
+    bad = failed_controllers(rows)
+    names = [n for n in names if n not in bad]
+    return [r for r in rows if r["controller"] in set(names)], names
+
+
+def failures_markdown(rows) -> list[str]:
+    """The failed runs, one line each (case, seed, time, reason)."""
+    bad = [r for r in rows if r.get("failed")]
+    if not bad:
+        return []
+    col = _scenario_columns(rows)[0]
+    out = ["## Failed runs", "",
+           "Left out of the tables above (every run of their controller); each with the "
+           "simulated time of the controller's last call.", "",
+           "| controller | case | speed (km/h) | seed | t (s) | reason |",
+           "|---|---|---|---|---|---|"]
+    for r in bad:
+        t = "before the run" if r["failed_at_t_s"] is None else f"{r['failed_at_t_s']:.4f}"
+        reason = str(r["failed"]).replace("|", "/")
+        out.append(f"| {r['controller']} | {r[col]} | {r['speed_kmh']:g} | {r['seed']} | {t} | "
+                   f"{reason} |")
+    return out + [""]
+
+
 def summary(rows, names) -> dict:
     """{controller: {metric: mean relative change over the suite's scenarios}}; the safety
-    figures also as ``<metric>_worst`` (the largest change over the scenarios)."""
+    figures also as ``<metric>_worst`` (the largest change over the scenarios). Only the
+    controllers whose every run finished (:func:`tabled`)."""
+    rows, names = tabled(rows, names)
     metrics, relative, worst = _table_for(rows)
     agg = aggregate(rows, names)
     rel = relative_to_passive(agg, relative)
@@ -632,6 +746,9 @@ def _pct(x):
 
 
 def summary_markdown(rows, names) -> str:
+    rows, names = tabled(rows, names)
+    if "passive" not in names:
+        return "(no table: the passive runs failed; see the failed runs)"
     s = summary(rows, names)
     if _table_for(rows)[0] is SPATIAL_METRICS:
         return _spatial_summary_markdown(s, names)
@@ -698,6 +815,16 @@ def _scenario_table(title, key, agg, rel, metrics, names, description="") -> lis
 
 
 def markdown_report(suite: Suite, rows, names, runs=None) -> str:
+    failures = failures_markdown(rows)
+    rows, names = tabled(rows, names)
+    if "passive" not in names:
+        return "\n".join([f"# Benchmark {suite.name} (version {suite.version})", "",
+                          "No table: the passive runs failed.", "", *failures])
+    report = _markdown_tables(suite, rows, names, runs)
+    return report + ("\n" + "\n".join(failures) if failures else "")
+
+
+def _markdown_tables(suite: Suite, rows, names, runs=None) -> str:
     runs = runs if runs is not None else suite.runs()
     metrics, relative, _ = _table_for(rows)
     agg = aggregate(rows, names)
@@ -861,8 +988,12 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("suite", nargs="?", default=None,
                     help="suite YAML or a shipped suite's name (default vertical_v1)")
     ap.add_argument("--controllers", help="comma-separated names (default: the suite's)")
-    ap.add_argument("--controllers-file", help="controller specs YAML (default: the shipped "
-                                               "configs/agents/controllers.yaml)")
+    ap.add_argument("--controllers-file",
+                    help="controller specs YAML added to the shipped "
+                         "configs/agents/controllers.yaml (a name in both: yours); a spec's "
+                         "type may be an import path 'package.module:Name' or an installed "
+                         "'vtgym.controllers' entry point; its controllers run beside the "
+                         "suite's unless --controllers names the set")
     ap.add_argument("--out", help="output folder (default runs/benchmark/<suite>)")
     ap.add_argument("--seeds", type=int, help="use only the suite's first N seeds (quick look)")
     ap.add_argument("--cases", help="comma-separated case names: run only these (a suite with "
@@ -884,11 +1015,20 @@ def run_from_args(args) -> int:
                 raise ConfigError(f"--seeds {args.seeds} must be in 1..{len(suite.seeds)}")
             from dataclasses import replace
             suite = replace(suite, seeds=suite.seeds[:args.seeds])
-        specs = load_controller_specs(args.controllers_file)
+        specs = load_controller_specs()
         names = args.controllers.split(",") if args.controllers else None
-        if names is None and importlib.util.find_spec("stable_baselines3") is None:
-            names = [n for n in suite.controllers if specs.get(n, {}).get("type") != "policy"]
-            skipped = sorted(set(suite.controllers) - set(names))
+        by_default = names is None
+        if by_default:
+            names = list(suite.controllers)
+        if args.controllers_file:
+            own = load_controller_specs(args.controllers_file)
+            specs.update(own)
+            if by_default:
+                names = list(dict.fromkeys([*names, *own]))
+        if by_default and importlib.util.find_spec("stable_baselines3") is None:
+            kept = [n for n in names if specs.get(n, {}).get("type") != "policy"]
+            skipped = sorted(set(names) - set(kept))
+            names = kept
             if skipped:
                 print(f"vtgym benchmark: stable-baselines3 is not installed: skipping "
                       f"{', '.join(skipped)} (pip install -e '.[rl]')", file=sys.stderr)
@@ -911,6 +1051,11 @@ def run_from_args(args) -> int:
         return 2
     used = list(dict.fromkeys(r["controller"] for r in rows))
     print(summary_markdown(rows, used))
+    n_failed = len(rows) - len(completed(rows))
+    if n_failed:
+        print(f"vtgym benchmark: {n_failed} of {len(rows)} runs failed (listed in "
+              f"benchmark.md; their controllers are left out of the tables)", file=sys.stderr)
+        return EXIT_RUNS_FAILED
     return 0
 
 

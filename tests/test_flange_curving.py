@@ -86,9 +86,9 @@ def test_dt_and_half_dt_agree_in_flange_contact(law, dt):
     default 1e-4 s its tread contacts' relaxed creep forces ring at 1/(2 dt) in flange
     curving (step map at 3.0 s of the 207 km/h case: radius 1.058 at 5 kHz; issue 33)."""
     out = []
-    for dt in (dt, dt / 2):
+    for step in (dt, dt / 2):
         cfg = curve_case(speed_kmh=262.3, law=law, circular_m=400.0,
-                         **{"numerics.dt_s": dt})
+                         **{"numerics.dt_s": step})
         r = vtgym.simulate(cfg, duration=5.5, seed=1, record_hz="physics")
         out.append(steady_figures(cfg, r, 2.0))
     a, b = out
