@@ -580,8 +580,12 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    for (_, run, name, _), (pair_rows, trace, t_pair) in zip(tasks, results(), strict=True):
+    n_tasks = len(tasks)
+    for k, ((_, run, name, _), (pair_rows, trace, t_pair)) in enumerate(
+            zip(tasks, results(), strict=True), start=1):
         rows.extend(pair_rows)
+        elapsed = time.time() - t0
+        progress = f"[{k}/{n_tasks}, ETA {elapsed / k * (n_tasks - k):.0f} s]"
         if out is not None:  # the rows so far, as they finish
             write_csv(rows, out / "benchmark.csv")
         if trace is not None:
@@ -596,18 +600,19 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
             continue
         aw = np.mean([q["weighted_rms_Wb_3pt"] for q in done])
         if suite.cases is None:
-            log(f"[benchmark] {run.row['spectrum']:>12s} {run.speed_kmh:5.0f} km/h  "
+            log(f"[benchmark] {progress} {run.row['spectrum']:>12s} {run.speed_kmh:5.0f} km/h  "
                 f"{name:<18s} a_w {aw:.4f}  ({time.time() - t0:5.0f} s)")
         else:
             lat = ("" if "weighted_rms_Wd_lateral_3pt" not in done[0] else
                    f"a_w lat {np.mean([q['weighted_rms_Wd_lateral_3pt'] for q in done]):.4f}"
                    " ")
-            log(f"[benchmark] {run.name:>18s} {run.speed_kmh:5.0f} km/h  {name:<22s} "
+            log(f"[benchmark] {progress} {run.name:>18s} {run.speed_kmh:5.0f} km/h  {name:<22s} "
                 f"{lat}a_w vert {aw:.4f}  ({t_pair:5.1f} s; total "
                 f"{time.time() - t0:5.0f} s)")
     if out is not None:
         write_csv(rows, out / "benchmark.csv")
         (out / "benchmark.md").write_text(markdown_report(suite, rows, names, runs))
+        write_json(suite, rows, names, out / "benchmark.json", time.time() - t0)
         if plots and traces:
             if suite.cases is None:
                 plot_traces(traces, out, f"{pc.get('spectrum')}, {pc.get('speed_kmh'):g} km/h, "
@@ -642,6 +647,44 @@ def write_csv(rows, path):
         w.writeheader()
         w.writerows(rows)
     tmp.replace(path)  # whole, even if the suite is stopped while it writes
+
+
+def run_metadata() -> dict:
+    """What a table's numbers came from: versions, the commit, the machine, the date."""
+    import datetime
+    import os
+    import platform
+    import subprocess
+
+    import numba
+
+    commit = None
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).resolve().parent, timeout=10,
+                                check=True).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"vtgym_version": getattr(vtgym, "__version__", None), "git_commit": commit,
+            "python": platform.python_version(), "numpy": np.__version__,
+            "numba": numba.__version__, "machine": platform.machine(),
+            "processor": platform.processor() or None, "cpu_count": os.cpu_count(),
+            "platform": platform.platform(),
+            "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds")}
+
+
+def write_json(suite: Suite, rows, names, path, wall_s: float | None = None) -> None:
+    """The rows with the suite and run metadata (seeds, controllers, versions, commit,
+    machine) for a paper's supplementary data."""
+    import json
+
+    doc = {"suite": suite.name, "version": suite.version, "model": suite.model,
+           "seeds": [int(x) for x in suite.seeds], "controllers": list(names),
+           "control_rate_hz": suite.control_rate_hz, "force_limit_N": suite.force_limit_N,
+           "wall_s": wall_s, "metadata": run_metadata(),
+           "n_runs": len(rows), "n_failed": len(rows) - len(completed(rows)), "rows": rows}
+    Path(path).write_text(json.dumps(doc, indent=1, default=float))
 
 
 def _scenario_columns(rows) -> tuple:
@@ -742,7 +785,73 @@ def summary(rows, names) -> dict:
 
 
 def _pct(x):
-    return f"{100 * x:+.0f} %"
+    """A relative change in whole per cent, signed; a change that rounds to nothing is
+    "0 %" (never "-0 %" or "+0 %")."""
+    v = round(100 * float(x))
+    return "0 %" if v == 0 else f"{v:+d} %"
+
+
+# ------------------------------------------------------------------------------ statistics
+# the tables' interval: a two-sided 95 % Student t interval over the seeds
+CONFIDENCE = 0.95
+STATS_NOTE = ("Values are the mean over the n seeds ± their standard deviation; brackets: "
+              "the paired change against passive (each seed against passive on the same "
+              "irregularity), mean ± the half-width of its 95 % t interval over the seeds; "
+              "a winner is marked only where that interval of its paired difference against "
+              "the runner-up excludes 0. The summary's changes are means over the cases.")
+
+
+def t_half_width(values) -> float:
+    """Half-width of the 95 % t interval of the mean of ``values`` (NaN for n < 2)."""
+    from scipy import stats
+
+    x = np.asarray(values, float)
+    n = x.size
+    if n < 2:
+        return math.nan
+    return float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1) * x.std(ddof=1) / math.sqrt(n))
+
+
+def _by_seed(rows, key, controller, metric) -> dict:
+    cols = _scenario_columns(rows)
+    return {r["seed"]: r[metric] for r in rows
+            if tuple(r[c] for c in cols) == tuple(key) and r["controller"] == controller}
+
+
+def paired_change(rows, key, controller, reference, metric) -> tuple[float, float, int]:
+    """(mean, 95 % half-width, n) of the per-seed relative change of ``metric`` of
+    ``controller`` against ``reference`` in scenario ``key``: x_c,s / x_ref,s - 1, each
+    seed's pair on the same irregularity (the seeds both ran)."""
+    a = _by_seed(rows, key, controller, metric)
+    b = _by_seed(rows, key, reference, metric)
+    seeds = [s for s in a if s in b and b[s] != 0]
+    d = [a[s] / b[s] - 1.0 for s in seeds]
+    if not d:
+        return math.nan, math.nan, 0
+    return float(np.mean(d)), t_half_width(d), len(d)
+
+
+def primary_metric(rows) -> str:
+    """The metric a suite ranks on: the lateral ride on the spatial model, else the
+    vertical."""
+    return ("weighted_rms_Wd_lateral_3pt" if "weighted_rms_Wd_lateral_3pt" in rows[0]
+            else "weighted_rms_Wb_3pt")
+
+
+def ranking(rows, key, names) -> dict:
+    """The scenario's ranking on the primary metric: ``best`` (lowest mean of the
+    controllers but passive), ``runner_up``, and ``separated``: whether the 95 % interval
+    of their paired difference excludes 0 (only then is the best marked the winner)."""
+    metric = primary_metric(rows)
+    agg = aggregate(rows, names)
+    cand = sorted((agg[(*key, c)][metric], c) for c in names
+                  if c != "passive" and (*key, c) in agg)
+    if len(cand) < 2:
+        return {"best": cand[0][1] if cand else None, "runner_up": None, "separated": False}
+    best, runner = cand[0][1], cand[1][1]
+    mean, half, n = paired_change(rows, key, best, runner, metric)
+    return {"best": best, "runner_up": runner, "separated": bool(n >= 2 and mean + half < 0),
+            "change": mean, "half_width": half, "n": n}
 
 
 def summary_markdown(rows, names) -> str:
@@ -793,25 +902,139 @@ def _spatial_summary_markdown(s, names) -> str:
     return "\n".join(lines)
 
 
-def _scenario_table(title, key, agg, rel, metrics, names, description="") -> list[str]:
+def _scenario_table(title, key, agg, rel, metrics, names, description="",
+                    rows=None) -> list[str]:
+    """One scenario's table: each cell the mean over the seeds ± their standard deviation,
+    with the paired change against passive (mean ± 95 % half-width over the seeds); the
+    primary metric's winner in bold where its paired difference against the runner-up
+    separates them, and that metric's change against the best other controller."""
     out = [f"## {title}", ""]
     if description:
         out += [description, ""]
     cols = list(metrics)
-    out.append("| controller | " + " | ".join(
-        f"{metrics[m][0]} ({metrics[m][1]})" for m in cols) + " |")
-    out.append("|---" * (len(cols) + 1) + "|")
+    primary = primary_metric(rows) if rows else None
+    rank = ranking(rows, key, names) if rows else {}
+    head = [f"{metrics[m][0]} ({metrics[m][1]})" for m in cols]
+    if primary:
+        head.insert(1, f"{metrics[primary][0]} vs best other")
+    out.append("| controller | n | " + " | ".join(head) + " |")
+    out.append("|---" * (len(head) + 2) + "|")
+    std = _spread(rows, names) if rows else {}
     for c in names:
         vals = agg[(*key, c)]
+        n = len(_by_seed(rows, key, c, cols[0])) if rows else 1
         cells = []
         for m in cols:
-            cell = metrics[m][2].format(vals[m])
+            fmt = metrics[m][2]
+            cell = fmt.format(vals[m])
+            sd = std.get((*key, c), {}).get(m)
+            if sd is not None and n >= 2:
+                cell += " ± " + fmt.format(sd)
             if c != "passive" and m in rel[(*key, c)]:
-                cell += f" ({_pct(rel[(*key, c)][m])})"
+                if rows and n >= 2:
+                    mean, half, _ = paired_change(rows, key, c, "passive", m)
+                    cell += f" ({_pct(mean)} ± {abs(round(100 * half))} %)"
+                else:
+                    cell += f" ({_pct(rel[(*key, c)][m])})"
+            if m == primary and rank.get("separated") and c == rank["best"]:
+                cell = f"**{cell}**"
             cells.append(cell)
-        out.append(f"| {c} | " + " | ".join(cells) + " |")
+        if primary:
+            others = [o for o in names if o not in (c, "passive") and (*key, o) in agg]
+            if c == "passive" or not others:
+                vs = "-"
+            else:
+                best = min(others, key=lambda o: agg[(*key, o)][primary])
+                mean, half, k = paired_change(rows, key, c, best, primary)
+                vs = (f"{_pct(mean)} ± {abs(round(100 * half))} % ({best})" if k >= 2
+                      else f"{_pct(mean)} ({best})")
+            cells.insert(1, vs)
+        out.append(f"| {c} | {n} | " + " | ".join(cells) + " |")
     out.append("")
+    if rank.get("best"):
+        verdict = (f"Winner on {metrics[primary][0]}: **{rank['best']}** ({_pct(rank['change'])}"
+                   f" ± {abs(round(100 * rank['half_width']))} % against {rank['runner_up']}, "
+                   f"paired over {rank['n']} seeds)." if rank["separated"] else
+                   f"No winner on {metrics[primary][0]}: the best, {rank['best']}, is not "
+                   f"separated from {rank['runner_up']} by the 95 % interval of their paired "
+                   f"difference over the seeds.")
+        out += [verdict, ""]
     return out
+
+
+def safety_limits(rows) -> dict:
+    """{metric: (limit, source)} of the safety quantities in the rows' tables (the
+    wheel-load reduction's limit at each scenario's speed: ``None`` here, see
+    :func:`limits_markdown`)."""
+    from vtgym.metrics import LIMITS
+
+    out = {"wheel_rail_force_max_kN": (LIMITS["wheel_rail_force_max"][0] / 1e3,
+                                       LIMITS["wheel_rail_force_max"][2]),
+           "wheel_load_reduction": (None, "GB/T 5599 by speed band")}
+    if "derailment_coefficient" in rows[0]:
+        out.update({
+            "derailment_coefficient": (LIMITS["derailment_coefficient"][0],
+                                       LIMITS["derailment_coefficient"][2]),
+            "wheelset_lateral_force_use": (1.0, "Prud'homme: H <= 10 + P0/3 kN"),
+            "bogie_lateral_acc_peak": (8.0, "hunting: 0.5-10 Hz peak >= 8 m/s^2 "
+                                            "(metrics.md section 3)"),
+            "lateral_stroke_use": (1.0, "the lateral bump stops' clearance"),
+            "vertical_stroke_use": (1.0, "the suite's vertical stroke limit")})
+    else:
+        out["stroke_use"] = (1.0, "the suite's stroke limit")
+    return out
+
+
+# a safety figure above this share of its limit is flagged in the limits table
+LIMIT_FLAG_SHARE = 0.9
+
+
+def limits_markdown(rows, names) -> list[str]:
+    """Every safety quantity as the worst over the seeds (absolute) of each scenario and
+    controller, as a share of its limit; above 90 % of the limit flagged (!)."""
+    from vtgym.metrics import wheel_load_reduction_limit
+
+    limits = safety_limits(rows)
+    metrics = _table_for(rows)[0]
+    cols = _scenario_columns(rows)
+    keys = list(dict.fromkeys(tuple(r[c] for c in cols) for r in rows))
+    head = [f"{metrics[m][0]} ({metrics[m][1]})" for m in limits]
+    out = ["## Limits: the worst over the seeds", "",
+           "Each safety figure's largest value over the seeds, and in brackets its share of "
+           f"the limit; (!) above {100 * LIMIT_FLAG_SHARE:.0f} % of it. Limits: "
+           + "; ".join(f"{metrics[m][0]}: "
+                       + ("by speed" if lim is None else f"{lim:g} {metrics[m][1]}")
+                       + f" ({src})" for m, (lim, src) in limits.items()) + ".", "",
+           "| case | speed (km/h) | controller | " + " | ".join(head) + " |",
+           "|---" * (len(head) + 3) + "|"]
+    for key in keys:
+        speed = float(key[-1])
+        for c in names:
+            sel = [r for r in rows if tuple(r[k] for k in cols) == key
+                   and r["controller"] == c]
+            if not sel:
+                continue
+            cells = []
+            for m, (lim, _) in limits.items():
+                worst = max(r[m] for r in sel)
+                if lim is None:
+                    lim = wheel_load_reduction_limit(speed)[0]
+                share = worst / lim
+                flag = " (!)" if share > LIMIT_FLAG_SHARE else ""
+                cells.append(f"{metrics[m][2].format(worst)} ({100 * share:.0f} %){flag}")
+            out.append(f"| {key[0]} | {speed:g} | {c} | " + " | ".join(cells) + " |")
+    return out + [""]
+
+
+def _spread(rows, names) -> dict:
+    """{(scenario..., controller): {metric: standard deviation over the seeds (ddof 1)}}."""
+    cols = _scenario_columns(rows)
+    metrics = _table_for(rows)[0]
+    groups = {}
+    for r in rows:
+        groups.setdefault((*(r[c] for c in cols), r["controller"]), []).append(r)
+    return {k: {m: float(np.std([r[m] for r in g], ddof=1)) for m in metrics}
+            for k, g in groups.items() if len(g) >= 2}
 
 
 def markdown_report(suite: Suite, rows, names, runs=None) -> str:
@@ -836,13 +1059,13 @@ def _markdown_tables(suite: Suite, rows, names, runs=None) -> str:
                f"({', '.join(str(s) for s in suite.seeds)}), {suite.duration_s:g} s each; "
                f"control at {suite.control_rate_hz:g} Hz; actuator limit "
                f"{suite.force_limit_N / 1e3:g} kN, bandwidth {suite.actuator_bandwidth_hz} Hz;"
-               f" stroke use = max |stroke| / {1e3 * suite.stroke_limit_m:g} mm. Values are "
-               "means over the seeds; brackets: change against passive.", "",
+               f" stroke use = max |stroke| / {1e3 * suite.stroke_limit_m:g} mm. " + STATS_NOTE, "",
                "## Summary: mean change against passive over all scenarios "
                "(safety figures: worst scenario)", "", summary_markdown(rows, names), ""]
         for run in runs:
             out += _scenario_table(run.title, (run.row["spectrum"], run.speed_kmh), agg, rel,
-                                   metrics, names)
+                                   metrics, names, rows=rows)
+        out += limits_markdown(rows, names)
         out += ["Plots: `psd.png` (car-body acceleration PSD), `traces.png` (time traces), "
                 "for the suite's plot case.", ""]
         return "\n".join(out)
@@ -857,8 +1080,7 @@ def _markdown_tables(suite: Suite, rows, names, runs=None) -> str:
            f"({', '.join(str(s) for s in suite.seeds)}), {suite.duration_s:g} s each unless "
            f"the case says; control at {suite.control_rate_hz:g} Hz; actuator limit "
            f"{suite.force_limit_N / 1e3:g} kN, bandwidth {suite.actuator_bandwidth_hz} Hz; "
-           f"{strokes}. Values are means over the seeds; brackets: change against passive.",
-           ""]
+           f"{strokes}. " + STATS_NOTE, ""]
     if spatial:
         out += ["a_w: RMS of the Wd-weighted lateral (Wb-weighted vertical) car-body "
                 "acceleration, quadratic mean over the centre and above the two bogies; W: "
@@ -879,7 +1101,9 @@ def _markdown_tables(suite: Suite, rows, names, runs=None) -> str:
             "(safety figures: worst case; absolute figures: worst case)", "",
             summary_markdown(rows, names), ""]
     for run in runs:
-        out += _scenario_table(run.title, (run.name, run.speed_kmh), agg, rel, metrics, names)
+        out += _scenario_table(run.title, (run.name, run.speed_kmh), agg, rel, metrics, names,
+                               rows=rows)
+    out += limits_markdown(rows, names)
     out += ["Plots: `psd.png` (PSD of the car-body acceleration above the front bogie, "
             "lateral and vertical), `traces.png` (time traces: car-body lateral acceleration, "
             "Q/P of the leading wheelset, lateral actuator force and lateral stroke, front), "

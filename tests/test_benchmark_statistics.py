@@ -1,0 +1,72 @@
+"""The benchmark's statistics against a hand computation on a two-seed table (issue 35):
+paired changes and their 95 % t intervals, the winner marked only where the interval
+separates it, the limits table's worst over seeds and its flags, no "-0"."""
+
+import math
+
+import pytest
+
+from vtgym.agents.benchmark import (
+    METRICS,
+    _pct,
+    limits_markdown,
+    paired_change,
+    ranking,
+    t_half_width,
+)
+
+T_975_1 = 12.706204736174698  # Student t, 97.5 % quantile, 1 degree of freedom
+
+
+def two_seed_rows(b_values=(0.020, 0.022), c_values=(0.021, 0.0225)):
+    """passive, b and c on one scenario, two seeds; every metric filled."""
+    rows = []
+    for ctl, aw in (("passive", (0.040, 0.044)), ("b", b_values), ("c", c_values)):
+        for seed, a in zip((1, 2), aw, strict=True):
+            r = {m: 1.0 for m in METRICS}
+            r.update(spectrum="china_hsr", speed_kmh=300.0, controller=ctl, seed=seed,
+                     weighted_rms_Wb_3pt=a, wheel_rail_force_max_kN=150.0 + seed,
+                     wheel_load_reduction=0.5, stroke_use=0.3)
+            rows.append(r)
+    return rows
+
+
+def test_paired_change_and_interval_by_hand():
+    rows = two_seed_rows()
+    key = ("china_hsr", 300.0)
+    mean, half, n = paired_change(rows, key, "b", "passive", "weighted_rms_Wb_3pt")
+    d = [0.020 / 0.040 - 1, 0.022 / 0.044 - 1]  # -0.5, -0.5: no spread
+    assert n == 2 and mean == pytest.approx(-0.5) and half == pytest.approx(0.0, abs=1e-12)
+    mean, half, n = paired_change(rows, key, "c", "b", "weighted_rms_Wb_3pt")
+    d = [0.021 / 0.020 - 1, 0.0225 / 0.022 - 1]
+    sd = math.sqrt(((d[0] - d[1]) ** 2) / 2)  # sample std of two values
+    assert mean == pytest.approx(sum(d) / 2)
+    assert half == pytest.approx(T_975_1 * sd / math.sqrt(2))
+    assert t_half_width([1.0]) != t_half_width([1.0])  # NaN for one seed
+
+
+def test_a_winner_is_marked_only_where_the_interval_separates_it():
+    key = ("china_hsr", 300.0)
+    # c worse than b by 5 % and 2.3 % on the two seeds: t interval with 1 dof includes 0
+    r = ranking(two_seed_rows(), key, ["passive", "b", "c"])
+    assert r["best"] == "b" and r["runner_up"] == "c" and not r["separated"]
+    # c worse by 10 % on both seeds: no spread, separated
+    r = ranking(two_seed_rows(c_values=(0.022, 0.0242)), key, ["passive", "b", "c"])
+    assert r["separated"] and r["change"] == pytest.approx(1 / 1.1 - 1)
+
+
+def test_percentages_never_read_minus_zero():
+    assert _pct(-0.004) == "0 %" and _pct(0.004) == "0 %"
+    assert _pct(-0.52) == "-52 %" and _pct(0.13) == "+13 %"
+
+
+def test_the_limits_table_takes_the_worst_seed_and_flags_above_90_percent():
+    rows = two_seed_rows()
+    text = "\n".join(limits_markdown(rows, ["passive", "b", "c"]))
+    # max P: 151 and 152 kN against 170 kN: the worst (152, 89 %) and no flag
+    assert "152.0 (89 %)" in text and "152.0 (89 %) (!)" not in text
+    rows[1]["wheel_rail_force_max_kN"] = 160.0  # passive seed 2: 94 % of 170
+    text = "\n".join(limits_markdown(rows, ["passive", "b", "c"]))
+    assert "160.0 (94 %) (!)" in text
+    # the wheel-load reduction's limit at 300 km/h: 0.80 (GB/T 5599 above 160 km/h)
+    assert "0.500 (62 %)" in text
