@@ -70,3 +70,14 @@ def test_the_limits_table_takes_the_worst_seed_and_flags_above_90_percent():
     assert "160.0 (94 %) (!)" in text
     # the wheel-load reduction's limit at 300 km/h: 0.80 (GB/T 5599 above 160 km/h)
     assert "0.500 (62 %)" in text
+
+
+def test_the_shipped_suites_follow_the_seed_rule():
+    """At least six held-out seeds per case (agents/benchmark.py: the seed rule), the same
+    for every case, none a tuning or validation seed."""
+    from vtgym.agents.benchmark import MIN_SUITE_SEEDS, load_suite
+
+    for name in ("vertical_v1", "spatial_v1"):
+        s = load_suite(name)
+        assert len(set(s.seeds)) >= MIN_SUITE_SEEDS == 6
+        assert not set(s.seeds) & ({1001, 1002, 1003} | {900001, 900002, 900003})

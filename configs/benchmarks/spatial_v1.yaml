@@ -1,4 +1,4 @@
-# vtgym controller benchmark, spatial model, version 1. Versioned: change a field and the
+# vtgym controller benchmark, spatial model, version 2. Versioned: change a field and the
 # version goes up (results of different versions do not compare).
 #
 # Explicit cases (agents/benchmark.py, `cases:`): each a base scenario, a speed and dotted-key
@@ -6,7 +6,7 @@
 # control rate, the model and the actuator force limit for every case.
 name: spatial_v1
 model: spatial
-version: 1
+version: 2                      # 2: six seeds (the seed rule: agents/benchmark.py)
 description: >
   hs_passenger on the ballasted two-rail track (the `spatial` preset: LMA wheels on 60N
   1:40, Shen-Hedrick-Elkins creep) with the four components of the China high-speed
@@ -24,7 +24,7 @@ actuator_bandwidth_hz: 15.0     # first-order lag, as the env's actuator: lag
 actuator_rate_limit_N_per_s: 1.0e6
 stroke_limit_m: 0.035           # vertical (secondary_stroke, mean of the sides)
 lateral_stroke_limit_m: 0.04    # hs_passenger's lateral bump-stop clearance
-seeds: [20260001, 20260002]     # two seeds: a 10 s ballasted spatial run takes ~12-15 s
+seeds: [20260001, 20260002, 20260003, 20260004, 20260005, 20260006]
 controllers: [passive, lateral_skyhook, modal_skyhook, spatial_vertical_skyhook,
               modal_skyhook_vertical, lqg_lateral, rl_sac_spatial]
 plot_case: {case: tangent_350, seed: 20260001}

@@ -1,9 +1,9 @@
-# vtgym controller benchmark, vertical model, version 1. Versioned: change a field and
+# vtgym controller benchmark, vertical model, version 2. Versioned: change a field and
 # the version goes up (results of different versions do not compare).
 name: vertical_v1
 model: vertical                 # the coupled model (a field added without a version change: the
                                 # cases are the same runs as before)
-version: 1
+version: 2                      # 2: six seeds (the seed rule: agents/benchmark.py)
 description: >
   hs_passenger half vehicle on the ballasted track; China high-speed spectrum (TB/T 3352)
   and the rougher German low-interference spectrum (about 3.6 times the RMS at 2-120 m);
@@ -20,6 +20,6 @@ speeds_kmh: [200.0, 300.0, 350.0]
 spectra:
   - {name: china_hsr, spectrum: china_hsr}
   - {name: german_low, spectrum: german_low}
-seeds: [20260001, 20260002, 20260003]
+seeds: [20260001, 20260002, 20260003, 20260004, 20260005, 20260006]
 controllers: [passive, skyhook, skyhook_privileged, groundhook, hybrid, lqg, rl_sac, rl_ars]
 plot_case: {spectrum: china_hsr, speed_kmh: 300.0, seed: 20260001}
