@@ -26,6 +26,7 @@ import argparse
 import csv
 import importlib.util
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -539,10 +540,43 @@ def run_pair(suite: Suite, run: SuiteCase, name: str, spec: dict):
     return rows, trace, time.time() - t0
 
 
+def _call(job):
+    fn, task = job
+    return fn(*task)
+
+
+def process_executor(workers: int, log=print):
+    """``executor(fn, tasks)``: ``fn(*task)`` on a pool of ``workers`` processes, results
+    in the tasks' order (so the rows are those of a serial run, bit for bit: every run is
+    on one BLAS thread). The workers are spawned (a fresh interpreter each, the parent's
+    ``sys.path``, numba's caches loaded once per worker); tasks that cannot be sent to a
+    process (a controller that does not pickle: a lambda, a local class) run here."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    import pickle
+
+    def executor(fn, tasks):
+        try:
+            pickle.dumps(tasks)
+        except Exception as e:  # noqa: BLE001 - any pickling error: run in-process
+            log(f"[benchmark] the tasks do not pickle ({type(e).__name__}: {e}); running "
+                f"them in this process")
+            for task in tasks:
+                yield fn(*task)
+            return
+        with cf.ProcessPoolExecutor(max_workers=workers,
+                                    mp_context=mp.get_context("spawn")) as pool:
+            yield from pool.map(_call, [(fn, task) for task in tasks])
+
+    return executor
+
+
 def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plots=True,
-                  log=print, cases=None, executor=None) -> list[dict]:
+                  log=print, cases=None, executor=None, workers: int = 1) -> list[dict]:
     """Run the suite; returns one row per (scenario, controller, seed) and, with
-    ``out_dir``, writes ``benchmark.csv``, ``benchmark.md`` and the plots there. A row's
+    ``out_dir``, writes ``benchmark.csv``, ``benchmark.md`` and the plots there.
+    ``workers`` > 1: the (scenario, controller) pairs on that many processes
+    (:func:`process_executor`; the same rows); ``executor``: another backend (Ray). A row's
     scenario columns are ``spectrum, speed_kmh`` (spectra x speeds) or ``case, speed_kmh``
     (a suite with ``cases``). ``cases``: only the scenarios of these names (see
     :meth:`Suite.runs`)."""
@@ -580,6 +614,8 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     # out by ``executor`` (agents/ray_backend.py) through the same function, so the rows
     # are the same numbers either way
     tasks = [(suite, run, name, specs[name]) for run in runs for name in names]
+    if executor is None and int(workers) > 1 and len(tasks) > 1:
+        executor = process_executor(min(int(workers), len(tasks)), log)
     if executor is None:
         def results():
             for task in tasks:
@@ -1234,8 +1270,12 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                                     "cases: their names; spectra x speeds: e.g. china_hsr_300kmh)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--backend", choices=("serial", "ray"), default="serial",
-                    help="serial (default) or ray: the runs as Ray tasks, one core each "
-                         "(the ray extra); the same table")
+                    help="serial (default: on --workers processes of this machine) or ray: "
+                         "the runs as Ray tasks, one core each (the ray extra); the same "
+                         "table")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="with the serial backend, processes to run the pairs on (default: "
+                         "the machine's cores; 1: in this process); the same table")
     ap.add_argument("--address", metavar="ray://HOST:PORT",
                     help="with --backend ray: the cluster to run on (default: a local Ray "
                          "on this machine's cores)")
@@ -1278,8 +1318,13 @@ def run_from_args(args) -> int:
             from .ray_backend import ray_executor
 
             executor = ray_executor(getattr(args, "address", None))
+        workers = getattr(args, "workers", None)
+        if workers is None:
+            workers = os.cpu_count() or 1
+        elif workers < 1:
+            raise ValueError(f"--workers {workers} must be >= 1")
         rows = run_benchmark(suite, names, specs, out, plots=not args.no_plots, cases=cases,
-                             executor=executor)
+                             executor=executor, workers=workers)
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:
         print(f"vtgym benchmark: error: {e}", file=sys.stderr)
         return 2

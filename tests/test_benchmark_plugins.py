@@ -230,3 +230,14 @@ def test_the_example_runs_and_its_controller_beats_passive(capsys):
     mine = next(line for line in table.splitlines() if line.startswith("| mine |"))
     change = float(mine.split("|")[2].strip().rstrip("%").strip())
     assert change < -20.0
+
+
+def test_a_process_pool_gives_the_serial_rows_bit_for_bit(suite, plugin_module):
+    """workers=2 (the CLI's default on this machine: its cores) against workers=1: the
+    same rows, in the same order; a user's module reaches the spawned workers."""
+    controllers = {"passive": {"type": "passive"}, "sky": {"type": "skyhook",
+                   "c_sky_Ns_per_m": 1.0e6},
+                   "mine": {"type": "my_controllers:StrokeDamper"}}
+    serial = run_benchmark(suite, controllers=controllers, log=quiet, workers=1)
+    pooled = run_benchmark(suite, controllers=controllers, log=quiet, workers=2)
+    assert serial == pooled
