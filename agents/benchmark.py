@@ -29,7 +29,7 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -613,7 +613,9 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     # every (scenario, controller) pair's seeds, one task each: run serially here or fanned
     # out by ``executor`` (agents/ray_backend.py) through the same function, so the rows
     # are the same numbers either way
-    tasks = [(suite, run, name, specs[name]) for run in runs for name in names]
+    # without plots no run's trace is kept (nor, on a pool, sent back: ~80 MB a run)
+    task_suite = suite if (plots and out_dir is not None) else replace(suite, plot_case={})
+    tasks = [(task_suite, run, name, specs[name]) for run in runs for name in names]
     if executor is None and int(workers) > 1 and len(tasks) > 1:
         executor = process_executor(min(int(workers), len(tasks)), log)
     if executor is None:
@@ -1287,7 +1289,6 @@ def run_from_args(args) -> int:
         if args.seeds is not None:
             if not 1 <= args.seeds <= len(suite.seeds):
                 raise ConfigError(f"--seeds {args.seeds} must be in 1..{len(suite.seeds)}")
-            from dataclasses import replace
             suite = replace(suite, seeds=suite.seeds[:args.seeds])
         specs = load_controller_specs()
         names = args.controllers.split(",") if args.controllers else None
