@@ -661,6 +661,8 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
         write_csv(rows, out / "benchmark.csv")
         (out / "benchmark.md").write_text(markdown_report(suite, rows, names, runs))
         write_json(suite, rows, names, out / "benchmark.json", time.time() - t0)
+        if plots and "passive" in tabled(rows, names)[1]:
+            plot_comparison(rows, names, out, f"{suite.name} v{suite.version}")
         if plots and traces:
             if suite.cases is None:
                 plot_traces(traces, out, f"{pc.get('spectrum')}, {pc.get('speed_kmh'):g} km/h, "
@@ -1162,6 +1164,50 @@ def _markdown_tables(suite: Suite, rows, names, runs=None) -> str:
 
 
 # ------------------------------------------------------------------------------ plots
+def plot_comparison(rows, names, out: Path, title: str = "") -> Path:
+    """``comparison.png``: per case, the ranking metric of every controller (passive
+    first, drawn grey) as the mean over the seeds with the 95 % t interval of the mean as
+    the error bar, each seed a dot; one panel per case."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    rows, names = tabled(rows, names)
+    metric = primary_metric(rows)
+    header, unit = _table_for(rows)[0][metric][:2]
+    cols = _scenario_columns(rows)
+    keys = list(dict.fromkeys(tuple(r[c] for c in cols) for r in rows))
+    n_col = min(3, len(keys))
+    n_row = int(math.ceil(len(keys) / n_col))
+    fig, axes = plt.subplots(n_row, n_col, figsize=(4.2 * n_col, 3.4 * n_row), squeeze=False)
+    x = np.arange(len(names))
+    for ax, key in zip(axes.flat, keys, strict=False):  # (panels beyond the cases: hidden)
+        for i, c in enumerate(names):
+            vals = np.array(list(_by_seed(rows, key, c, metric).values()), float)
+            if vals.size == 0:
+                continue
+            half = t_half_width(vals) if vals.size >= 2 else 0.0
+            colour = "0.55" if c == "passive" else f"C{i % 10}"
+            ax.bar(i, vals.mean(), color=colour, alpha=0.75, width=0.7)
+            ax.errorbar(i, vals.mean(), yerr=half, color="k", capsize=3, lw=1)
+            ax.plot(np.full(vals.size, i), vals, "o", ms=2.5, color="k", alpha=0.6)
+        ax.set_xticks(x)
+        ax.set_xticklabels(names, rotation=60, ha="right", fontsize=7)
+        ax.set_title(f"{key[0]}, {float(key[-1]):g} km/h", fontsize=9)
+        ax.set_ylabel(f"{header} ({unit})", fontsize=8)
+        ax.grid(True, axis="y", alpha=0.3)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.set_visible(False)
+    n = max(len(_by_seed(rows, keys[0], names[0], metric)), 1)
+    fig.suptitle((title + ": " if title else "") + f"mean over {n} seeds, 95 % t interval "
+                 "of the mean, each seed a dot", fontsize=10)
+    fig.tight_layout()
+    path = out / "comparison.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_traces(results: dict, out: Path, title: str) -> None:
     import matplotlib
     matplotlib.use("Agg", force=False)

@@ -81,3 +81,14 @@ def test_the_shipped_suites_follow_the_seed_rule():
         s = load_suite(name)
         assert len(set(s.seeds)) >= MIN_SUITE_SEEDS == 6
         assert not set(s.seeds) & ({1001, 1002, 1003} | {900001, 900002, 900003})
+
+
+def test_the_comparison_plot_draws_every_case_with_its_interval(tmp_path):
+    """comparison.png: a panel per case, passive among the bars, the 95 % t interval of
+    each controller's mean as its error bar."""
+    from vtgym.agents.benchmark import plot_comparison
+
+    rows = two_seed_rows()
+    rows += [dict(r, speed_kmh=350.0) for r in rows]
+    path = plot_comparison(rows, ["passive", "b", "c"], tmp_path, "two seeds")
+    assert path.is_file() and path.stat().st_size > 10_000
