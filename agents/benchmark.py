@@ -66,12 +66,14 @@ METRICS = {
     "actuator_power_rms_kW": ("power RMS", "kW", "{:.2f}", True),
     "actuator_power_peak_kW": ("power peak", "kW", "{:.2f}", True),
     "stroke_use": ("stroke use", "-", "{:.2f}", True),
-    "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.4f}", True),
+    "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.2%}", True),
 }
 # relative changes in the tables only for these (actuator figures are zero for passive)
+# (not the stroke use: against a passive stroke of a few mm a change reads +1487 %; the
+# limits table gives it absolute, as a share of the clearance)
 RELATIVE = ("weighted_rms_Wb_3pt", "weighted_rms_Wb", "sperling_vertical",
             "sperling_vertical_ends", "carbody_acc_9985", "wheel_rail_force_max_kN",
-            "wheel_load_reduction", "stroke_use")
+            "wheel_load_reduction")
 
 # the spatial model's figures (case_metrics of a spatial run): lateral and vertical ride,
 # lateral and vertical safety, the actuators split lateral (0, 1) / vertical (2..5)
@@ -98,18 +100,17 @@ SPATIAL_METRICS = {
     "actuator_vertical_force_peak_kN": ("u vert. peak", "kN", "{:.2f}", True),
     "actuator_vertical_power_rms_kW": ("power vert. RMS", "kW", "{:.2f}", True),
     "actuator_vertical_power_peak_kW": ("power vert. peak", "kW", "{:.2f}", True),
-    "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.4f}", True),
+    "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.2%}", True),
 }
 SPATIAL_RELATIVE = ("weighted_rms_Wd_lateral_3pt", "weighted_rms_Wb_3pt", "sperling_lateral",
                     "sperling_lateral_ends", "sperling_vertical", "sperling_vertical_ends",
                     "derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_kN",
-                    "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak",
-                    "lateral_stroke_use", "vertical_stroke_use")
-# safety figures reported for the worst scenario in the summary
-WORST = ("wheel_rail_force_max_kN", "wheel_load_reduction", "stroke_use")
+                    "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak")
+# safety figures reported for the worst scenario in the summary (relative changes; the
+# strokes absolute: stroke_use_max, lateral_stroke_use_max, ...)
+WORST = ("wheel_rail_force_max_kN", "wheel_load_reduction")
 SPATIAL_WORST = ("derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_kN",
-                 "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak",
-                 "lateral_stroke_use", "vertical_stroke_use")
+                 "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak")
 LATERAL_ACTUATORS = slice(0, 2)  # the spatial model's actuators 0, 1 (lateral front, rear)
 VERTICAL_ACTUATORS = slice(2, 6)  # 2..5: vertical left/right front, left/right rear
 

@@ -48,9 +48,11 @@ class PassiveController:
 class HybridController:
     """Skyhook + groundhook + passive-damper compensation, per bogie:
 
-        u_j = -c_sky v_body,j + c_gnd v_bogie,j + kappa c2 s'_j
+        u_j = -c_sky v_body,j - m_a a_body,j + c_gnd v_bogie,j + kappa c2 s'_j
 
-    ``c_sky_Ns_per_m``, ``c_gnd_Ns_per_m`` >= 0; ``damper_compensation`` (kappa) in [0, 1]
+    ``c_sky_Ns_per_m``, ``c_gnd_Ns_per_m`` >= 0; ``acc_feedback_kg`` (m_a >= 0: the car
+    body's measured acceleration above the bogie fed back, an added "sky mass": with the
+    skyhook the PD on the car body's absolute motion); ``damper_compensation`` (kappa) in [0, 1]
     with ``secondary_damping_Ns_per_m`` the passive damper's c2 (per bogie, half vehicle);
     ``velocity``: "estimated" (leaky-integrated accelerometers) or "privileged" (true);
     ``control_rate_hz``: the rate the controller is called at (the estimator's step);
@@ -64,9 +66,10 @@ class HybridController:
                  damper_compensation: float = 0.0, secondary_damping_Ns_per_m: float = 0.0,
                  velocity: str = "estimated", highpass_hz: float = 0.2,
                  control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
-                 name: str | None = None):
+                 name: str | None = None, acc_feedback_kg: float = 0.0):
         for n, v in (("c_sky_Ns_per_m", c_sky_Ns_per_m), ("c_gnd_Ns_per_m", c_gnd_Ns_per_m),
-                     ("secondary_damping_Ns_per_m", secondary_damping_Ns_per_m)):
+                     ("secondary_damping_Ns_per_m", secondary_damping_Ns_per_m),
+                     ("acc_feedback_kg", acc_feedback_kg)):
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{n} = {v} must be >= 0 and finite")
         if not 0.0 <= damper_compensation <= 1.0:
@@ -82,6 +85,7 @@ class HybridController:
         self.c_sky = float(c_sky_Ns_per_m)
         self.c_gnd = float(c_gnd_Ns_per_m)
         self.c_comp = float(damper_compensation) * float(secondary_damping_Ns_per_m)
+        self.m_acc = float(acc_feedback_kg)
         self.velocity = velocity
         self.limit = float(force_limit_N)
         self.control_rate_hz = float(control_rate_hz)
@@ -110,6 +114,8 @@ class HybridController:
         v_body, v_bogie = self.velocities(m)
         u = (-self.c_sky * v_body + self.c_gnd * v_bogie
              + self.c_comp * np.asarray(m["secondary_stroke_rate"], float))
+        if self.m_acc:
+            u = u - self.m_acc * np.asarray(m["carbody_acc"], float)[1:3]
         return np.clip(u, -self.limit, self.limit)
 
     @classmethod

@@ -39,6 +39,10 @@ SWEEPS = {
                 "c_gnd_Ns_per_m": [1e4, 5e4]}, "ride"),
     "lqg": ({"type": "lqg"}, {"r_force": [1e-3, 1e-2, 1e-1], "q_stroke": [0.01, 0.1, 1.0]},
             "ride"),
+    # the PD on the car body's absolute motion: skyhook plus acceleration feedback
+    "skyhook_acc": ({"type": "skyhook", "velocity": "estimated", "highpass_hz": 0.2},
+                    {"c_sky_Ns_per_m": [1.6e6, 3.2e6, 6.4e6],
+                     "acc_feedback_kg": [0.0, 5e3, 1e4, 2e4, 3e4, 4e4]}, "ride"),
 }
 
 

@@ -4,6 +4,7 @@ separates it, the limits table's worst over seeds and its flags, no "-0"."""
 
 import math
 
+import numpy as np
 import pytest
 
 from vtgym.agents.benchmark import (
@@ -92,3 +93,33 @@ def test_the_comparison_plot_draws_every_case_with_its_interval(tmp_path):
     rows += [dict(r, speed_kmh=350.0) for r in rows]
     path = plot_comparison(rows, ["passive", "b", "c"], tmp_path, "two seeds")
     assert path.is_file() and path.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_the_hand_pd_does_not_beat_the_tuned_classical_baselines():
+    """The issue's ten-minute PD on the car body (u = -3.2e6 v - 1e4 a, leaky velocity
+    estimate) had beaten every shipped classical controller; with the skyhook-plus-
+    acceleration family tuned (configs/agents/controllers.yaml: skyhook_acc) it beats the
+    best tuned classical controller of no vertical_v1 case by more than the seeds' spread
+    (the 95 % half-width of their paired difference), on the suite's own six seeds."""
+    from vtgym.agents.benchmark import load_suite, run_benchmark
+    from vtgym.agents.registry import load_controller_specs
+
+    suite = load_suite("vertical_v1")
+    specs = load_controller_specs()
+    classical = ["skyhook", "hybrid", "lqg", "skyhook_acc"]
+    controllers = {"passive": specs["passive"], **{n: specs[n] for n in classical},
+                   "hand_pd": {"type": "skyhook", "c_sky_Ns_per_m": 3.2e6,
+                               "acc_feedback_kg": 1.0e4, "velocity": "estimated",
+                               "highpass_hz": 0.2}}
+    rows = run_benchmark(suite, controllers=controllers, log=lambda *_: None, workers=2)
+    keys = sorted({(r["spectrum"], r["speed_kmh"]) for r in rows})
+    assert len(keys) == 6
+    for key in keys:
+        means = {c: np.mean([r["weighted_rms_Wb_3pt"] for r in rows
+                             if (r["spectrum"], r["speed_kmh"]) == key and r["controller"] == c])
+                 for c in classical}
+        best = min(means, key=means.get)
+        change, half, n = paired_change(rows, key, "hand_pd", best, "weighted_rms_Wb_3pt")
+        assert n == 6
+        assert change > -half, (key, best, change, half)

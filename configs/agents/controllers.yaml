@@ -28,6 +28,12 @@ lqg:                # LQR + Kalman filter on the linear design model with the ac
   type: lqg         # swept r_force {1e-3, 1e-2, 1e-1} x q_stroke {0.01, 0.1, 1}: -77.8 %
   r_force: 0.01
   q_stroke: 0.01
+skyhook_acc:        # the PD on the car body's absolute motion: the skyhook plus acceleration
+  type: skyhook     # feedback u = -c_sky v - m_a a (acc_feedback_kg, a "sky mass"). Swept
+  c_sky_Ns_per_m: 3.2e6   # c_sky {1.6e6, 3.2e6, 6.4e6} x m_a {0, 5e3, 1e4, 2e4, 3e4, 4e4} kg
+  acc_feedback_kg: 2.0e4  # (python -m agents.tune --families skyhook_acc): -84.4 % here, -81.2
+  velocity: estimated     # % at 1e4 (the issue's hand PD), -76.1 % at 0; at 3e4 it falls to
+  highpass_hz: 0.2        # -42.9 % (the loop through the 15 Hz actuator lag gives out)
 rl_sac:
   type: policy
   path: agents/pretrained/sac_vertical.zip

@@ -21,5 +21,6 @@ spectra:
   - {name: china_hsr, spectrum: china_hsr}
   - {name: german_low, spectrum: german_low}
 seeds: [20260001, 20260002, 20260003, 20260004, 20260005, 20260006]
-controllers: [passive, skyhook, skyhook_privileged, groundhook, hybrid, lqg, rl_sac, rl_ars]
+controllers: [passive, skyhook, skyhook_privileged, groundhook, hybrid, lqg, skyhook_acc, rl_sac,
+              rl_ars]
 plot_case: {spectrum: china_hsr, speed_kmh: 300.0, seed: 20260001}
