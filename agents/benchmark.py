@@ -617,7 +617,9 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     # without plots no run's trace is kept (nor, on a pool, sent back: ~80 MB a run)
     task_suite = suite if (plots and out_dir is not None) else replace(suite, plot_case={})
     tasks = [(task_suite, run, name, specs[name]) for run in runs for name in names]
-    if executor is None and int(workers) > 1 and len(tasks) > 1:
+    if not (isinstance(workers, int | np.integer) and workers >= 1):
+        raise ValueError(f"run_benchmark: workers = {workers!r} must be an integer >= 1")
+    if executor is None and workers > 1 and len(tasks) > 1:
         executor = process_executor(min(int(workers), len(tasks)), log)
     if executor is None:
         def results():
@@ -748,15 +750,20 @@ def _table_for(rows) -> tuple[dict, tuple, tuple]:
     return metrics_table("spatial" if "weighted_rms_Wd_lateral_3pt" in rows[0] else "vertical")
 
 
-def aggregate(rows, names) -> dict:
-    """{(spectrum or case, speed, controller): {metric: mean over seeds}}."""
+def _groups(rows) -> dict:
+    """{(spectrum or case, speed, controller): its rows (one per seed)}."""
     cols = _scenario_columns(rows)
-    metrics = _table_for(rows)[0]
     groups = {}
     for r in rows:
         groups.setdefault((*(r[c] for c in cols), r["controller"]), []).append(r)
+    return groups
+
+
+def aggregate(rows, names) -> dict:
+    """{(spectrum or case, speed, controller): {metric: mean over seeds}}."""
+    metrics = _table_for(rows)[0]
     return {k: {m: float(np.mean([r[m] for r in g])) for m in metrics}
-            for k, g in groups.items()}
+            for k, g in _groups(rows).items()}
 
 
 def relative_to_passive(agg, relative=RELATIVE) -> dict:
@@ -1079,13 +1086,9 @@ def limits_markdown(rows, names) -> list[str]:
 
 def _spread(rows, names) -> dict:
     """{(scenario..., controller): {metric: standard deviation over the seeds (ddof 1)}}."""
-    cols = _scenario_columns(rows)
     metrics = _table_for(rows)[0]
-    groups = {}
-    for r in rows:
-        groups.setdefault((*(r[c] for c in cols), r["controller"]), []).append(r)
     return {k: {m: float(np.std([r[m] for r in g], ddof=1)) for m in metrics}
-            for k, g in groups.items() if len(g) >= 2}
+            for k, g in _groups(rows).items() if len(g) >= 2}
 
 
 def markdown_report(suite: Suite, rows, names, runs=None) -> str:

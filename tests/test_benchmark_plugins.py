@@ -22,19 +22,24 @@ MODULE = '''
 import numpy as np
 
 
-class StrokeDamper:
+class FromScenario:
+    """The control rate from the scenario, as the shipped controllers take it."""
+
+    models = ("vertical",)
+
+    @classmethod
+    def from_scenario(cls, scenario, **kw):
+        kw.setdefault("control_rate_hz", scenario.control.control_rate_hz)
+        return cls(**kw)
+
+
+class StrokeDamper(FromScenario):
     """A damper on the secondary stroke rate: u_j = -gain * stroke_rate_j."""
 
     def __init__(self, gain_Ns_per_m=2.0e4, control_rate_hz=200.0, name=None):
         self.gain = float(gain_Ns_per_m)
         self.control_rate_hz = float(control_rate_hz)
         self.name = name
-        self.models = ("vertical",)
-
-    @classmethod
-    def from_scenario(cls, scenario, **kw):
-        kw.setdefault("control_rate_hz", scenario.control.control_rate_hz)
-        return cls(**kw)
 
     def __call__(self, m):
         return -self.gain * np.asarray(m["secondary_stroke_rate"], float)
@@ -45,17 +50,11 @@ def stroke_damper(scenario, gain_Ns_per_m=2.0e4):
     return StrokeDamper.from_scenario(scenario, gain_Ns_per_m=gain_Ns_per_m)
 
 
-class Misbehaving:
+class Misbehaving(FromScenario):
     """From t_bad_s on: raises, returns NaN or a wrongly shaped command."""
 
     def __init__(self, how, t_bad_s=1.0, control_rate_hz=200.0):
         self.how, self.t_bad, self.control_rate_hz = how, t_bad_s, control_rate_hz
-        self.models = ("vertical",)
-
-    @classmethod
-    def from_scenario(cls, scenario, **kw):
-        kw.setdefault("control_rate_hz", scenario.control.control_rate_hz)
-        return cls(**kw)
 
     def __call__(self, m):
         if m["t"] < self.t_bad:

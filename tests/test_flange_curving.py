@@ -179,3 +179,26 @@ def test_no_track_mode_grows_in_the_hunting_analysis():
     track = [md for md in modes if md.kind == "track"]
     assert track and max(md.eigenvalue.real for md in track) < 0.0
     assert modes[0].kind != "track"
+
+
+def test_creep_relaxation_follows_the_first_order_law_with_mindlins_length():
+    """The contact's relaxed creep forces against the analytic solution of
+    tau dF/dt + F = F_ss for F_ss held over a step: F = F_ss (1 - exp(-V dt / L)) from
+    rest, L = C_ii a (2 - nu) / 8 for a circle of radius a (Mindlin's tangential
+    stiffness 8 G a / (2 - nu) against Kalker's creep coefficient G a^2 C_ii; Kalker's
+    published C11 = 4.12, C22 = 3.67 at a/b = 1, nu = 0.25: L_x = 0.90 a, L_y = 0.80 a),
+    and held to Coulomb's mu N where a falling load would leave it above."""
+    from vtgym.contact.creep import KALKER_TABLE
+    from vtgym.physics.spatial.kernels import _relax_creep
+
+    a, nu, v, dt = 4e-3, 0.25, 70.0, 1e-4
+    lx, ly = 4.12 * a * (2 - nu) / 8, 3.67 * a * (2 - nu) / 8
+    steady = np.array([-3.0e3, 2.0e3, 5.0])
+    cf = steady.copy()
+    _relax_creep(cf, np.zeros(3), dt, v, a, a, nu, KALKER_TABLE, 0.3, 1e5)
+    expected = steady * (1 - np.exp(-v * dt / np.array([lx, ly, ly])))
+    np.testing.assert_allclose(cf, expected, rtol=1e-3)
+    # from a force above the friction limit the relaxed one is held to mu N
+    cf = np.array([0.0, 100.0, 0.0])  # a short step: the force has barely relaxed
+    _relax_creep(cf, np.array([0.0, 5.0e4, 0.0]), 1e-6, v, a, a, nu, KALKER_TABLE, 0.3, 1e5)
+    assert np.hypot(cf[0], cf[1]) == pytest.approx(0.3 * 1e5)

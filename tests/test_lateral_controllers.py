@@ -332,7 +332,15 @@ def test_skyhook_does_not_fight_quasi_static_curving(curve, specs, name):
     # 24.5-25.0 mm against passive's 31.9 mm; the maximum 28.8-29.6 mm against 34.1 mm)
     onset = StrokeCentring.onset_for(sc)
     circle = abs(_circle_mean_stroke(r))
-    assert onset < circle < abs(_circle_mean_stroke(passive_curve)) - 3e-3
+    passive_circle = abs(_circle_mean_stroke(passive_curve))
+    assert onset < circle < passive_circle - 3e-3
+    # the quasi-static balance per bogie: the secondary's k_s (two sides) and the centring
+    # spring beyond the onset carry the curving load that passive's k_s s_p carries:
+    # s = (k_s s_p + k_c onset) / (k_s + k_c) = 25.0 mm (measured 24.5 / 25.0)
+    k_s = 2 * sc.vehicle.spatial.secondary_lateral_stiffness_N_per_m
+    k_c = 2.0e6
+    expected = (k_s * passive_circle + k_c * onset) / (k_s + k_c)
+    assert circle == pytest.approx(expected, abs=1e-3)
     assert _wd3(r) < 0.6 * _wd3(passive_curve)
 
 

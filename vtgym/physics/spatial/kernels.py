@@ -526,7 +526,7 @@ def _relax_creep(cf, prev, relax_dt, speed, a, b, nu, table, mu, normal_force):
     The contact patch is a spring in series with the creep: its tangential stiffness (an
     elastic circle of radius c = sqrt(ab), Mindlin: k = 8 G c / (2 - nu)) against the creep
     coefficient G c^2 C_ii sets a relaxation length L_i = C_ii c (2 - nu) / 8 (about the
-    semi-axis: 0.9 c for a circle), and the forces follow their steady values with the time
+    semi-axis: 0.8-0.9 c for a circle), and the forces follow their steady values with the time
     constant L_i / V, tau dF/dt + F = F_ss (Knothe and Gross-Thebing's first-order creep
     relaxation). Integrated exactly for F_ss held over the step: F = F_ss + (F_prev - F_ss)
     exp(-dt / tau), which is F_ss itself for dt >> tau. Where the normal load falls within
