@@ -74,6 +74,9 @@ def run_case(radius_m, cant_mm, speed_kmh, track, law, dt=None, steady_s=6.0,
     except vtgym.SimulationDivergedError as e:
         out["error"] = str(e)
         return out
+    except vtgym.ConfigError as e:  # refused before the run (a step it would ring at)
+        out["refused"] = str(e)
+        return out
     out["wall_s"] = time.perf_counter() - t0
     t = r.t
     sel = t > t[-1] - steady_s
@@ -113,6 +116,8 @@ def line(o):
             f"{o['track']:9s} {o['law']:8s} dt {o['dt']:.1e}")
     if "error" in o:
         return head + "  DIVERGED: " + o["error"]
+    if "refused" in o:
+        return head + "  REFUSED: " + o["refused"]
     return (head + f"  ok  d1/std {100 * o['d1/std']:6.2f} %  d2/std {100 * o['d2/std']:5.2f} %"
             f"  P std {o['P_std_kN']:5.2f} kN  balance {100 * o['balance_err']:+6.2f} %"
             f"  Q/P {o['Q/P_max']:.2f}  |y| {o['y_ws_mm']:4.1f} mm  ({o['wall_s']:.0f} s)")
@@ -128,6 +133,7 @@ def main(argv=None):
     ap.add_argument("--track", nargs="+", default=["ballasted", "slab", "rigid"])
     ap.add_argument("--law", nargs="+", default=["she"])
     ap.add_argument("--dt-check", action="store_true")
+    ap.add_argument("--dt", type=float, default=None, help="numerics.dt_s (default the preset's)")
     ap.add_argument("--steady", type=float, default=6.0,
                     help="the window at the circle's end the criteria use (s)")
     ap.add_argument("--quick", action="store_true", help="the issue's case only")
@@ -136,15 +142,18 @@ def main(argv=None):
         a.radius, a.cant, a.speed = [2000.0], [100.0], [250.0]
     if a.speed is None and a.a_u is None:
         a.a_u = [1.0, 2.0]
-    n_bad = 0
+    n_bad = n_refused = 0
     for R in a.radius:
         for h in a.cant:
             speeds = a.speed or [speed_for(R, h, au) for au in a.a_u]
             for V in speeds:
                 for tr in a.track:
                     for law in a.law:
-                        o = run_case(R, h, V, tr, law, steady_s=a.steady)
+                        o = run_case(R, h, V, tr, law, dt=a.dt, steady_s=a.steady)
                         print(line(o), flush=True)
+                        if "refused" in o:
+                            n_refused += 1
+                            continue
                         bad = ("error" in o or o["d2/std"] > 0.02
                                or abs(o["balance_err"]) > 0.01)
                         if a.dt_check and "error" not in o:
@@ -159,7 +168,8 @@ def main(argv=None):
                                       f" balance {100 * o2['balance_err']:+.2f} %)", flush=True)
                                 bad |= qs > 0.01 or dyn > 0.05 or o2["d2/std"] > 0.02
                         n_bad += bool(bad)
-    print(f"{n_bad} case(s) outside the criteria")
+    print(f"{n_bad} case(s) outside the criteria" + (f", {n_refused} refused before the run"
+                                                       if n_refused else ""))
     return 1 if n_bad else 0
 
 

@@ -76,6 +76,22 @@ def test_the_issue_case_runs_to_its_end_and_balances(track):
     assert d1 < 0.1
 
 
+def test_the_linear_law_is_refused_a_step_that_rings_in_flange_curving():
+    """The unsaturated linear law on ballasted track in a curve at the default 1e-4 s
+    rings at 1/(2 dt) in flange contact, which the static check cannot see: refused
+    before the run, naming numerics.dt_s, its range and the way out; accepted at 8e-5 s,
+    on slab track and with a saturating law."""
+    from vtgym.physics.base import UnstableTimeStepError
+
+    with pytest.raises(UnstableTimeStepError,
+                       match=r"numerics.dt_s = 0.0001 s .*linear creep law.*"
+                             r"0 < dt_s <= 8e-05 s.*saturating"):
+        make_model(curve_case(law="linear"), n_envs=1, distance_m=10.0)
+    for cfg in (curve_case(law="linear", **{"numerics.dt_s": 8e-5}),
+                curve_case(law="linear", track="slab"), curve_case(law="she")):
+        make_model(cfg, n_envs=1, distance_m=10.0)  # no refusal
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("law, dt", [("she", 1e-4), ("linear", 5e-5), ("fastsim", 1e-4),
                                      ("polach", 1e-4)])

@@ -608,10 +608,6 @@ def _start_disturbed(model, envs, speeds_kmh, disturbance_mm: float) -> None:
         _restart_integrator(model, b)
 
 
-_DYNAMIC = ("X", "V", "A", "Aprev", "t", "x_lead", "first", "last", "damper_force",
-            "creep_state")
-
-
 def _wheelset_y(model) -> np.ndarray:
     from .physics.spatial.vehicle import WHEELSET1, Y, dof
 
@@ -647,7 +643,7 @@ def _run(model, duration_s: float, chunk_s: float = 0.1, on_second=None):
     n_total -= n_total % dec
     n_chunk = max(dec, int(round(chunk_s / model.dt)) // dec * dec)
     start = [model.get_state(b) for b in range(model.n_envs)]
-    dyn = [k for k in _DYNAMIC if getattr(model, k, None) is not None]
+    dyn = [k for k in model.STEP_STATE if getattr(model, k, None) is not None]
     off = np.zeros(model.n_envs, dtype=bool)
     out = []
     done = 0

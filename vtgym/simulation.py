@@ -95,10 +95,14 @@ def replay_snapshot(model: CoupledModel, b: int = 0) -> dict:
     return out
 
 
-def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: int = 0) -> dict:
+def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: int = 0,
+                        forces: np.ndarray | None = None, steps_per_force: int = 1) -> dict:
     """Replay run ``b`` from ``snapshot`` (:func:`replay_snapshot` or ``get_state``, at
     most ``n_steps`` steps before it went non-finite) one step at a time and say what went
-    wrong first (issue 33):
+    wrong first (issue 33). ``forces`` (k, n_actuators): the actuator forces the run was
+    given, each held for ``steps_per_force`` steps (an env's control steps); None: the
+    snapshot's held throughout. Every run of the model is stepped: a caller with other
+    runs in the batch keeps their state (:class:`vtgym.envs.divergence.DivergenceWatch`).
 
     * ``t``: the first step with a non-finite state; ``nonfinite``: the DOFs non-finite
       there; ``wheels_off_table``: wheels whose contact force went non-finite (the contact
@@ -127,6 +131,8 @@ def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: in
     rows = [model.last[b].copy()]
     k_bad = None
     for k in range(n_steps):
+        if forces is not None:
+            model.actuator_force[b] = forces[min(k // steps_per_force, len(forces) - 1)]
         model.step(1)
         if not np.all(np.isfinite(model.X[b])):
             k_bad = k

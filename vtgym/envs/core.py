@@ -42,6 +42,7 @@ from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
 from ..physics.bundle import BundleSlot
 from ..runtime import KernelCall, compile_notice, parallel_allowed, single_blas_thread
+from .divergence import DivergenceWatch
 from .step_kernels import env_step, env_step_parallel
 from .tasks import (
     F_AIR,
@@ -463,6 +464,9 @@ class SuspensionCore:
             raise ConfigError(f"control_dt_s = {cfg.control_dt_s} must be a whole multiple of "
                               f"the physics step numerics.dt_s = {dt}")
         self.control_dt = self.n_sub * dt
+        # what replays a run's last control steps once its state goes non-finite
+        self._divergence = DivergenceWatch(model, self.n_sub)
+        self.divergence = {}  # run -> the diagnosis of its divergence in the last step
         # a lazily built profile (profile_lead_m) must reach past the wheels and the
         # preview over the coming control step: extend_profiles when a run could get near
         self._profile_ahead_m = cfg.preview_m + 2.0 * v_max * self.control_dt + 1.0
@@ -736,6 +740,7 @@ class SuspensionCore:
         for b in envs:  # after the static solve: the spatial model's P0 come from it
             self._set_static_loads(b)
         self._static_X[envs] = m.privileged_state(envs)[0]  # (pre-rolled) static state
+        self._divergence.restart(envs)
         self.wstate[envs] = 0.0
         self.wstate_l[envs] = 0.0
         self.velocity.reset(envs)
@@ -1002,6 +1007,7 @@ class SuspensionCore:
         if self._base is not None:
             self._base[b] = copy.deepcopy(state["core.base_controller"])
         self._profile_steps_left = 0  # its profile may be built less far
+        self._divergence.restart([b])  # a replay starts from the state set
 
     # ------------------------------------------------------------------ step
     def _check_actions(self, a: np.ndarray) -> None:
@@ -1107,8 +1113,16 @@ class SuspensionCore:
         observation, (n_envs, obs_dim) float32 (the env's buffer when the compiled step
         made it: copy before the next step)."""
         a = action
+        watch = self._divergence
+        watch.before_step()
         if self._compiled_step(a) >= 0:
             self._check_actions(a)  # raises; nothing was stepped
+        watch.after_step()
+        if self.divergence:
+            self.divergence.clear()
+        if self._n_done[0]:
+            for b in np.flatnonzero(self._out[:, 2] <= 0):  # a non-finite state
+                self.divergence[int(b)] = watch.diagnose(int(b))
         # an unbundled counter: set past __setattr__'s check of the bundled arguments
         left = self.__dict__["_profile_steps_left"] = self._profile_steps_left - 1
         if left <= 0:
@@ -1142,6 +1156,8 @@ class SuspensionCore:
         array a new one (reward float64). ``action``: (n_envs, n_enabled_actuators)."""
         obs = self._advance(self._actions(action, self._batch_action_shape))
         info = self._info_views() if info_of_run is None else self._info_of_run(info_of_run)
+        if self.divergence:
+            self._add_divergence(info, info_of_run)
         return (obs.copy(), self._out[:, 0].copy(), self._terminated.copy(),
                 self._truncated.copy(), info)
 
@@ -1150,10 +1166,30 @@ class SuspensionCore:
         reward, terminated, truncated, info) with Python scalars."""
         a = self._actions(action, self._single_action_shape)
         obs = self._advance(a.reshape(self._batch_action_shape))  # a view: (1, n)
+        info = self._info_of_run(0)
+        if self.divergence:
+            self._add_divergence(info, 0)
         # ndarray.item(0): a Python scalar straight from the buffer (a numpy scalar's
         # .item() costs ~0.4 us more, a tenth of the step's Python)
         return (obs[0].copy(), self._out.item(0), self._terminated.item(0),
-                self._truncated.item(0), self._info_of_run(0))
+                self._truncated.item(0), info)
+
+    def _add_divergence(self, info: dict, run: int | None) -> None:
+        """A diverged run's diagnosis in the step's info (:meth:`_advance`): the single
+        run's ``divergence`` (its message) and ``divergence_cause`` (step, physics,
+        contact, input...); over a batch, object arrays of them with gymnasium's
+        ``_divergence`` mask."""
+        if run is not None:
+            d = self.divergence.get(run)
+            if d is not None:
+                info["divergence"], info["divergence_cause"] = d["message"], d["cause"]
+            return
+        message = np.full(self.n_envs, "", dtype=object)
+        cause = np.full(self.n_envs, "", dtype=object)
+        for b, d in self.divergence.items():
+            message[b], cause[b] = d["message"], d["cause"]
+        info["divergence"], info["divergence_cause"] = message, cause
+        info["_divergence"] = message != ""
 
     def observation_names(self) -> list[str]:
         names = list(self.obs_layout.names)

@@ -549,6 +549,10 @@ class CoupledModel:
         """Copies of everything that determines run ``b``'s future."""
         return {k: np.copy(getattr(self, k)[b]) for k in self.STATE_ARRAYS}
 
+    # the state arrays a physics step changes (the others are set by a reset, the
+    # excitation or the vehicle): what a replay of a few steps restores
+    STEP_STATE: tuple = ("X", "V", "A", "Aprev", "t", "x_lead", "first", "last")
+
     # snapshot entries that are not arrays (e.g. what a lazily built profile is built on)
     STATE_EXTRAS: tuple = ("profile_source",)
 

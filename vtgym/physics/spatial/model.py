@@ -31,6 +31,7 @@ from ..base import (
     Actuator,
     CoupledModel,
     Sensor,
+    UnstableTimeStepError,
 )
 from ..bundle import run_bundled
 from ..folding import fold_scratch, lane_arrays
@@ -125,6 +126,15 @@ def _fastener_slots(tr, fold_rows: np.ndarray, rigid: bool) -> tuple:
                    tr.spring_c[spring][image_pad].transpose(2, 0, 1)])  # (2, J, 4, G)
     return (np.ascontiguousarray(slots), np.ascontiguousarray(pattern), dof,
             np.ascontiguousarray(kc))
+
+
+# The unsaturated linear creep law in a curve on ballasted track: at dt = 1e-4 s its tread
+# contacts' relaxed lateral creep forces ring at 1/(2 dt) (step map at the flange state:
+# radius 1.058 at 5 kHz). benchmarks/sweep_curving.py on R 2000 and 4000 m / 100 mm at
+# a_u 0.25, 0.5, 1 and 2 m/s^2: three runs diverge, the others ring (d2/std 39-83 %); at
+# 8e-5 s all eight run clean (d2/std 0.30-0.41 %). Slab and rigid track, the saturating
+# laws, and tangent track with the linear law are clean at 1e-4 s.
+LINEAR_CREEP_CURVE_DT_LIMIT_S = 8e-5
 
 
 class SpatialModel(CoupledModel):
@@ -231,6 +241,7 @@ class SpatialModel(CoupledModel):
                     # the run's vehicle (set_vehicle) and contact variant (set_contact)
                     "vehicle_values", "vehicle_K", "vehicle_C", "vehicle_mass", "body_mass",
                     "vehicle_params", "dof_mass", "vehicle_statics", "contact_variant")
+    STEP_STATE = CoupledModel.STEP_STATE + ("damper_force", "creep_state")
     n_wheels = 8
     vehicle_dof_names = DOF_NAMES
     # the rail geometry can be built lazily ahead of each run (profile_lead_m; the env)
@@ -401,6 +412,7 @@ class SpatialModel(CoupledModel):
         self.invalidate_statics()
         self.stability = None
         if check_stability:
+            self.check_flange_curving_step(scenario)
             self.stability = self.check_time_step_at_construction()
         self._preroll_cache = OrderedDict()  # key (_preroll_plan) -> a pre-rolled run's state
 
@@ -425,6 +437,21 @@ class SpatialModel(CoupledModel):
         return K.BatchExcitation(int(self.sup_i0), sel(self.sup_tab), sel(self.rails),
                                  sel(self.curve), self.grid_x0, self.grid_dx)
 
+    def check_flange_curving_step(self, cfg: ScenarioConfig) -> None:
+        """Refuse a time step that flange curving rings at, which the static check (the
+        centred position) cannot see: the unsaturated ``linear`` creep law on ballasted
+        track in a curve needs dt <= ``LINEAR_CREEP_CURVE_DT_LIMIT_S``."""
+        limit = LINEAR_CREEP_CURVE_DT_LIMIT_S
+        if (cfg.curve is not None and self.scenario.contact.creep_law == "linear"
+                and self.track.kind == "ballasted" and self.dt > limit * (1 + 1e-9)):
+            raise UnstableTimeStepError(
+                f"numerics.dt_s = {self.dt:g} s is unstable for the linear creep law in a "
+                f"curve on ballasted track: there the tread contacts' relaxed lateral creep "
+                f"forces, unsaturated, ring at 1/(2 dt) (step-map radius 1.058 at 5 kHz on "
+                f"R 2000 m at a_u 1 m/s^2; measured ringing or diverging from a_u 0.25 "
+                f"m/s^2); allowed range: 0 < dt_s <= {limit:g} s "
+                f"(or a saturating contact.creep_law: she, fastsim, polach)")
+
     def set_excitation(self, cfg: ScenarioConfig, seed, profile=None, random: bool = True,
                        env: int | None = None) -> None:
         """Left/right vertical and lateral rail geometry (random from ``seed``, measured,
@@ -432,6 +459,8 @@ class SpatialModel(CoupledModel):
         from ...excitation import support_table
 
         exc = cfg.excitation
+        if self.stability is not None:  # a checked model: the curve it is given too
+            self.check_flange_curving_step(cfg)
 
         sup = None
         if exc.support_defects:
