@@ -61,7 +61,7 @@ import math
 
 import numpy as np
 
-from vtgym.control import LeakyIntegrator
+from vtgym.control import HighPassIntegrator, LeakyIntegrator
 
 __all__ = ["LateralSkyhookController", "ModalSkyhookController", "StrokeCentring",
            "SpatialVerticalSkyhookController", "SpatialCombinedController", "N_ACTUATORS",
@@ -70,7 +70,11 @@ __all__ = ["LateralSkyhookController", "ModalSkyhookController", "StrokeCentring
 N_ACTUATORS = 6
 LATERAL = slice(0, 2)  # lateral_front, lateral_rear
 VERTICAL = slice(2, 6)  # vertical left/right front, left/right rear
-VELOCITY_MODES = ("estimated", "privileged")
+# "accelerometer": the car body's lateral accelerometers, as a vehicle has them (a curve's
+# a_u and the gravity tilt in), high-passed and leaky-integrated (HighPassIntegrator);
+# "estimated": the model's lateral acceleration relative to the track's own motion,
+# leaky-integrated (an idealised sensor that knows a_u); "privileged": the true velocity
+VELOCITY_MODES = ("accelerometer", "estimated", "privileged")
 
 
 def check_gain(name: str, value) -> float:
@@ -97,7 +101,8 @@ def check_positive(name: str, value, allow_inf: bool = False) -> float:
 
 def check_velocity(velocity: str) -> str:
     if velocity not in VELOCITY_MODES:
-        raise ValueError(f"velocity = {velocity!r}; allowed: 'estimated', 'privileged'")
+        raise ValueError(f"velocity = {velocity!r}; allowed: "
+                         f"{', '.join(map(repr, VELOCITY_MODES))}")
     return velocity
 
 
@@ -165,8 +170,11 @@ class ModalSkyhookController(_SpatialController):
     """Modal lateral skyhook (see the module doc): sway and yaw of the car body damped with
     ``c_sway_Ns_per_m`` and ``c_yaw_Ns_per_m`` (N s/m per actuator, >= 0).
 
-    ``velocity``: "estimated" (leaky-integrated ``carbody_lateral_acc`` above the bogies) or
-    "privileged" (``carbody_lateral_vel``); ``highpass_hz``: the estimator's corner;
+    ``velocity``: "accelerometer" (the car body's lateral accelerometers above the bogies,
+    ``carbody_lateral_accelerometer``, through :class:`vtgym.control.HighPassIntegrator`),
+    "estimated" (leaky-integrated ``carbody_lateral_acc``, relative to the track's
+    motion) or "privileged" (``carbody_lateral_vel``); ``highpass_hz``: the estimator's
+    corner;
     ``control_rate_hz``: the rate it is called at (the estimator's step); ``force_limit_N``:
     saturation (the simulator saturates again at its actuator limit);
     ``centring_onset_m``, ``centring_stiffness_N_per_m``: the centring loop
@@ -187,7 +195,8 @@ class ModalSkyhookController(_SpatialController):
         self.highpass_hz = check_positive("highpass_hz", highpass_hz)
         self.centring = StrokeCentring(centring_onset_m, centring_stiffness_N_per_m)
         self._setup(velocity, control_rate_hz, force_limit_N, name)
-        self._body = LeakyIntegrator(self.highpass_hz, 1.0 / self.control_rate_hz)
+        estimator = HighPassIntegrator if self.velocity == "accelerometer" else LeakyIntegrator
+        self._body = estimator(self.highpass_hz, 1.0 / self.control_rate_hz)
         self.reset()
 
     def reset(self, seed=None):
@@ -202,7 +211,9 @@ class ModalSkyhookController(_SpatialController):
         """The car body's absolute lateral velocity above each bogie (front, rear), m/s."""
         if self.velocity == "privileged":
             return np.asarray(m["carbody_lateral_vel"], float)
-        return self._body(np.asarray(m["carbody_lateral_acc"], float)[1:3])
+        key = ("carbody_lateral_accelerometer" if self.velocity == "accelerometer"
+               else "carbody_lateral_acc")
+        return self._body(np.asarray(m[key], float)[1:3])
 
     def lateral_forces(self, m) -> np.ndarray:
         v = self.lateral_velocities(m)
@@ -238,8 +249,9 @@ class SpatialVerticalSkyhookController(_SpatialController):
     """Vertical skyhook on the spatial model's four vertical actuators: per bogie
     ``F_j = -c_sky v_z,j`` (``c_sky_Ns_per_m`` >= 0, N s/m per bogie; v_z,j the car body's
     absolute vertical velocity above bogie j), half of it on the left and half on the right
-    actuator. ``velocity``: "estimated" (leaky-integrated ``carbody_acc`` above the bogies)
-    or "privileged" (``carbody_vel``); the lateral actuators get zero. Note the unit: the
+    actuator. ``velocity``: "accelerometer" or "estimated" (the same here: leaky-integrated
+    ``carbody_acc`` above the bogies, which reads no quasi-static part) or "privileged"
+    (``carbody_vel``); the lateral actuators get zero. Note the unit: the
     vertical model's per-bogie actuator drives half the car body, so its gain corresponds to
     twice that value here (the same force per unit of car-body mass).
     """

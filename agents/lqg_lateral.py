@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vtgym.config import GRAVITY_M_PER_S2
 from vtgym.physics.spatial.kernels import CHANNELS
 
 from .lateral import (
@@ -79,6 +80,12 @@ COUPLING_TOL = 1e-6  # relative size of the vertical -> lateral coupling that ma
 DEFAULT_SENSORS = ("carbody_lateral_acc_front", "carbody_lateral_acc_rear",
                    "bogie_lateral_acc_front", "bogie_lateral_acc_rear",
                    "lateral_stroke_rate_front", "lateral_stroke_rate_rear")
+# the sensors that read a curve's quasi-static part (with the vehicle's accelerometers)
+ACCELEROMETER_SENSORS = ("carbody_lateral_acc_front", "carbody_lateral_acc_rear",
+                         "bogie_lateral_acc_front", "bogie_lateral_acc_rear")
+# "vehicle": what the accelerometers on a vehicle read (a_u and the gravity tilt in);
+# "track_relative": the model's lateral accelerations relative to the track's own motion
+ACCELEROMETER_MODES = ("vehicle", "track_relative")
 CH_ROLL_ACC = CHANNELS.offset("carbody_roll_acc")  # in the measurement's channel row
 RAIL_HALF_SPACING_M = 0.75  # b: cross-level c is the roll angle c / (2 b)
 
@@ -156,9 +163,12 @@ class LateralDesignModel:
                       actuator_bandwidth_hz: float | None = 15.0,
                       corner_wavelength_m: float = 100.0,
                       irregularity_rms_m: float = 1.0e-3, cross_level_rms_m: float = 1.0e-3,
-                      floor_below_cg_m: float = 0.7) -> LateralDesignModel:
+                      floor_below_cg_m: float = 0.7,
+                      accelerometer_tilt: bool = False) -> LateralDesignModel:
         """Linearise the scenario's spatial vehicle (on rigid track) at ``speed_kmh``
-        (default: the scenario's speed)."""
+        (default: the scenario's speed). ``accelerometer_tilt``: the lateral accelerometer
+        rows read what an accelerometer on the body reads, the gravity tilt -g phi of the
+        body's roll included (else the lateral acceleration alone)."""
         from vtgym.hunting import state_matrix, steady_running_state
         from vtgym.physics import make_model
         from vtgym.physics.spatial.vehicle import (
@@ -313,6 +323,10 @@ class LateralDesignModel:
         Dz = np.vstack([P_cb @ acc_u, np.zeros((4, 2)), P_fl @ acc_u, np.zeros((1, 2))])
         Cy = np.vstack([P_cb[1:] @ acc_row, P_roll @ acc_row, P_bg @ acc_row, on_pos(P_st),
                         on_vel(P_st)])
+        if accelerometer_tilt:  # the specific force along the body's lateral axis
+            g = GRAVITY_M_PER_S2
+            Cy[0:2] -= g * on_pos(P_roll)
+            Cy[3:5] -= g * on_pos(np.array([point({dof(1 + j, ROLL): 1.0}) for j in range(2)]))
         Dy = np.vstack([P_cb[1:] @ acc_u, P_roll @ acc_u, P_bg @ acc_u, np.zeros((4, 2))])
         # kinetic-energy weights (mode classification) on the velocity states
         kin = np.zeros(ntot)
@@ -392,7 +406,8 @@ class LateralLQGController:
                  stroke_rate_noise_m_s: float = 2.0e-3,
                  actuator_bandwidth_hz: float | None = 15.0, sensors=None,
                  name: str = "lqg_lateral", centring_onset_m: float | None = None,
-                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
+                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M,
+                 accelerometers: str = "track_relative", bias_bandwidth_hz: float = 0.3):
         for n, v in (("q_stroke", q_stroke), ("q_velocity", q_velocity), ("q_floor", q_floor),
                      ("q_roll", q_roll),
                      ("floor_below_cg_m", floor_below_cg_m), ("r_force", r_force)):
@@ -411,8 +426,14 @@ class LateralLQGController:
                      ("roll_acc_noise_rad_s2", roll_acc_noise_rad_s2),
                      ("bogie_acc_noise_m_s2", bogie_acc_noise_m_s2),
                      ("stroke_noise_m", stroke_noise_m),
-                     ("stroke_rate_noise_m_s", stroke_rate_noise_m_s)):
+                     ("stroke_rate_noise_m_s", stroke_rate_noise_m_s),
+                     ("bias_bandwidth_hz", bias_bandwidth_hz)):
             check_positive(n, v)
+        if accelerometers not in ACCELEROMETER_MODES:
+            raise ValueError(f"accelerometers = {accelerometers!r}; allowed: "
+                             f"{', '.join(map(repr, ACCELEROMETER_MODES))}")
+        self.accelerometers = accelerometers
+        self.bias_bandwidth_hz = float(bias_bandwidth_hz)
         self.limit = check_positive("force_limit_N", force_limit_N, allow_inf=True)
         # the centring loop beside the LQR (agents.lateral.StrokeCentring): the strokes it
         # reads carry a curve's quasi-static offset, which the design model leaves out
@@ -429,7 +450,8 @@ class LateralLQGController:
             "speed_m_per_s", speed_m_per_s)
         self.model = mdl = LateralDesignModel.from_scenario(
             scenario, speed_kmh, actuator_bandwidth_hz, corner_wavelength_m, irregularity_rms_m,
-            cross_level_rms_m, floor_below_cg_m)
+            cross_level_rms_m, floor_below_cg_m,
+            accelerometer_tilt=accelerometers == "vehicle")
         self.speed_m_per_s = mdl.speed_m_per_s
         self.actuator_states = mdl.actuator_states
         Ad, Bd, Qxi = mdl.discretise(dt)
@@ -457,34 +479,62 @@ class LateralLQGController:
         if self.actuator_states:  # the actuator forces are measured: not estimated
             Qw[-2:, -2:] += 1e-6 * np.eye(2)
         self.Rv = Rv
-        self.L = kalman_gain(Ad, self.Cy, Qw + 1e-12 * np.eye(Ad.shape[0]), Rv)
         self.Ad, self.Bd = Ad, Bd
+        # the vehicle's accelerometers read a curve's quasi-static part (a_u) beside the
+        # design model's motion: one random-walk bias per accelerometer, estimated by the
+        # filter (offset-free estimation) and left to the centring loop, not the LQR; its
+        # walk set so that a bias alone is tracked with a corner of bias_bandwidth_hz
+        # (a scalar random walk in noise r: gain ~ sqrt(q / r), so q = (2 pi f dt)^2 r)
+        biased = ([k for k, s in enumerate(sensors) if s in ACCELEROMETER_SENSORS]
+                  if accelerometers == "vehicle" else [])
+        n, nb = Ad.shape[0], len(biased)
+        self.n_bias = nb
+        E = np.zeros((len(sensors), nb))
+        E[biased, np.arange(nb)] = 1.0
+        q_bias = [(2 * math.pi * bias_bandwidth_hz * dt) ** 2 * noise[sensors[k]] ** 2
+                  for k in biased]
+        self.Ad_est = np.block([[Ad, np.zeros((n, nb))], [np.zeros((nb, n)), np.eye(nb)]])
+        self.Bd_est = np.vstack([Bd, np.zeros((nb, 2))])
+        self.Cy_est = np.hstack([self.Cy, E])
+        Qw_est = np.block([[Qw, np.zeros((n, nb))], [np.zeros((nb, n)), np.diag(q_bias)]])
+        self.K_est = np.hstack([self.K, np.zeros((2, nb))])  # the biases are not fed back
+        self.L = kalman_gain(self.Ad_est, self.Cy_est, Qw_est + 1e-12 * np.eye(n + nb), Rv)
+        # the actuator-force states in the estimate (replaced by the measured force)
+        self._force_states = slice(n - 2, n)
         self.reset()
 
     def reset(self, seed=None):
-        self.x = np.zeros(self.Ad.shape[0])
+        self.x = np.zeros(self.Ad_est.shape[0])
         self._started = False
         self.u_cmd = np.zeros(2)
 
-    @staticmethod
-    def measurement_vector(m) -> np.ndarray:
+    @property
+    def accelerometer_bias(self) -> np.ndarray:
+        """The filter's estimate of the accelerometers' quasi-static part (m/s^2, in the
+        order of the biased sensors): a curve's a_u as the vehicle feels it."""
+        return self.x[self.Ad.shape[0]:].copy()
+
+    def measurement_vector(self, m) -> np.ndarray:
         roll = np.asarray(m["channels"], float)[CH_ROLL_ACC:CH_ROLL_ACC + 1]
-        return np.concatenate([np.asarray(m["carbody_lateral_acc"], float)[1:3], roll,
-                               np.asarray(m["bogie_lateral_acc"], float),
+        vehicle = self.accelerometers == "vehicle"
+        body = m["carbody_lateral_accelerometer" if vehicle else "carbody_lateral_acc"]
+        bogie = m["bogie_lateral_accelerometer" if vehicle else "bogie_lateral_acc"]
+        return np.concatenate([np.asarray(body, float)[1:3], roll,
+                               np.asarray(bogie, float),
                                np.asarray(m["secondary_lateral_stroke"], float),
                                np.asarray(m["secondary_lateral_stroke_rate"], float)])
 
     def __call__(self, m) -> np.ndarray:
         u_prev = np.asarray(m["last_action"], float)[LATERAL]  # the force applied
         if self._started:
-            self.x = self.Ad @ self.x + self.Bd @ (self.u_cmd if self.actuator_states
-                                                   else u_prev)
+            self.x = self.Ad_est @ self.x + self.Bd_est @ (self.u_cmd if self.actuator_states
+                                                           else u_prev)
         self._started = True
         y = self.measurement_vector(m)[self.sensor_idx]
-        self.x = self.x + self.L @ (y - self.Cy @ self.x - self.Dy @ u_prev)
+        self.x = self.x + self.L @ (y - self.Cy_est @ self.x - self.Dy @ u_prev)
         if self.actuator_states:
-            self.x[-2:] = u_prev
-        u_lat = np.clip(-self.K @ self.x + self.centring(m), -self.limit, self.limit)
+            self.x[self._force_states] = u_prev
+        u_lat = np.clip(-self.K_est @ self.x + self.centring(m), -self.limit, self.limit)
         self.u_cmd = u_lat
         u = np.zeros(N_ACTUATORS)
         u[LATERAL] = u_lat
@@ -494,19 +544,21 @@ class LateralLQGController:
     def closed_loop_matrix(self) -> np.ndarray:
         """The discrete closed loop of the design model with this controller: state
         (x_k, x_hat_{k-1}), the recursion of ``__call__`` (prediction with the command,
-        update, the actuator states replaced by the plant's)."""
-        Ad, Bd, K, L = self.Ad, self.Bd, self.K, self.L
-        C = self.Cy
-        D = self.Dy
-        n = Ad.shape[0]
-        keep = np.eye(n)
-        act = np.zeros((n, n))
+        update, the actuator states replaced by the plant's); x_hat holds the
+        accelerometer biases after the design model's states (the plant has none)."""
+        Ad, Bd, K, L = self.Ad, self.Bd, self.K_est, self.L
+        Ae, Be, Ce = self.Ad_est, self.Bd_est, self.Cy_est
+        C, D = self.Cy, self.Dy
+        n, ne = Ad.shape[0], Ae.shape[0]
+        keep = np.eye(ne)
+        act = np.zeros((ne, n))
         if self.actuator_states:
-            keep[-2:, -2:] = 0.0
-            act[-2:, -2:] = np.eye(2)
-        # x_hat_k = keep [(I - L C)(Ad - Bd K) x_hat_{k-1} + L C x_k - L D u_prev] + act x_k
+            f = self._force_states
+            keep[f, f] = 0.0
+            act[f, f] = np.eye(2)
+        # x_hat_k = keep [(I - L Ce)(Ae - Be K) x_hat_{k-1} + L C x_k - L D u_prev] + act x_k
         # with u_prev the plant's actuator force (lag states) or, without them, -K x_hat_{k-1}
-        M1 = keep @ (np.eye(n) - L @ C) @ (Ad - Bd @ K)
+        M1 = keep @ (np.eye(ne) - L @ Ce) @ (Ae - Be @ K)
         if not self.actuator_states:
             M1 = M1 + keep @ L @ D @ K
         M2 = keep @ L @ C + act
@@ -534,7 +586,7 @@ class LateralLQGController:
         # classify by the plant part; the estimator's modes by the estimate part
         parts = np.where(np.linalg.norm(W[:n], axis=0) > 1e-6 * np.linalg.norm(W, axis=0),
                          0, 1)
-        vecs = np.where(parts[None, :] == 0, W[:n], W[n:])
+        vecs = np.where(parts[None, :] == 0, W[:n], W[n:2 * n])  # (the biases apart)
         cl = least_damped(lam_cl, mdl.mode_groups(vecs))
         return {"speed_kmh": 3.6 * self.speed_m_per_s, "open_loop": ol, "closed_loop": cl}
 

@@ -40,6 +40,8 @@ def _measurement(rng):
             "carbody_lateral_vel": rng.normal(0, 0.01, 2),
             "carbody_acc": rng.normal(0, 0.1, 3), "carbody_vel": rng.normal(0, 0.01, 2),
             "bogie_lateral_acc": rng.normal(0, 1.0, 2),
+            "carbody_lateral_accelerometer": rng.normal(0, 0.1, 3),
+            "bogie_lateral_accelerometer": rng.normal(0, 1.0, 2),
             "secondary_lateral_stroke": rng.normal(0, 1e-3, 2),
             "secondary_lateral_stroke_rate": rng.normal(0, 1e-2, 2),
             "last_action": np.zeros(6), "channels": np.zeros(200)}
@@ -235,6 +237,35 @@ def test_lqg_closed_loop_is_stable_and_at_least_as_damped(lqg):
     assert cl["damping_ratio"] >= ol["damping_ratio"] - 1e-4
     assert cl["by_group"]["carbody"]["damping_ratio"] > ol["by_group"]["carbody"]["damping_ratio"]
     assert ol["by_group"]["carbody"]["frequency_hz"] == pytest.approx(0.59, abs=0.02)
+
+
+def test_lqg_on_the_vehicles_accelerometers_models_their_tilt_and_estimates_a_bias(
+        lqg, scenario, specs):
+    """accelerometers="vehicle" (issue 33): the design model's accelerometer rows read the
+    gravity tilt -g phi of the body's roll (the rest as the track-relative rows), and the
+    filter carries one random-walk bias per accelerometer (a curve's quasi-static part),
+    which the LQR does not feed back; the loop stays stable."""
+    from vtgym.config import GRAVITY_M_PER_S2
+
+    veh = make_controller("lqg_lateral", {**specs["lqg_lateral"], "accelerometers": "vehicle"},
+                          scenario)
+    names = veh.model.state_names
+    rows = veh.model.SENSOR_NAMES
+    d = veh.model.Cy - lqg.model.Cy
+    for sensor, body in (("carbody_lateral_acc_front", "carbody"),
+                         ("carbody_lateral_acc_rear", "carbody"),
+                         ("bogie_lateral_acc_front", "bogie1"),
+                         ("bogie_lateral_acc_rear", "bogie2")):
+        row = d[rows.index(sensor)]
+        j = names.index(f"x:{body}_roll")
+        assert row[j] == pytest.approx(-GRAVITY_M_PER_S2)
+        assert np.abs(np.delete(row, j)).max() < 1e-9
+    assert veh.n_bias == 4 and lqg.n_bias == 0
+    assert np.all(veh.K_est[:, -4:] == 0.0)
+    assert np.max(np.abs(np.linalg.eigvals(veh.closed_loop_matrix()))) < 1.0
+    with pytest.raises(ValueError, match="accelerometers = 'raw'; allowed"):
+        make_controller("lqg_lateral", {**specs["lqg_lateral"], "accelerometers": "raw"},
+                        scenario)
 
 
 def test_least_damped_picks_the_oscillatory_mode():

@@ -232,7 +232,8 @@ class SpatialModel(CoupledModel):
         **{k: (k,) for k in ("carbody_lateral_acc", "bogie_acc", "bogie_lateral_acc",
                              "secondary_stroke", "secondary_stroke_rate",
                              "secondary_lateral_stroke", "secondary_lateral_stroke_rate",
-                             "carbody_vel", "bogie_vel", "carbody_lateral_vel")},
+                             "carbody_vel", "bogie_vel", "carbody_lateral_vel",
+                             "carbody_lateral_accelerometer", "bogie_lateral_accelerometer")},
         "last_action": ("actuator_force",),
     }
     STATE_ARRAYS = ("X", "V", "A", "Aprev", "t", "x_lead", "speed", "first", "actuator_force",
