@@ -200,6 +200,7 @@ def _kernel_args(m) -> dict:
     args["frame_step_m"] = float(args["speed"] * m.dt)  # the integrator's (advance_run)
     args["qf"] = np.zeros(K.N_VEHICLE_DOF)  # the suspension's scratch vectors
     args["vf"] = np.zeros(K.N_VEHICLE_DOF)
+    args["relax_dt"] = 0.0  # the creep laws' steady forces, as accelerations() asks
     return args
 
 
@@ -241,7 +242,7 @@ def time_parts(m, reps: int, rounds: int = 7) -> dict:
 
     def tup(fn):
         names = list(inspect.signature(fn.py_func).parameters)
-        return tuple(args[n] for n in names)
+        return tuple(args[n] for n in names) if all(n in args for n in names) else None
 
     rails = getattr(K, "_rails_under_wheels", None) or K._rigid_rails
     parts = {"copy states (overhead)": (noop, (), noop, ()),
@@ -257,6 +258,12 @@ def time_parts(m, reps: int, rounds: int = 7) -> dict:
     if hasattr(K, "_track_forces"):
         parts["track: modes, fasteners, substructure"] = (K._track_forces, tup(K._track_forces),
                                                           noop, ())
+    # a part whose arguments the force routine's call does not hold by name (the track
+    # routine takes the compiled bundle, which Python cannot build): left out, said so
+    left_out = [k for k, (f, fa, g, ga) in parts.items() if fa is None or ga is None]
+    for k in left_out:
+        print(f"  (breakdown: {k} not timed alone: its arguments are a compiled bundle)")
+        del parts[k]
     for f, fa, g, ga in parts.values():
         loop(10, SX, SV, X, V, f, fa, g, ga)  # compile
     best = dict.fromkeys([*parts, "step"], math.inf)
