@@ -211,9 +211,12 @@ class ModalSkyhookController(_SpatialController):
         """The car body's absolute lateral velocity above each bogie (front, rear), m/s."""
         if self.velocity == "privileged":
             return np.asarray(m["carbody_lateral_vel"], float)
-        key = ("carbody_lateral_accelerometer" if self.velocity == "accelerometer"
-               else "carbody_lateral_acc")
-        return self._body(np.asarray(m[key], float)[1:3])
+        if self.velocity == "accelerometer":  # the reading less the line data's a_u
+            acc = (np.asarray(m["carbody_lateral_accelerometer"], float)[1:3]
+                   - np.asarray(m["line_lateral_acc"], float)[1:3])
+        else:
+            acc = np.asarray(m["carbody_lateral_acc"], float)[1:3]
+        return self._body(acc)
 
     def lateral_forces(self, m) -> np.ndarray:
         v = self.lateral_velocities(m)

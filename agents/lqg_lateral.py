@@ -517,10 +517,14 @@ class LateralLQGController:
     def measurement_vector(self, m) -> np.ndarray:
         roll = np.asarray(m["channels"], float)[CH_ROLL_ACC:CH_ROLL_ACC + 1]
         vehicle = self.accelerometers == "vehicle"
-        body = m["carbody_lateral_accelerometer" if vehicle else "carbody_lateral_acc"]
-        bogie = m["bogie_lateral_accelerometer" if vehicle else "bogie_lateral_acc"]
-        return np.concatenate([np.asarray(body, float)[1:3], roll,
-                               np.asarray(bogie, float),
+        if vehicle:  # the readings less the line data's a_u (the tilt left to the model)
+            line = np.asarray(m["line_lateral_acc"], float)
+            body = np.asarray(m["carbody_lateral_accelerometer"], float)[1:3] - line[1:3]
+            bogie = np.asarray(m["bogie_lateral_accelerometer"], float) - line[3:5]
+        else:
+            body = np.asarray(m["carbody_lateral_acc"], float)[1:3]
+            bogie = np.asarray(m["bogie_lateral_acc"], float)
+        return np.concatenate([body, roll, bogie,
                                np.asarray(m["secondary_lateral_stroke"], float),
                                np.asarray(m["secondary_lateral_stroke_rate"], float)])
 

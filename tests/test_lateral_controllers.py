@@ -42,6 +42,7 @@ def _measurement(rng):
             "bogie_lateral_acc": rng.normal(0, 1.0, 2),
             "carbody_lateral_accelerometer": rng.normal(0, 0.1, 3),
             "bogie_lateral_accelerometer": rng.normal(0, 1.0, 2),
+            "line_lateral_acc": np.zeros(5),
             "secondary_lateral_stroke": rng.normal(0, 1e-3, 2),
             "secondary_lateral_stroke_rate": rng.normal(0, 1e-2, 2),
             "last_action": np.zeros(6), "channels": np.zeros(200)}

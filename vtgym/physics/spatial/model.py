@@ -848,6 +848,37 @@ class SpatialModel(CoupledModel):
         """Run 0's kernel contact arrays (benchmarks, diagnostics)."""
         return self._contacts[int(self.contact_variant[0])]
 
+    def measurement(self, b: int = 0) -> dict:
+        """As :meth:`CoupledModel.measurement`, with ``line_lateral_acc``
+        (:meth:`line_lateral_acceleration`)."""
+        out = super().measurement(b)
+        out["line_lateral_acc"] = self.line_lateral_acceleration(b)
+        return out
+
+    def line_lateral_acceleration(self, b: int = 0) -> np.ndarray:
+        """What the line's data and the speed predict the lateral accelerometers read (m/s^2,
+        right +): the track's quasi-static a_u = v^2 kappa cos(theta) - g sin(theta) at the
+        car body's centre, plus the frame's yaw acceleration v^2 kappa' times the lever
+        above each bogie, then a_u at each bogie: (car body centre, front, rear, bogie
+        front, rear), the points of ``carbody_lateral_accelerometer`` and
+        ``bogie_lateral_accelerometer``. A vehicle has this from its track database and
+        its odometry (as tilting trains do); subtracted from the readings it leaves the
+        bodies' own motion and the gravity tilt of their roll on the track."""
+        c, x0, dx = self.curve[b], self.grid_x0, self.grid_dx
+        v2 = float(self.speed[b]) ** 2
+        bx = self.assembly.body_x
+        x_centre = float(self.x_lead[b] - bx[WHEELSET1])
+
+        def a_u(x):
+            th = K._interp(c, K.CURVE_CANT, x, x0, dx)
+            return v2 * K._interp(c, K.CURVE_KAPPA, x, x0, dx) * math.cos(th) \
+                - GRAVITY_M_PER_S2 * math.sin(th)
+
+        centre = a_u(x_centre)
+        yaw_acc = v2 * K._interp(c, K.CURVE_DKAPPA, x_centre, x0, dx)
+        return np.array([centre, centre + bx[1] * yaw_acc, centre + bx[2] * yaw_acc,
+                         a_u(x_centre + bx[1]), a_u(x_centre + bx[2])])
+
     def privileged_state(self, envs):
         """The vehicle's 35 DOF (``vehicle_dof_names``): positions and rates."""
         return (self.X[envs, :N_VEHICLE_DOF].copy(), self.V[envs, :N_VEHICLE_DOF].copy())
