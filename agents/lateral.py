@@ -23,20 +23,25 @@ control rate and the force limit from ``scenario.control`` (as :mod:`agents.cont
   actuators and the vertical skyhook on the vertical ones (they act on different actuators:
   the force vector is the sum).
 
-Absolute velocities are estimated as a real vehicle must, by leaky (high-pass) integration
-of the car-body accelerometers (:class:`vtgym.control.LeakyIntegrator`), unless
-``velocity="privileged"`` takes the simulator's true values (``carbody_lateral_vel``,
-``carbody_vel``). The lateral estimator's high-pass (``highpass_hz``) keeps the skyhook from
-fighting quasi-static curving: a steady lateral acceleration (cant deficiency) integrates to
-a velocity that decays with the time constant ``1 / (2 pi highpass_hz)`` instead of growing,
-so the actuator does not push against the curving load and drive the stroke into the bump
-stops. (The spatial model's lateral accelerometer channel is the acceleration in the track
-frame, which already leaves out the steady centripetal part; a real accelerometer also
-senses the uncompensated lateral acceleration, which the high-pass removes the same way.)
-Through a transition the car body drifts outwards at a few mm/s; the high-passed estimate
-forgets that drift, but when it stops at the transition's end the estimate swings the other
-way and the skyhook pushes the car body outwards for about ``1 / (2 pi highpass_hz)``: the
-tuned corners (0.5-1 Hz, ``configs/agents/controllers.yaml``) keep that within a few mm.
+Absolute velocities are estimated as a real vehicle must, from the car body's lateral
+accelerometers (``velocity="accelerometer"``, the default): what they read
+(``carbody_lateral_accelerometer``: a curve's quasi-static a_u and the gravity tilt of the
+body's roll included) less what the line's data and the speed predict of it
+(``line_lateral_acc``: a_u at each accelerometer, as a tilting train takes it from its track
+database) and less the tilt of the car body's steady roll that a_u causes
+(``tilt_per_a_u`` times a_u; ``from_scenario`` takes it from the lateral design model's
+quasi-static state, 0.19 for hs_passenger), then leaky-integrated
+(:class:`vtgym.control.LeakyIntegrator`, corner ``highpass_hz``). ``velocity="estimated"``
+integrates the model's track-relative lateral acceleration instead (an idealised sensor
+that knows a_u and the body's roll), ``"privileged"`` takes the simulator's true velocity.
+On spatial_v1's R 5500 m curve the reading ramps by 0.11 m/s^3 through the transition to
+0.68 m/s^2 on the circle, of which the line data carry 0.56 and the tilt 0.11: left in, the
+tilt alone would integrate to tau * 0.11 = 35 mm/s at a 0.5 Hz corner, three times the
+force limit at the tuned 1e6 N s/m. A high-pass in place of the compensation (a second-order
+band-pass, so that a constant reading gives no velocity) was tried and fails: it leads the
+velocity by up to 180 degrees below its corner, the skyhook's damping turns negative there,
+and the tuned gains rock the car body into the bump stops (Wd 0.04-0.15 m/s^2 against 0.016
+compensated, two seeds).
 
 A centring loop (:class:`StrokeCentring`, in every lateral controller here and in the
 lateral LQG) keeps the car body off the bump stops where a curve's quasi-static stroke
@@ -61,7 +66,7 @@ import math
 
 import numpy as np
 
-from vtgym.control import HighPassIntegrator, LeakyIntegrator
+from vtgym.control import LeakyIntegrator
 
 __all__ = ["LateralSkyhookController", "ModalSkyhookController", "StrokeCentring",
            "SpatialVerticalSkyhookController", "SpatialCombinedController", "N_ACTUATORS",
@@ -71,9 +76,9 @@ N_ACTUATORS = 6
 LATERAL = slice(0, 2)  # lateral_front, lateral_rear
 VERTICAL = slice(2, 6)  # vertical left/right front, left/right rear
 # "accelerometer": the car body's lateral accelerometers, as a vehicle has them (a curve's
-# a_u and the gravity tilt in), high-passed and leaky-integrated (HighPassIntegrator);
-# "estimated": the model's lateral acceleration relative to the track's own motion,
-# leaky-integrated (an idealised sensor that knows a_u); "privileged": the true velocity
+# a_u and the gravity tilt in), less the line data's a_u and the tilt it causes, then
+# leaky-integrated; "estimated": the model's lateral acceleration relative to the track's
+# own motion, leaky-integrated (an idealised sensor); "privileged": the true velocity
 VELOCITY_MODES = ("accelerometer", "estimated", "privileged")
 
 
@@ -163,6 +168,10 @@ class _SpatialController:
         gains.setdefault("force_limit_N", scenario.control.actuator_force_limit_N)
         if cls.centres:
             gains.setdefault("centring_onset_m", StrokeCentring.onset_for(scenario))
+            if gains.get("velocity") == "accelerometer" and scenario.curve is not None:
+                from .lqg_lateral import quasi_static_tilt
+
+                gains.setdefault("tilt_per_a_u", quasi_static_tilt(scenario))
         return cls(**gains)
 
 
@@ -171,32 +180,36 @@ class ModalSkyhookController(_SpatialController):
     ``c_sway_Ns_per_m`` and ``c_yaw_Ns_per_m`` (N s/m per actuator, >= 0).
 
     ``velocity``: "accelerometer" (the car body's lateral accelerometers above the bogies,
-    ``carbody_lateral_accelerometer``, through :class:`vtgym.control.HighPassIntegrator`),
-    "estimated" (leaky-integrated ``carbody_lateral_acc``, relative to the track's
-    motion) or "privileged" (``carbody_lateral_vel``); ``highpass_hz``: the estimator's
-    corner;
+    ``carbody_lateral_accelerometer``, less the line data's a_u, ``line_lateral_acc``, and
+    the tilt it causes, then leaky-integrated), "estimated" (leaky-integrated
+    ``carbody_lateral_acc``, relative to the track's motion) or "privileged"
+    (``carbody_lateral_vel``); ``highpass_hz``: the estimator's corner;
     ``control_rate_hz``: the rate it is called at (the estimator's step); ``force_limit_N``:
     saturation (the simulator saturates again at its actuator limit);
     ``centring_onset_m``, ``centring_stiffness_N_per_m``: the centring loop
-    (:class:`StrokeCentring`). The vertical actuators get zero.
+    (:class:`StrokeCentring`); ``tilt_per_a_u`` (>= 0, with "accelerometer"): the car
+    body's quasi-static tilt per unit a_u subtracted with the line data's a_u
+    (:func:`agents.lqg_lateral.quasi_static_tilt`; ``from_scenario`` sets it on a curve).
+    The vertical actuators get zero.
     """
 
     kind = "modal_skyhook"
     centres = True
 
     def __init__(self, c_sway_Ns_per_m: float = 1.0e5, c_yaw_Ns_per_m: float = 1.0e5,
-                 velocity: str = "estimated", highpass_hz: float = 0.2,
+                 velocity: str = "accelerometer", highpass_hz: float = 0.2,
                  control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
                  name: str | None = None,
                  centring_onset_m: float = CENTRING_ONSET_SHARE * DEFAULT_BUMP_STOP_CLEARANCE_M,
-                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
+                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M,
+                 tilt_per_a_u: float = 0.0):
         self.c_sway = check_gain("c_sway_Ns_per_m", c_sway_Ns_per_m)
+        self.tilt_per_a_u = check_gain("tilt_per_a_u", tilt_per_a_u)
         self.c_yaw = check_gain("c_yaw_Ns_per_m", c_yaw_Ns_per_m)
         self.highpass_hz = check_positive("highpass_hz", highpass_hz)
         self.centring = StrokeCentring(centring_onset_m, centring_stiffness_N_per_m)
         self._setup(velocity, control_rate_hz, force_limit_N, name)
-        estimator = HighPassIntegrator if self.velocity == "accelerometer" else LeakyIntegrator
-        self._body = estimator(self.highpass_hz, 1.0 / self.control_rate_hz)
+        self._body = LeakyIntegrator(self.highpass_hz, 1.0 / self.control_rate_hz)
         self.reset()
 
     def reset(self, seed=None):
@@ -211,9 +224,12 @@ class ModalSkyhookController(_SpatialController):
         """The car body's absolute lateral velocity above each bogie (front, rear), m/s."""
         if self.velocity == "privileged":
             return np.asarray(m["carbody_lateral_vel"], float)
-        if self.velocity == "accelerometer":  # the reading less the line data's a_u
-            acc = (np.asarray(m["carbody_lateral_accelerometer"], float)[1:3]
-                   - np.asarray(m["line_lateral_acc"], float)[1:3])
+        if self.velocity == "accelerometer":
+            # the reading less the line data's a_u and the tilt of the car body's steady
+            # roll it causes (tilt_per_a_u, from_scenario: the design model's)
+            line = np.asarray(m["line_lateral_acc"], float)
+            acc = (np.asarray(m["carbody_lateral_accelerometer"], float)[1:3] - line[1:3]
+                   - self.tilt_per_a_u * line[0])
         else:
             acc = np.asarray(m["carbody_lateral_acc"], float)[1:3]
         return self._body(acc)
@@ -239,7 +255,7 @@ class LateralSkyhookController(ModalSkyhookController):
 
     kind = "lateral_skyhook"
 
-    def __init__(self, c_sky_Ns_per_m: float = 1.0e5, velocity: str = "estimated", **kw):
+    def __init__(self, c_sky_Ns_per_m: float = 1.0e5, velocity: str = "accelerometer", **kw):
         c = check_gain("c_sky_Ns_per_m", c_sky_Ns_per_m)
         super().__init__(c_sway_Ns_per_m=c, c_yaw_Ns_per_m=c, velocity=velocity, **kw)
         self.c_sky = c
@@ -261,7 +277,7 @@ class SpatialVerticalSkyhookController(_SpatialController):
 
     kind = "spatial_vertical_skyhook"
 
-    def __init__(self, c_sky_Ns_per_m: float = 1.0e6, velocity: str = "estimated",
+    def __init__(self, c_sky_Ns_per_m: float = 1.0e6, velocity: str = "accelerometer",
                  highpass_hz: float = 0.2, control_rate_hz: float = 500.0,
                  force_limit_N: float = math.inf, name: str | None = None):
         self.c_sky = check_gain("c_sky_Ns_per_m", c_sky_Ns_per_m)
@@ -303,12 +319,13 @@ class SpatialCombinedController(_SpatialController):
     centres = True
 
     def __init__(self, c_sway_Ns_per_m: float = 1.0e5, c_yaw_Ns_per_m: float = 1.0e5,
-                 c_sky_vertical_Ns_per_m: float = 1.0e6, velocity: str = "estimated",
+                 c_sky_vertical_Ns_per_m: float = 1.0e6, velocity: str = "accelerometer",
                  lateral_highpass_hz: float = 0.2, vertical_highpass_hz: float = 0.2,
                  control_rate_hz: float = 500.0, force_limit_N: float = math.inf,
                  name: str | None = None,
                  centring_onset_m: float = CENTRING_ONSET_SHARE * DEFAULT_BUMP_STOP_CLEARANCE_M,
-                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M):
+                 centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M,
+                 tilt_per_a_u: float = 0.0):
         # checked here first, so that an error names this class's parameters
         check_gain("c_sway_Ns_per_m", c_sway_Ns_per_m)
         check_gain("c_yaw_Ns_per_m", c_yaw_Ns_per_m)
@@ -320,7 +337,7 @@ class SpatialCombinedController(_SpatialController):
             c_sway_Ns_per_m, c_yaw_Ns_per_m, velocity=velocity, highpass_hz=lateral_highpass_hz,
             control_rate_hz=control_rate_hz, force_limit_N=force_limit_N,
             centring_onset_m=centring_onset_m,
-            centring_stiffness_N_per_m=centring_stiffness_N_per_m)
+            centring_stiffness_N_per_m=centring_stiffness_N_per_m, tilt_per_a_u=tilt_per_a_u)
         self.vertical = SpatialVerticalSkyhookController(
             c_sky_vertical_Ns_per_m, velocity=velocity, highpass_hz=vertical_highpass_hz,
             control_rate_hz=control_rate_hz, force_limit_N=force_limit_N)

@@ -66,7 +66,7 @@ from .lateral import (
 )
 from .lqg import discretise_van_loan, kalman_gain, lqr_gain
 
-__all__ = ["LateralDesignModel", "LateralLQGController", "design_scenario",
+__all__ = ["LateralDesignModel", "LateralLQGController", "design_scenario", "quasi_static_tilt",
            "least_damped", "MIN_OSCILLATION_HZ"]
 
 MIN_OSCILLATION_HZ = 0.5  # an oscillatory mode: |Im lambda| > 2 pi * this (as vtgym.hunting)
@@ -146,6 +146,10 @@ class LateralDesignModel:
     kinetic: np.ndarray = field(repr=False)  # (n_states,): m_i on the velocity states
     group_of_velocity: list = field(repr=False, default_factory=list)  # label per state
     coupling: float = 0.0  # the largest dropped vertical -> lateral coupling (relative)
+    # a curve's quasi-static lateral acceleration a_u (m/s^2) as an input: the frames'
+    # load -m a_u on each body's lateral DOF (x' gets Ba a_u, the sensors Dya a_u)
+    Ba: np.ndarray = field(repr=False, default=None)
+    Dya: np.ndarray = field(repr=False, default=None)
 
     PERFORMANCE_NAMES = ("carbody_lateral_acc_centre", "carbody_lateral_acc_front",
                          "carbody_lateral_acc_rear", "carbody_lateral_vel_front",
@@ -174,6 +178,7 @@ class LateralDesignModel:
         from vtgym.physics.spatial.vehicle import (
             CARBODY,
             DOF_NAMES,
+            N_BODY_DOF,
             ROLL,
             WHEELSET1,
             YAW,
@@ -328,6 +333,14 @@ class LateralDesignModel:
             Cy[0:2] -= g * on_pos(P_roll)
             Cy[3:5] -= g * on_pos(np.array([point({dof(1 + j, ROLL): 1.0}) for j in range(2)]))
         Dy = np.vstack([P_cb[1:] @ acc_u, P_roll @ acc_u, P_bg @ acc_u, np.zeros((4, 2))])
+        # a_u: each body's frame pushes it by -m a_u laterally (at its centre of gravity);
+        # the accelerometer rows read the kept DOFs' accelerations it adds
+        Ba = np.zeros(ntot)
+        for d in lat_dofs:
+            if d % N_BODY_DOF == Y:
+                Ba[nl + li[d]] = -1.0
+        acc_a = Ba[nl:2 * nl]
+        Dya = np.concatenate([P_cb[1:] @ acc_a, P_roll @ acc_a, P_bg @ acc_a, np.zeros(4)])
         # kinetic-energy weights (mode classification) on the velocity states
         kin = np.zeros(ntot)
         grp = ["other"] * ntot
@@ -341,10 +354,12 @@ class LateralDesignModel:
             G = np.vstack([G, np.zeros((2, nw))])
             Cz, Dz = np.hstack([Cz, Dz]), np.zeros_like(Dz)
             Cy, Dy = np.hstack([Cy, Dy]), np.zeros_like(Dy)
+            Ba = np.concatenate([Ba, np.zeros(2)])
             names += ["force_lateral_front", "force_lateral_rear"]
             kin = np.concatenate([kin, np.zeros(2)])
             grp += ["other", "other"]
-        return cls(A, B, G, Cz, Dz, Cy, Dy, names, nk, speed_kmh / 3.6, kin, grp, coupling)
+        return cls(A, B, G, Cz, Dz, Cy, Dy, names, nk, speed_kmh / 3.6, kin, grp, coupling,
+                   Ba, Dya)
 
     @property
     def actuator_states(self) -> bool:
@@ -355,6 +370,11 @@ class LateralDesignModel:
         first-order and decoupled from it, left out)."""
         k = self.n_plant
         return np.linalg.eigvals(self.A[:k, :k])
+
+    def quasi_static(self) -> np.ndarray:
+        """The steady state per unit a_u (m/s^2) without control: -A^-1 Ba (a curve's
+        circle: the bodies' offsets and roll on their suspension)."""
+        return -np.linalg.solve(self.A, self.Ba)
 
     def discretise(self, dt_s: float):
         """(Ad, Bd, Qxi): zero-order hold of u, and the process-noise covariance of xi
@@ -374,6 +394,16 @@ class LateralDesignModel:
             shares = {lab: e[g == lab].sum() / tot for lab in ("carbody", "running_gear")}
             labels.append(max(shares, key=shares.get))
         return labels
+
+
+def quasi_static_tilt(scenario) -> float:
+    """What the car body's lateral accelerometers read per unit a_u (m/s^2 per m/s^2) on
+    a curve's circle beyond a_u itself: the gravity tilt of its steady roll on the
+    suspension, -g phi_qs (the design model's quasi-static state at the scenario's speed;
+    hs_passenger: 0.19)."""
+    mdl = LateralDesignModel.from_scenario(scenario, accelerometer_tilt=True)
+    row = mdl.SENSOR_NAMES.index("carbody_lateral_acc_front")
+    return float(mdl.Cy[row] @ mdl.quasi_static() + mdl.Dya[row])
 
 
 class LateralLQGController:
@@ -407,7 +437,7 @@ class LateralLQGController:
                  actuator_bandwidth_hz: float | None = 15.0, sensors=None,
                  name: str = "lqg_lateral", centring_onset_m: float | None = None,
                  centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M,
-                 accelerometers: str = "track_relative", bias_bandwidth_hz: float = 0.3):
+                 accelerometers: str = "vehicle", bias_bandwidth_hz: float = 0.03):
         for n, v in (("q_stroke", q_stroke), ("q_velocity", q_velocity), ("q_floor", q_floor),
                      ("q_roll", q_roll),
                      ("floor_below_cg_m", floor_below_cg_m), ("r_force", r_force)):
@@ -496,6 +526,20 @@ class LateralLQGController:
         self.Ad_est = np.block([[Ad, np.zeros((n, nb))], [np.zeros((nb, n)), np.eye(nb)]])
         self.Bd_est = np.vstack([Bd, np.zeros((nb, 2))])
         self.Cy_est = np.hstack([self.Cy, E])
+        # with the vehicle's accelerometers the line data's a_u is a known input: the
+        # filter predicts the quasi-static state it causes (offsets, the bodies' roll and
+        # its tilt in the readings) and the LQR acts on the deviation from it
+        self.uses_line_data = accelerometers == "vehicle"
+        if self.uses_line_data:
+            Ba_d = discretise_van_loan(mdl.A, np.column_stack([mdl.B, mdl.Ba]), mdl.G, dt)[1]
+            self.Bd_a = np.concatenate([Ba_d[:, 2], np.zeros(nb)])
+            self.Dya = mdl.Dya[self.sensor_idx]
+            self.x_qs_per_a_u = np.concatenate([mdl.quasi_static(), np.zeros(nb)])
+        else:
+            self.Bd_a = np.zeros(n + nb)
+            self.Dya = np.zeros(len(sensors))
+            self.x_qs_per_a_u = np.zeros(n + nb)
+        self._a_u = 0.0
         Qw_est = np.block([[Qw, np.zeros((n, nb))], [np.zeros((nb, n)), np.diag(q_bias)]])
         self.K_est = np.hstack([self.K, np.zeros((2, nb))])  # the biases are not fed back
         self.L = kalman_gain(self.Ad_est, self.Cy_est, Qw_est + 1e-12 * np.eye(n + nb), Rv)
@@ -506,6 +550,7 @@ class LateralLQGController:
     def reset(self, seed=None):
         self.x = np.zeros(self.Ad_est.shape[0])
         self._started = False
+        self._a_u = 0.0
         self.u_cmd = np.zeros(2)
 
     @property
@@ -530,15 +575,22 @@ class LateralLQGController:
 
     def __call__(self, m) -> np.ndarray:
         u_prev = np.asarray(m["last_action"], float)[LATERAL]  # the force applied
+        a_u = float(m["line_lateral_acc"][0]) if self.uses_line_data else 0.0
         if self._started:
-            self.x = self.Ad_est @ self.x + self.Bd_est @ (self.u_cmd if self.actuator_states
-                                                           else u_prev)
+            self.x = (self.Ad_est @ self.x + self.Bd_est @ (self.u_cmd if self.actuator_states
+                                                            else u_prev)
+                      + self.Bd_a * self._a_u)
+        elif self.uses_line_data:  # a run may start in a curve: from its quasi-static state
+            self.x = self.x_qs_per_a_u * a_u
         self._started = True
+        self._a_u = a_u
         y = self.measurement_vector(m)[self.sensor_idx]
-        self.x = self.x + self.L @ (y - self.Cy_est @ self.x - self.Dy @ u_prev)
+        self.x = self.x + self.L @ (y - self.Cy_est @ self.x - self.Dy @ u_prev
+                                    - self.Dya * a_u)
         if self.actuator_states:
             self.x[self._force_states] = u_prev
-        u_lat = np.clip(-self.K_est @ self.x + self.centring(m), -self.limit, self.limit)
+        deviation = self.x - self.x_qs_per_a_u * a_u
+        u_lat = np.clip(-self.K_est @ deviation + self.centring(m), -self.limit, self.limit)
         self.u_cmd = u_lat
         u = np.zeros(N_ACTUATORS)
         u[LATERAL] = u_lat

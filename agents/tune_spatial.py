@@ -17,10 +17,10 @@ also max dP/P +5 % and the vertical stroke inside 0.035 m (the vertical suite's 
 lateral families also a curve (the spatial_v1 benchmark's curve case: the ``curve``
 preset with R 5500 m, 175 mm cant, 590 m transitions at 350 km/h, 88 mm cant deficiency,
 here on rigid track; the first tuning seed), where the skyhooks' lateral stroke must stay
-within ``CURVE_STROKE_MARGIN_M`` (5 mm) of passive's (the estimator's high-pass must keep
-the actuators from fighting the quasi-static curving load) and the LQG's off the bump stops
-(its tangent-track design model takes the transitions' quasi-static drift for dynamics: it
-adds about 7 mm; ``CURVE_BUMP_STOP_ONLY``); the LQG also its design model's least-damped
+within ``CURVE_STROKE_MARGIN_M`` (5 mm) of passive's (the estimator must keep the
+actuators from fighting the quasi-static curving load) and the LQG's off the bump stops
+(``CURVE_BUMP_STOP_ONLY``). The lateral families read the vehicle's accelerometers, less
+the line data's a_u (``velocity: accelerometer``; the LQG's ``accelerometers: vehicle``); the LQG also its design model's least-damped
 mode with control at least as damped as without (overall, to ``DAMPING_TOL``,
 and the car body's least-damped mode no less damped than the passive car body's).
 
@@ -94,16 +94,16 @@ DEFAULT_OUT = REPO / "configs" / "agents" / "spatial_sweeps.yaml"
 
 # family: (base spec, {gain: candidate values}, objective)
 SWEEPS = {
-    "lateral_skyhook": ({"type": "lateral_skyhook", "velocity": "estimated"},
+    "lateral_skyhook": ({"type": "lateral_skyhook", "velocity": "accelerometer"},
                         {"c_sky_Ns_per_m": [3e5, 1e6, 3e6], "highpass_hz": [0.2, 0.5, 1.0]},
                         "lateral"),
-    "modal_skyhook": ({"type": "modal_skyhook", "velocity": "estimated"},
+    "modal_skyhook": ({"type": "modal_skyhook", "velocity": "accelerometer"},
                       {"c_sway_Ns_per_m": [3e5, 1e6], "c_yaw_Ns_per_m": [3e6, 1e7],
                        "highpass_hz": [0.5, 1.0]}, "lateral"),
     "spatial_vertical_skyhook": ({"type": "spatial_skyhook", "velocity": "estimated",
                                   "highpass_hz": 0.2},
                                  {"c_sky_Ns_per_m": [1.6e6, 3.2e6, 6.4e6, 1.28e7]}, "vertical"),
-    "lqg_lateral": ({"type": "lqg_lateral", "q_velocity": 1.0},
+    "lqg_lateral": ({"type": "lqg_lateral", "accelerometers": "vehicle", "q_velocity": 1.0},
                     {"r_force": [0.01, 0.1], "q_roll": [0.3, 1.0, 3.0]}, "lateral"),
 }
 COMBINED = "modal_skyhook_vertical"  # chosen modal + chosen vertical skyhook
@@ -417,7 +417,7 @@ def combined_spec(chosen: dict) -> dict | None:
     if "modal_skyhook" not in chosen or "spatial_vertical_skyhook" not in chosen:
         return None
     m, v = chosen["modal_skyhook"], chosen["spatial_vertical_skyhook"]
-    return {"type": "spatial_combined", "velocity": "estimated",
+    return {"type": "spatial_combined", "velocity": "accelerometer",
             "c_sway_Ns_per_m": m["c_sway_Ns_per_m"], "c_yaw_Ns_per_m": m["c_yaw_Ns_per_m"],
             "lateral_highpass_hz": m["highpass_hz"],
             "c_sky_vertical_Ns_per_m": v["c_sky_Ns_per_m"],

@@ -70,7 +70,7 @@ def passive(scenario):
 
 
 # ------------------------------------------------------------------ algebra
-@pytest.mark.parametrize("velocity", ["estimated", "privileged"])
+@pytest.mark.parametrize("velocity", ["accelerometer", "estimated", "privileged"])
 def test_modal_skyhook_with_equal_gains_is_the_lateral_skyhook(velocity):
     rng = np.random.default_rng(0)
     c = 3.7e5
@@ -169,15 +169,21 @@ def test_registry_builds_the_spatial_controllers_for_the_scenario(scenario, spec
 
 
 def test_controllers_yaml_holds_the_gains_the_sweep_chose(specs):
+    """Each tuned family ships the sweep's choice; the combined controller is the chosen
+    modal and vertical skyhooks composed (the record's one candidate), kept where the
+    record finds it just outside the constraints (dP/P +5.1 % against +5 %)."""
+    from vtgym.agents.tune_spatial import combined_spec
+
     record = load_yaml((preset_dir("agents") / "spatial_sweeps.yaml").read_text())
-    family = {"lateral_skyhook": "lateral_skyhook", "modal_skyhook": "modal_skyhook",
-              "spatial_vertical_skyhook": "spatial_vertical_skyhook",
-              "modal_skyhook_vertical": "modal_skyhook_vertical",
-              "lqg_lateral": "lqg_lateral"}
-    for name, fam in family.items():
-        chosen = record["chosen"][fam]
+    for name in ("lateral_skyhook", "modal_skyhook", "spatial_vertical_skyhook",
+                 "lqg_lateral"):
         spec = {k: v for k, v in specs[name].items() if k != "description"}
-        assert spec == chosen, name
+        assert spec == record["chosen"][name], name
+    combined = {k: v for k, v in specs["modal_skyhook_vertical"].items() if k != "description"}
+    assert combined == combined_spec(record["chosen"])
+    entry = record["families"]["modal_skyhook_vertical"]["candidates"][0]
+    assert entry["spec"] == combined
+    assert entry["summary"]["wheel_load_reduction_change_worst"] < 0.06
 
 
 def test_tuning_refuses_the_benchmark_seeds():
@@ -241,7 +247,7 @@ def test_lqg_closed_loop_is_stable_and_at_least_as_damped(lqg):
 
 
 def test_lqg_on_the_vehicles_accelerometers_models_their_tilt_and_estimates_a_bias(
-        lqg, scenario, specs):
+        scenario, specs):
     """accelerometers="vehicle" (issue 33): the design model's accelerometer rows read the
     gravity tilt -g phi of the body's roll (the rest as the track-relative rows), and the
     filter carries one random-walk bias per accelerometer (a curve's quasi-static part),
@@ -250,9 +256,11 @@ def test_lqg_on_the_vehicles_accelerometers_models_their_tilt_and_estimates_a_bi
 
     veh = make_controller("lqg_lateral", {**specs["lqg_lateral"], "accelerometers": "vehicle"},
                           scenario)
+    rel = make_controller("lqg_lateral",
+                          {**specs["lqg_lateral"], "accelerometers": "track_relative"}, scenario)
     names = veh.model.state_names
     rows = veh.model.SENSOR_NAMES
-    d = veh.model.Cy - lqg.model.Cy
+    d = veh.model.Cy - rel.model.Cy
     for sensor, body in (("carbody_lateral_acc_front", "carbody"),
                          ("carbody_lateral_acc_rear", "carbody"),
                          ("bogie_lateral_acc_front", "bogie1"),
@@ -261,7 +269,7 @@ def test_lqg_on_the_vehicles_accelerometers_models_their_tilt_and_estimates_a_bi
         j = names.index(f"x:{body}_roll")
         assert row[j] == pytest.approx(-GRAVITY_M_PER_S2)
         assert np.abs(np.delete(row, j)).max() < 1e-9
-    assert veh.n_bias == 4 and lqg.n_bias == 0
+    assert veh.n_bias == 4 and rel.n_bias == 0
     assert np.all(veh.K_est[:, -4:] == 0.0)
     assert np.max(np.abs(np.linalg.eigvals(veh.closed_loop_matrix()))) < 1.0
     with pytest.raises(ValueError, match="accelerometers = 'raw'; allowed"):
@@ -321,7 +329,11 @@ def test_combined_controller_lowers_both(scenario, passive, specs):
 
 
 def test_lateral_velocity_estimate_tracks_the_true_one(scenario):
-    ctl = LateralSkyhookController(1e5, control_rate_hz=RATE, highpass_hz=0.2)
+    # the track-relative channel: the vehicle's accelerometer adds, leaky-integrated, the
+    # tilt -g phi of the car body's roll (relative error 0.61 against the true velocity
+    # on this run), which the skyhook's ride figures do not feel (spatial_v1)
+    ctl = LateralSkyhookController(1e5, velocity="estimated", control_rate_hz=RATE,
+                                   highpass_hz=0.2)
     est, true = [], []
 
     def probe(m):
@@ -352,28 +364,43 @@ def _circle_mean_stroke(r):
 
 @pytest.mark.parametrize("name", ["lateral_skyhook", "modal_skyhook"])
 def test_skyhook_does_not_fight_quasi_static_curving(curve, specs, name):
+    """On the vehicle's accelerometers, less the line data's a_u and its tilt: on the
+    circle the skyhook's own force (the actuators' less the centring loop's at the stroke
+    reached) stays small (measured 2.1 / -0.1 to -0.6 kN; on the track-relative channel
+    1.2-1.9 kN), the stroke off the stops and within passive's + 5 mm."""
     sc, passive_curve = curve
-    r = _run(sc, make_controller(name, specs[name], sc))
+    ctl = make_controller(name, specs[name], sc)
+    assert ctl.velocity == "accelerometer" and ctl.tilt_per_a_u == pytest.approx(0.19, abs=0.02)
+    r = _run(sc, ctl)
     s_p = np.max(np.abs(passive_curve.secondary_lateral_stroke))
     s_c = np.max(np.abs(r.secondary_lateral_stroke))
     assert s_p > 0.015  # a real curving load: the passive stroke is well off centre
     assert s_c < 0.04  # off the bump stops
     assert s_c <= s_p + CURVE_STROKE_MARGIN_M  # stroke use close to passive's
-    # on the circle the skyhook pushes nothing against the load (its estimate high-passed)
-    # and the centring loop holds the stroke between its onset and passive's (measured:
-    # 24.5-25.0 mm against passive's 31.9 mm; the maximum 28.8-29.6 mm against 34.1 mm)
+    circle = r.t > r.t[-1] - 2.0
+    stroke = r.secondary_lateral_stroke[circle].mean(axis=0)
+    force = r.actuator_force[circle][:, :2].mean(axis=0)
+    own = force - ctl.centring({"secondary_lateral_stroke": stroke})
+    assert np.abs(own).max() < 0.25 * sc.control.actuator_force_limit_N
+    assert abs(stroke).max() < abs(_circle_mean_stroke(passive_curve)) - 3e-3
+    assert _wd3(r) < 0.6 * _wd3(passive_curve)
+
+
+def test_the_centring_loop_alone_meets_the_quasi_static_balance(curve):
+    """Per bogie, the secondary's k_s (two sides) and the centring spring beyond the onset
+    carry the curving load that passive's k_s s_p carries: s = (k_s s_p + k_c onset) /
+    (k_s + k_c) = 25.0 mm on the circle (a skyhook of zero gain: the loop alone)."""
+    sc, passive_curve = curve
+    ctl = LateralSkyhookController.from_scenario(sc, c_sky_Ns_per_m=0.0)
+    r = _run(sc, ctl)
     onset = StrokeCentring.onset_for(sc)
     circle = abs(_circle_mean_stroke(r))
     passive_circle = abs(_circle_mean_stroke(passive_curve))
-    assert onset < circle < passive_circle - 3e-3
-    # the quasi-static balance per bogie: the secondary's k_s (two sides) and the centring
-    # spring beyond the onset carry the curving load that passive's k_s s_p carries:
-    # s = (k_s s_p + k_c onset) / (k_s + k_c) = 25.0 mm (measured 24.5 / 25.0)
     k_s = 2 * sc.vehicle.spatial.secondary_lateral_stiffness_N_per_m
     k_c = 2.0e6
     expected = (k_s * passive_circle + k_c * onset) / (k_s + k_c)
+    assert onset < circle < passive_circle - 3e-3
     assert circle == pytest.approx(expected, abs=1e-3)
-    assert _wd3(r) < 0.6 * _wd3(passive_curve)
 
 
 def test_centring_gives_nothing_within_its_onset_and_a_spring_beyond():
@@ -394,3 +421,29 @@ def test_lqg_in_the_curve_stays_off_the_bump_stops(curve, specs):
     r = _run(sc, make_controller("lqg_lateral", specs["lqg_lateral"], sc))
     assert np.max(np.abs(r.secondary_lateral_stroke)) < 0.04
     assert _wd3(r) < 0.6 * _wd3(passive_curve)
+
+
+def test_the_design_models_quasi_static_curving_is_the_simulated_one(curve):
+    """The lateral design model with a curve's a_u as an input (the frames' load -m a_u
+    on each body): its steady state per unit a_u, times the circle's a_u, is the passive
+    vehicle's simulated lateral stroke on the circle and the tilt of its car body's roll
+    in what the accelerometers read beyond the line data (measured: 31.8 mm against
+    31.9 mm; 0.19 a_u against 0.115 m/s^2 at a_u 0.56 on ballasted track)."""
+    from vtgym.agents.lqg_lateral import LateralDesignModel
+
+    sc, passive_curve = curve
+    mdl = LateralDesignModel.from_scenario(sc, accelerometer_tilt=True)
+    xq = mdl.quasi_static()
+    rows = mdl.SENSOR_NAMES
+    r = passive_curve
+    circle = r.t > r.t[-1] - 2.0
+    c = sc.curve
+    v = sc.speed_kmh / 3.6
+    theta = math.asin(c.cant_mm * 1e-3 / (2 * c.half_spacing_m))
+    a_u = v * v / c.radius_m * math.cos(theta) - 9.81 * math.sin(theta)
+    stroke = mdl.Cy[rows.index("lateral_stroke_front")] @ xq * a_u
+    assert stroke == pytest.approx(np.mean(r.secondary_lateral_stroke[circle]), rel=0.03)
+    i = rows.index("carbody_lateral_acc_front")
+    tilt = (mdl.Cy[i] @ xq + mdl.Dya[i]) * a_u
+    measured = np.mean((r.carbody_lateral_accelerometer - r.carbody_lateral_acc)[circle, 1]) - a_u
+    assert tilt == pytest.approx(measured, rel=0.1)

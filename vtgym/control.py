@@ -12,8 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["ActuatorLaw", "actuator_step", "LeakyIntegrator", "HighPassIntegrator",
-           "leaky_integrate",
+__all__ = ["ActuatorLaw", "actuator_step", "LeakyIntegrator", "leaky_integrate",
            "ObservationLayout", "assemble_observations", "OBS_BOUND", "SPEED_SCALE",
            "CurvePreview", "curve_preview_rows"]
 
@@ -120,46 +119,6 @@ class LeakyIntegrator:
         acc2d = np.ascontiguousarray(np.asarray(acc, float).reshape(state2d.shape))
         leaky_integrate(state2d, acc2d, self.decay, self.gain)
         return self.state
-
-    def __call__(self, acc) -> np.ndarray:
-        return self.update(acc)
-
-
-class HighPassIntegrator:
-    """The absolute-velocity estimate from an accelerometer that also reads a quasi-static
-    part (a curve's a_u, the gravity tilt of a steady roll): the reading high-passed
-    (first order) then leaky-integrated (:class:`LeakyIntegrator`), both at
-    ``highpass_hz``: v / a = s / (s + w)^2, w = 2 pi f_hp. A constant reading gives no
-    velocity, a ramp of r m/s^3 (a transition) r / w^2 m/s while it lasts; at f >> f_hp
-    the phase leads the true velocity by 2 atan(f_hp / f). ``state`` (the velocity) is
-    (n,) or (n_envs, n)."""
-
-    def __init__(self, highpass_hz: float, dt_s: float, n: int = 2, n_envs: int | None = None):
-        self._integrator = LeakyIntegrator(highpass_hz, dt_s, n, n_envs)
-        # the low-pass whose complement is the high-pass, exact for a held sample
-        self._alpha = 1.0 - self._integrator.decay
-        self._mean = np.zeros_like(self._integrator.state)
-        self._primed = False
-
-    @property
-    def state(self) -> np.ndarray:
-        return self._integrator.state
-
-    def reset(self, envs=None):
-        self._integrator.reset(envs)
-        if envs is None:
-            self._mean[...] = 0.0
-            self._primed = False
-        else:
-            self._mean[envs] = 0.0
-
-    def update(self, acc) -> np.ndarray:
-        a = np.asarray(acc, float).reshape(self._mean.shape)
-        if not self._primed:  # started on the reading: a run may start in a curve
-            self._mean[...] = a
-            self._primed = True
-        self._mean += self._alpha * (a - self._mean)
-        return self._integrator.update(a - self._mean)
 
     def __call__(self, acc) -> np.ndarray:
         return self.update(acc)

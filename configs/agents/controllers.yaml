@@ -51,35 +51,36 @@ rl_ars:             # ARS linear residual on the skyhook (configs/agents/ars_res
 # lateral_margin). Skyhooks also: the R 5500 m curve case's lateral stroke within passive's
 # + 5 mm (passive 26.2 mm); the LQG: off the bump stops there, and its closed loop at least
 # as damped as the passive design model.
-lateral_skyhook:    # per-bogie lateral skyhook, estimated velocity (leaky integration)
-  type: lateral_skyhook   # swept c_sky {3e5, 1e6, 3e6} x highpass {0.2, 0.5, 1.0} Hz:
-  velocity: estimated     # -74.2 % (Q/P +8.9 %, H +9.9 %, curve 30.3 mm); 3e6: -90.5 % but
-  c_sky_Ns_per_m: 1.0e6   # curve stroke 34.6-41.6 mm and H +23 %
-  highpass_hz: 0.5
+lateral_skyhook:    # per-bogie lateral skyhook on the vehicle's accelerometers (less the
+  type: lateral_skyhook   # line data's a_u and its tilt; leaky integration); swept c_sky
+  velocity: accelerometer # {3e5, 1e6, 3e6} x highpass {0.2, 0.5, 1.0} Hz: -73.7 % (Q/P
+  c_sky_Ns_per_m: 1.0e6   # +9.3 %, H +10.3 %, curve 34.8 mm against passive's 34.2)
+  highpass_hz: 0.2
 modal_skyhook:      # sway and yaw of the car body damped separately
   type: modal_skyhook     # swept c_sway {3e5, 1e6} x c_yaw {3e6, 1e7} x highpass {0.5, 1}:
-  velocity: estimated     # -81.9 % (Q/P +11.8 %, H +14.8 %, curve 30.3 mm)
+  velocity: accelerometer # -81.9 % (Q/P +12.4 %, H +16.0 %, curve 30.5 mm)
   c_sway_Ns_per_m: 1.0e6
   c_yaw_Ns_per_m: 1.0e7
-  highpass_hz: 1.0
+  highpass_hz: 0.5
 spatial_vertical_skyhook:  # vertical skyhook per bogie (N s/m per bogie, half on each side)
   type: spatial_skyhook    # swept c_sky {1.6e6, 3.2e6, 6.4e6, 1.28e7}: Wb -89.2 % at 6.4e6
   velocity: estimated      # (within +5 % on Q/P, H, dP/P); Wd lateral unchanged
   highpass_hz: 0.2
   c_sky_Ns_per_m: 6.4e6
-modal_skyhook_vertical:    # the chosen modal skyhook + the chosen vertical skyhook ("both")
-  type: spatial_combined   # Wd -81.9 %, Wb -89.2 % (Q/P +11.5 %, H +15.2 %, dP/P +4.3 %)
-  velocity: estimated
-  c_sway_Ns_per_m: 1.0e6
+modal_skyhook_vertical:    # the chosen modal skyhook + the chosen vertical skyhook ("both"):
+  type: spatial_combined   # Wd -81.9 %, Wb -89.2 % (Q/P +12.1 %, H +16.4 %); its dP/P +5.1 %
+  velocity: accelerometer  # is 0.1 point beyond the vertical +5 %: composed, not tuned, and
+  c_sway_Ns_per_m: 1.0e6   # kept (the sweep record has it as not admissible)
   c_yaw_Ns_per_m: 1.0e7
-  lateral_highpass_hz: 1.0
+  lateral_highpass_hz: 0.5
   c_sky_vertical_Ns_per_m: 6.4e6
   vertical_highpass_hz: 0.2
 lqg_lateral:        # LQR + Kalman filter on the linearised lateral subsystem, designed at
-  type: lqg_lateral # the scenario's speed; swept r_force {0.01, 0.1} x q_roll {0.3, 1, 3}
-  q_velocity: 1.0   # (q_velocity 1): -88.3 % (Q/P +7.5 %, H +15.5 %, curve 33.5 mm);
-  r_force: 0.1      # q_roll 0.3: -92.8 % but its car-body roll mode less damped than
-  q_roll: 1.0       # passive (zeta 0.14 vs 0.17)
+  type: lqg_lateral # the scenario's speed, on the vehicle's accelerometers (the line data's
+  accelerometers: vehicle  # a_u a known input, tilt and bias states in the filter);
+  q_velocity: 1.0   # swept r_force {0.01, 0.1} x q_roll {0.3, 1, 3} (q_velocity 1):
+  r_force: 0.1      # -86.1 % (Q/P +7.4 %, H +15.0 %, curve 23.4 mm); q_roll 0.3: -89.4 %
+  q_roll: 1.0       # but its car-body roll mode less damped than passive's
 rl_sac_spatial:     # SAC on the six spatial actuators (configs/agents/sac_spatial.yaml: 300 000
   type: policy      # steps on the rigid-track spatial model, 24 min); validation seeds
   path: agents/pretrained/sac_spatial.zip   # 900001-3: -1.01 per step, passive -1.15

@@ -25,29 +25,25 @@ settings:
   lateral_stroke_limit_m: 0.04
   vertical_stroke_limit_m: 0.035
   curve_stroke_margin_m: 0.005
-  damping_tol: 0.0001
-  floor_below_cg_m: 0.7
-  commit: e957a742354155de3ffc09dc758f9732e6b5d7d6
-  command: python -m agents.tune_spatial
-  note: run on a copy of the tree at the commit above (the checkout held uncommitted model
-    edits at the time); vtgym's physics there is identical to 38aeef9. Selection re-run from
-    the same candidates with --reselect (curve rule for the LQG, fallback allowance).
-  wall_time_s: 401.384
-  reselected_by: python -m agents.tune_spatial --reselect configs/agents/spatial_sweeps.yaml
   curve_bump_stop_only:
   - lqg_lateral
+  damping_tol: 0.0001
+  floor_below_cg_m: 0.7
+  commit: 4262450c3bfafba9ef129f73eb5ca12bdebb71f1
+  command: 'python -m agents.tune_spatial '
+  wall_time_s: 117.634
 passive:
 - speed_kmh: 300.0
   seed: 1001
   scenario: spatial_rigid
-  aw_Wd_lateral_3pt: 0.0373822
-  aw_Wd_floor_3pt: 0.0436404
+  aw_Wd_lateral_3pt: 0.0373886
+  aw_Wd_floor_3pt: 0.0436497
   aw_Wb_vertical_3pt: 0.0344094
-  derailment_coefficient_max: 0.0449542
-  wheelset_lateral_force_max_kN: 4.47997
+  derailment_coefficient_max: 0.0450173
+  wheelset_lateral_force_max_kN: 4.48503
   wheelset_lateral_force_limit_kN: 47.278
-  wheel_load_reduction_max: 0.166654
-  lateral_stroke_max_m: 0.00184698
+  wheel_load_reduction_max: 0.16664
+  lateral_stroke_max_m: 0.00184713
   vertical_stroke_max_m: 0.00153429
   lateral_force_rms_kN: 0.0
   lateral_force_peak_kN: 0.0
@@ -56,14 +52,14 @@ passive:
 - speed_kmh: 300.0
   seed: 1002
   scenario: spatial_rigid
-  aw_Wd_lateral_3pt: 0.0335925
-  aw_Wd_floor_3pt: 0.0360576
+  aw_Wd_lateral_3pt: 0.0335986
+  aw_Wd_floor_3pt: 0.036066
   aw_Wb_vertical_3pt: 0.0325158
-  derailment_coefficient_max: 0.0428848
-  wheelset_lateral_force_max_kN: 4.26991
+  derailment_coefficient_max: 0.0429322
+  wheelset_lateral_force_max_kN: 4.2742
   wheelset_lateral_force_limit_kN: 47.278
-  wheel_load_reduction_max: 0.179862
-  lateral_stroke_max_m: 0.00204209
+  wheel_load_reduction_max: 0.179846
+  lateral_stroke_max_m: 0.00204237
   vertical_stroke_max_m: 0.00139891
   lateral_force_rms_kN: 0.0
   lateral_force_peak_kN: 0.0
@@ -72,14 +68,14 @@ passive:
 - speed_kmh: 350.0
   seed: 1001
   scenario: spatial_rigid
-  aw_Wd_lateral_3pt: 0.0424186
-  aw_Wd_floor_3pt: 0.0513066
+  aw_Wd_lateral_3pt: 0.0424247
+  aw_Wd_floor_3pt: 0.0513155
   aw_Wb_vertical_3pt: 0.0374657
-  derailment_coefficient_max: 0.0520715
-  wheelset_lateral_force_max_kN: 4.92938
+  derailment_coefficient_max: 0.0521422
+  wheelset_lateral_force_max_kN: 4.93402
   wheelset_lateral_force_limit_kN: 47.278
-  wheel_load_reduction_max: 0.229851
-  lateral_stroke_max_m: 0.0018538
+  wheel_load_reduction_max: 0.229865
+  lateral_stroke_max_m: 0.00185398
   vertical_stroke_max_m: 0.00166551
   lateral_force_rms_kN: 0.0
   lateral_force_peak_kN: 0.0
@@ -88,14 +84,14 @@ passive:
 - speed_kmh: 350.0
   seed: 1002
   scenario: spatial_rigid
-  aw_Wd_lateral_3pt: 0.0351437
-  aw_Wd_floor_3pt: 0.0382889
+  aw_Wd_lateral_3pt: 0.0351494
+  aw_Wd_floor_3pt: 0.0382968
   aw_Wb_vertical_3pt: 0.0379754
-  derailment_coefficient_max: 0.0535193
-  wheelset_lateral_force_max_kN: 5.26209
+  derailment_coefficient_max: 0.0535615
+  wheelset_lateral_force_max_kN: 5.26499
   wheelset_lateral_force_limit_kN: 47.278
-  wheel_load_reduction_max: 0.251606
-  lateral_stroke_max_m: 0.00160166
+  wheel_load_reduction_max: 0.251582
+  lateral_stroke_max_m: 0.00160182
   vertical_stroke_max_m: 0.00154609
   lateral_force_rms_kN: 0.0
   lateral_force_peak_kN: 0.0
@@ -112,15 +108,15 @@ passive_curve:
   seed: 1001
   speed_kmh: 350.0
   scenario: curve
-  aw_Wd_lateral_3pt: 0.0511741
-  aw_Wd_floor_3pt: 0.0605783
-  aw_Wb_vertical_3pt: 0.0361813
-  derailment_coefficient_max: 0.1472
-  wheelset_lateral_force_max_kN: 14.9241
+  aw_Wd_lateral_3pt: 0.0544641
+  aw_Wd_floor_3pt: 0.0622963
+  aw_Wb_vertical_3pt: 0.0361851
+  derailment_coefficient_max: 0.146761
+  wheelset_lateral_force_max_kN: 15.0339
   wheelset_lateral_force_limit_kN: 47.278
-  wheel_load_reduction_max: 0.448171
-  lateral_stroke_max_m: 0.0262027
-  vertical_stroke_max_m: 0.00429389
+  wheel_load_reduction_max: 0.434968
+  lateral_stroke_max_m: 0.0341683
+  vertical_stroke_max_m: 0.00429396
   lateral_force_rms_kN: 0.0
   lateral_force_peak_kN: 0.0
   vertical_force_rms_kN: 0.0
@@ -133,6 +129,7 @@ requested:
 - modal_skyhook_vertical
 families:
   lateral_skyhook:
+    family: lateral_skyhook
     objective: lateral
     grid:
       c_sky_Ns_per_m:
@@ -146,28 +143,28 @@ families:
     candidates:
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 300000.0
         highpass_hz: 0.2
       summary:
-        aw_Wd_lateral_change: -0.475676
-        aw_Wd_floor_change: -0.464185
-        aw_Wb_vertical_change: 1.30774e-05
-        derailment_coefficient_change_worst: 0.0894093
-        wheelset_lateral_force_change_worst: 0.102019
-        wheel_load_reduction_change_worst: 0.0065339
-        derailment_coefficient_max: 0.0549396
-        wheelset_lateral_force_max_kN: 5.67451
-        lateral_stroke_max_m: 0.00286927
+        aw_Wd_lateral_change: -0.488223
+        aw_Wd_floor_change: -0.436976
+        aw_Wb_vertical_change: 1.27139e-05
+        derailment_coefficient_change_worst: 0.0881479
+        wheelset_lateral_force_change_worst: 0.0996637
+        wheel_load_reduction_change_worst: 0.0100661
+        derailment_coefficient_max: 0.0553189
+        wheelset_lateral_force_max_kN: 5.72008
+        lateral_stroke_max_m: 0.00296085
         vertical_stroke_max_m: 0.00166551
-        lateral_force_rms_kN: 0.728174
-        lateral_force_peak_kN: 2.84555
+        lateral_force_rms_kN: 0.754402
+        lateral_force_peak_kN: 2.91938
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.028533
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.143974
-        curve_wheelset_lateral_force_max_kN: 14.5977
+        curve_lateral_stroke_max_m: 0.0275567
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.145749
+        curve_wheelset_lateral_force_max_kN: 14.7656
       violates:
       - Q/P
       - H
@@ -175,108 +172,108 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0181627
-        aw_Wd_floor_3pt: 0.0216514
+        aw_Wd_lateral_3pt: 0.0179804
+        aw_Wd_floor_3pt: 0.0233159
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0428774
-        wheelset_lateral_force_max_kN: 4.41399
+        derailment_coefficient_max: 0.042664
+        wheelset_lateral_force_max_kN: 4.40739
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.1613
-        lateral_stroke_max_m: 0.00210508
+        wheel_load_reduction_max: 0.162403
+        lateral_stroke_max_m: 0.00231961
         vertical_stroke_max_m: 0.00153426
-        lateral_force_rms_kN: 0.690869
-        lateral_force_peak_kN: 1.84873
+        lateral_force_rms_kN: 0.740175
+        lateral_force_peak_kN: 2.03297
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0170334
-        aw_Wd_floor_3pt: 0.0193581
+        aw_Wd_lateral_3pt: 0.0164704
+        aw_Wd_floor_3pt: 0.0202497
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0467191
-        wheelset_lateral_force_max_kN: 4.70552
+        derailment_coefficient_max: 0.0467165
+        wheelset_lateral_force_max_kN: 4.70018
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.181037
-        lateral_stroke_max_m: 0.00239963
+        wheel_load_reduction_max: 0.181331
+        lateral_stroke_max_m: 0.00271807
         vertical_stroke_max_m: 0.00139891
-        lateral_force_rms_kN: 0.665694
-        lateral_force_peak_kN: 2.42911
+        lateral_force_rms_kN: 0.689379
+        lateral_force_peak_kN: 2.54734
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0221287
-        aw_Wd_floor_3pt: 0.0264757
+        aw_Wd_lateral_3pt: 0.0219921
+        aw_Wd_floor_3pt: 0.0275047
         aw_Wb_vertical_3pt: 0.0374675
-        derailment_coefficient_max: 0.0516415
-        wheelset_lateral_force_max_kN: 4.97504
+        derailment_coefficient_max: 0.0520743
+        wheelset_lateral_force_max_kN: 4.96552
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.231037
-        lateral_stroke_max_m: 0.00207142
+        wheel_load_reduction_max: 0.232179
+        lateral_stroke_max_m: 0.00242074
         vertical_stroke_max_m: 0.00166551
-        lateral_force_rms_kN: 0.782489
-        lateral_force_peak_kN: 2.09136
+        lateral_force_rms_kN: 0.800743
+        lateral_force_peak_kN: 2.23929
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0204781
-        aw_Wd_floor_3pt: 0.0227525
+        aw_Wd_lateral_3pt: 0.0195997
+        aw_Wd_floor_3pt: 0.0237625
         aw_Wb_vertical_3pt: 0.0379752
-        derailment_coefficient_max: 0.0549396
-        wheelset_lateral_force_max_kN: 5.67451
+        derailment_coefficient_max: 0.0553189
+        wheelset_lateral_force_max_kN: 5.72008
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.248557
-        lateral_stroke_max_m: 0.00286927
+        wheel_load_reduction_max: 0.24881
+        lateral_stroke_max_m: 0.00296085
         vertical_stroke_max_m: 0.00154611
-        lateral_force_rms_kN: 0.773642
-        lateral_force_peak_kN: 2.84555
+        lateral_force_rms_kN: 0.787313
+        lateral_force_peak_kN: 2.91938
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.02931
-        aw_Wd_floor_3pt: 0.0353389
-        aw_Wb_vertical_3pt: 0.0361826
-        derailment_coefficient_max: 0.143974
-        wheelset_lateral_force_max_kN: 14.5977
+        aw_Wd_lateral_3pt: 0.0334626
+        aw_Wd_floor_3pt: 0.0413787
+        aw_Wb_vertical_3pt: 0.0361814
+        derailment_coefficient_max: 0.145749
+        wheelset_lateral_force_max_kN: 14.7656
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.456382
-        lateral_stroke_max_m: 0.028533
-        vertical_stroke_max_m: 0.00428988
-        lateral_force_rms_kN: 1.05297
-        lateral_force_peak_kN: 3.27307
+        wheel_load_reduction_max: 0.442649
+        lateral_stroke_max_m: 0.0275567
+        vertical_stroke_max_m: 0.00429184
+        lateral_force_rms_kN: 3.22853
+        lateral_force_peak_kN: 8.15917
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 300000.0
         highpass_hz: 0.5
       summary:
-        aw_Wd_lateral_change: -0.483698
-        aw_Wd_floor_change: -0.468625
-        aw_Wb_vertical_change: 1.14752e-05
-        derailment_coefficient_change_worst: 0.0756853
-        wheelset_lateral_force_change_worst: 0.0862355
-        wheel_load_reduction_change_worst: 0.00383301
-        derailment_coefficient_max: 0.05431
-        wheelset_lateral_force_max_kN: 5.60273
-        lateral_stroke_max_m: 0.00270893
-        vertical_stroke_max_m: 0.0016655
-        lateral_force_rms_kN: 0.681244
-        lateral_force_peak_kN: 2.66724
+        aw_Wd_lateral_change: -0.492655
+        aw_Wd_floor_change: -0.445958
+        aw_Wb_vertical_change: 1.12516e-05
+        derailment_coefficient_change_worst: 0.0766897
+        wheelset_lateral_force_change_worst: 0.0868266
+        wheel_load_reduction_change_worst: 0.00628937
+        derailment_coefficient_max: 0.0546485
+        wheelset_lateral_force_max_kN: 5.64257
+        lateral_stroke_max_m: 0.00276694
+        vertical_stroke_max_m: 0.00166551
+        lateral_force_rms_kN: 0.702641
+        lateral_force_peak_kN: 2.76065
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0275432
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.144229
-        curve_wheelset_lateral_force_max_kN: 14.6279
+        curve_lateral_stroke_max_m: 0.0276079
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.146993
+        curve_wheelset_lateral_force_max_kN: 14.9208
       violates:
       - Q/P
       - H
@@ -284,327 +281,326 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0179769
-        aw_Wd_floor_3pt: 0.0217093
+        aw_Wd_lateral_3pt: 0.0179043
+        aw_Wd_floor_3pt: 0.0231526
         aw_Wb_vertical_3pt: 0.0344102
-        derailment_coefficient_max: 0.0426365
-        wheelset_lateral_force_max_kN: 4.39502
+        derailment_coefficient_max: 0.042468
+        wheelset_lateral_force_max_kN: 4.39536
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.161428
-        lateral_stroke_max_m: 0.00217682
+        wheel_load_reduction_max: 0.161938
+        lateral_stroke_max_m: 0.0023417
         vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 0.652649
-        lateral_force_peak_kN: 1.74174
+        lateral_force_rms_kN: 0.687114
+        lateral_force_peak_kN: 1.93512
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0168673
-        aw_Wd_floor_3pt: 0.0191259
+        aw_Wd_lateral_3pt: 0.0164083
+        aw_Wd_floor_3pt: 0.0197632
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0461305
-        wheelset_lateral_force_max_kN: 4.63812
+        derailment_coefficient_max: 0.0462246
+        wheelset_lateral_force_max_kN: 4.64531
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.180552
-        lateral_stroke_max_m: 0.00251672
+        wheel_load_reduction_max: 0.180977
+        lateral_stroke_max_m: 0.00276047
         vertical_stroke_max_m: 0.00139891
-        lateral_force_rms_kN: 0.624452
-        lateral_force_peak_kN: 2.26852
+        lateral_force_rms_kN: 0.646443
+        lateral_force_peak_kN: 2.39274
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0217651
-        aw_Wd_floor_3pt: 0.0263226
+        aw_Wd_lateral_3pt: 0.021708
+        aw_Wd_floor_3pt: 0.0273384
         aw_Wb_vertical_3pt: 0.0374675
-        derailment_coefficient_max: 0.0516449
-        wheelset_lateral_force_max_kN: 4.96808
+        derailment_coefficient_max: 0.0520053
+        wheelset_lateral_force_max_kN: 4.95758
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.230468
-        lateral_stroke_max_m: 0.00218001
-        vertical_stroke_max_m: 0.0016655
-        lateral_force_rms_kN: 0.739744
-        lateral_force_peak_kN: 1.96463
+        wheel_load_reduction_max: 0.230879
+        lateral_stroke_max_m: 0.00244171
+        vertical_stroke_max_m: 0.00166551
+        lateral_force_rms_kN: 0.754715
+        lateral_force_peak_kN: 2.0926
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0200002
-        aw_Wd_floor_3pt: 0.0223824
-        aw_Wb_vertical_3pt: 0.0379752
-        derailment_coefficient_max: 0.05431
-        wheelset_lateral_force_max_kN: 5.60273
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.248109
-        lateral_stroke_max_m: 0.00270893
-        vertical_stroke_max_m: 0.0015461
-        lateral_force_rms_kN: 0.708132
-        lateral_force_peak_kN: 2.66724
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      curve_case:
-        speed_kmh: 350.0
-        seed: 1001
-        scenario: curve
-        aw_Wd_lateral_3pt: 0.0285447
-        aw_Wd_floor_3pt: 0.0349689
-        aw_Wb_vertical_3pt: 0.0361827
-        derailment_coefficient_max: 0.144229
-        wheelset_lateral_force_max_kN: 14.6279
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.455047
-        lateral_stroke_max_m: 0.0275432
-        vertical_stroke_max_m: 0.00429004
-        lateral_force_rms_kN: 0.920614
-        lateral_force_peak_kN: 2.77063
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-    - spec:
-        type: lateral_skyhook
-        velocity: estimated
-        c_sky_Ns_per_m: 300000.0
-        highpass_hz: 1.0
-      summary:
-        aw_Wd_lateral_change: -0.473687
-        aw_Wd_floor_change: -0.460367
-        aw_Wb_vertical_change: 1.12767e-05
-        derailment_coefficient_change_worst: 0.0563842
-        wheelset_lateral_force_change_worst: 0.0641307
-        wheel_load_reduction_change_worst: -0.00209954
-        derailment_coefficient_max: 0.0534276
-        wheelset_lateral_force_max_kN: 5.5061
-        lateral_stroke_max_m: 0.00260121
-        vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 0.614874
-        lateral_force_peak_kN: 2.34839
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0270416
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.144582
-        curve_wheelset_lateral_force_max_kN: 14.6695
-      violates:
-      - Q/P
-      - H
-      cases:
-      - speed_kmh: 300.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0185093
-        aw_Wd_floor_3pt: 0.0224531
-        aw_Wb_vertical_3pt: 0.0344102
-        derailment_coefficient_max: 0.0423043
-        wheelset_lateral_force_max_kN: 4.36685
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162868
-        lateral_stroke_max_m: 0.00216456
-        vertical_stroke_max_m: 0.00153424
-        lateral_force_rms_kN: 0.593627
-        lateral_force_peak_kN: 1.59263
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 300.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0173615
-        aw_Wd_floor_3pt: 0.0193105
-        aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0453028
-        wheelset_lateral_force_max_kN: 4.54374
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.179485
-        lateral_stroke_max_m: 0.00260121
-        vertical_stroke_max_m: 0.00139891
-        lateral_force_rms_kN: 0.563854
-        lateral_force_peak_kN: 1.99756
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0220716
-        aw_Wd_floor_3pt: 0.0269715
-        aw_Wb_vertical_3pt: 0.0374675
-        derailment_coefficient_max: 0.0515582
-        wheelset_lateral_force_max_kN: 4.95524
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.227888
-        lateral_stroke_max_m: 0.00227766
-        vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 0.676031
-        lateral_force_peak_kN: 1.79119
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0201358
-        aw_Wd_floor_3pt: 0.0223144
+        aw_Wd_lateral_3pt: 0.0193485
+        aw_Wd_floor_3pt: 0.0231706
         aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0534276
-        wheelset_lateral_force_max_kN: 5.5061
+        derailment_coefficient_max: 0.0546485
+        wheelset_lateral_force_max_kN: 5.64257
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.249238
-        lateral_stroke_max_m: 0.00254731
+        wheel_load_reduction_max: 0.248188
+        lateral_stroke_max_m: 0.00276694
         vertical_stroke_max_m: 0.0015461
-        lateral_force_rms_kN: 0.625986
-        lateral_force_peak_kN: 2.34839
+        lateral_force_rms_kN: 0.722294
+        lateral_force_peak_kN: 2.76065
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.02823
-        aw_Wd_floor_3pt: 0.0351465
-        aw_Wb_vertical_3pt: 0.0361828
-        derailment_coefficient_max: 0.144582
-        wheelset_lateral_force_max_kN: 14.6695
+        aw_Wd_lateral_3pt: 0.0351045
+        aw_Wd_floor_3pt: 0.0428268
+        aw_Wb_vertical_3pt: 0.0361805
+        derailment_coefficient_max: 0.146993
+        wheelset_lateral_force_max_kN: 14.9208
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.453503
-        lateral_stroke_max_m: 0.0270416
-        vertical_stroke_max_m: 0.00429032
-        lateral_force_rms_kN: 0.826855
-        lateral_force_peak_kN: 2.39615
+        wheel_load_reduction_max: 0.435956
+        lateral_stroke_max_m: 0.0276079
+        vertical_stroke_max_m: 0.0042911
+        lateral_force_rms_kN: 2.32374
+        lateral_force_peak_kN: 6.75319
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
+        c_sky_Ns_per_m: 300000.0
+        highpass_hz: 1.0
+      summary:
+        aw_Wd_lateral_change: -0.481049
+        aw_Wd_floor_change: -0.443805
+        aw_Wb_vertical_change: 1.11841e-05
+        derailment_coefficient_change_worst: 0.0599212
+        wheelset_lateral_force_change_worst: 0.0679263
+        wheel_load_reduction_change_worst: -0.000183002
+        derailment_coefficient_max: 0.0537689
+        wheelset_lateral_force_max_kN: 5.54249
+        lateral_stroke_max_m: 0.0028682
+        vertical_stroke_max_m: 0.0016655
+        lateral_force_rms_kN: 0.633964
+        lateral_force_peak_kN: 2.42019
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+        curve_lateral_stroke_max_m: 0.0272498
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.146288
+        curve_wheelset_lateral_force_max_kN: 14.8287
+      violates:
+      - Q/P
+      - H
+      cases:
+      - speed_kmh: 300.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0184966
+        aw_Wd_floor_3pt: 0.0235511
+        aw_Wb_vertical_3pt: 0.0344103
+        derailment_coefficient_max: 0.0422328
+        wheelset_lateral_force_max_kN: 4.3746
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.162993
+        lateral_stroke_max_m: 0.00233164
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 0.618437
+        lateral_force_peak_kN: 1.70458
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 300.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0169305
+        aw_Wd_floor_3pt: 0.0196737
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.0455047
+        wheelset_lateral_force_max_kN: 4.56453
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.179813
+        lateral_stroke_max_m: 0.0028682
+        vertical_stroke_max_m: 0.00139891
+        lateral_force_rms_kN: 0.586711
+        lateral_force_peak_kN: 2.07692
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0220537
+        aw_Wd_floor_3pt: 0.0279007
+        aw_Wb_vertical_3pt: 0.0374675
+        derailment_coefficient_max: 0.0518911
+        wheelset_lateral_force_max_kN: 4.94494
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.228605
+        lateral_stroke_max_m: 0.00247345
+        vertical_stroke_max_m: 0.0016655
+        lateral_force_rms_kN: 0.687798
+        lateral_force_peak_kN: 1.88889
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0195907
+        aw_Wd_floor_3pt: 0.022826
+        aw_Wb_vertical_3pt: 0.0379751
+        derailment_coefficient_max: 0.0537689
+        wheelset_lateral_force_max_kN: 5.54249
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.249181
+        lateral_stroke_max_m: 0.0025576
+        vertical_stroke_max_m: 0.0015461
+        lateral_force_rms_kN: 0.642912
+        lateral_force_peak_kN: 2.42019
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      curve_case:
+        speed_kmh: 350.0
+        seed: 1001
+        scenario: curve
+        aw_Wd_lateral_3pt: 0.0375014
+        aw_Wd_floor_3pt: 0.0453704
+        aw_Wb_vertical_3pt: 0.0361814
+        derailment_coefficient_max: 0.146288
+        wheelset_lateral_force_max_kN: 14.8287
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.433725
+        lateral_stroke_max_m: 0.0272498
+        vertical_stroke_max_m: 0.00429255
+        lateral_force_rms_kN: 1.88128
+        lateral_force_peak_kN: 5.0184
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+    - spec:
+        type: lateral_skyhook
+        velocity: accelerometer
         c_sky_Ns_per_m: 1000000.0
         highpass_hz: 0.2
       summary:
-        aw_Wd_lateral_change: -0.741016
-        aw_Wd_floor_change: -0.652123
-        aw_Wb_vertical_change: 1.32258e-05
-        derailment_coefficient_change_worst: 0.0954411
-        wheelset_lateral_force_change_worst: 0.105771
-        wheel_load_reduction_change_worst: 0.0128476
-        derailment_coefficient_max: 0.0550834
-        wheelset_lateral_force_max_kN: 5.68528
-        lateral_stroke_max_m: 0.0033255
+        aw_Wd_lateral_change: -0.737289
+        aw_Wd_floor_change: -0.587167
+        aw_Wb_vertical_change: 1.21798e-05
+        derailment_coefficient_change_worst: 0.0934631
+        wheelset_lateral_force_change_worst: 0.103235
+        wheel_load_reduction_change_worst: 0.017339
+        derailment_coefficient_max: 0.0551943
+        wheelset_lateral_force_max_kN: 5.70832
+        lateral_stroke_max_m: 0.00372205
         vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 1.12909
-        lateral_force_peak_kN: 4.45224
+        lateral_force_rms_kN: 1.14519
+        lateral_force_peak_kN: 4.37756
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0362915
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145095
-        curve_wheelset_lateral_force_max_kN: 14.7554
+        curve_lateral_stroke_max_m: 0.0347912
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.1454
+        curve_wheelset_lateral_force_max_kN: 14.7808
       violates:
-      - curve stroke
       - Q/P
       - H
       cases:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00895232
-        aw_Wd_floor_3pt: 0.014919
+        aw_Wd_lateral_3pt: 0.00922905
+        aw_Wd_floor_3pt: 0.0192915
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0460816
-        wheelset_lateral_force_max_kN: 4.56917
+        derailment_coefficient_max: 0.0463512
+        wheelset_lateral_force_max_kN: 4.60179
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162671
-        lateral_stroke_max_m: 0.00250984
-        vertical_stroke_max_m: 0.00153424
-        lateral_force_rms_kN: 1.08958
-        lateral_force_peak_kN: 3.69732
+        wheel_load_reduction_max: 0.16243
+        lateral_stroke_max_m: 0.00264325
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.1267
+        lateral_force_peak_kN: 4.37756
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00850585
-        aw_Wd_floor_3pt: 0.0125182
+        aw_Wd_lateral_3pt: 0.0086446
+        aw_Wd_floor_3pt: 0.0143701
         aw_Wb_vertical_3pt: 0.0325152
-        derailment_coefficient_max: 0.0469778
-        wheelset_lateral_force_max_kN: 4.72154
+        derailment_coefficient_max: 0.0469447
+        wheelset_lateral_force_max_kN: 4.71545
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.182173
-        lateral_stroke_max_m: 0.00291434
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.00059
-        lateral_force_peak_kN: 3.69487
+        wheel_load_reduction_max: 0.182964
+        lateral_stroke_max_m: 0.00372205
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.03128
+        lateral_force_peak_kN: 3.68721
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0107858
-        aw_Wd_floor_3pt: 0.0154524
+        aw_Wd_lateral_3pt: 0.01089
+        aw_Wd_floor_3pt: 0.018258
         aw_Wb_vertical_3pt: 0.0374678
-        derailment_coefficient_max: 0.0525646
-        wheelset_lateral_force_max_kN: 5.35332
+        derailment_coefficient_max: 0.053063
+        wheelset_lateral_force_max_kN: 5.40758
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.231695
-        lateral_stroke_max_m: 0.00253803
+        wheel_load_reduction_max: 0.231066
+        lateral_stroke_max_m: 0.00257636
         vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 1.22886
-        lateral_force_peak_kN: 3.6438
+        lateral_force_rms_kN: 1.25172
+        lateral_force_peak_kN: 3.97379
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0101557
-        aw_Wd_floor_3pt: 0.0153653
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0550834
-        wheelset_lateral_force_max_kN: 5.68528
+        aw_Wd_lateral_3pt: 0.0101941
+        aw_Wd_floor_3pt: 0.0174301
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0551943
+        wheelset_lateral_force_max_kN: 5.70832
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.247576
-        lateral_stroke_max_m: 0.0033255
+        wheel_load_reduction_max: 0.248041
+        lateral_stroke_max_m: 0.00357982
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.19734
-        lateral_force_peak_kN: 4.45224
+        lateral_force_rms_kN: 1.17105
+        lateral_force_peak_kN: 4.23857
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.0140313
-        aw_Wd_floor_3pt: 0.0220632
-        aw_Wb_vertical_3pt: 0.0361885
-        derailment_coefficient_max: 0.145095
-        wheelset_lateral_force_max_kN: 14.7554
+        aw_Wd_lateral_3pt: 0.0216111
+        aw_Wd_floor_3pt: 0.0325733
+        aw_Wb_vertical_3pt: 0.0361864
+        derailment_coefficient_max: 0.1454
+        wheelset_lateral_force_max_kN: 14.7808
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.458613
-        lateral_stroke_max_m: 0.0362915
-        vertical_stroke_max_m: 0.0042899
-        lateral_force_rms_kN: 2.36128
-        lateral_force_peak_kN: 7.33092
+        wheel_load_reduction_max: 0.442413
+        lateral_stroke_max_m: 0.0347912
+        vertical_stroke_max_m: 0.00428997
+        lateral_force_rms_kN: 5.94949
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 1000000.0
         highpass_hz: 0.5
       summary:
-        aw_Wd_lateral_change: -0.742258
-        aw_Wd_floor_change: -0.657191
-        aw_Wb_vertical_change: 1.19672e-05
-        derailment_coefficient_change_worst: 0.0886312
-        wheelset_lateral_force_change_worst: 0.0987662
-        wheel_load_reduction_change_worst: 0.0116801
-        derailment_coefficient_max: 0.0547719
-        wheelset_lateral_force_max_kN: 5.64969
-        lateral_stroke_max_m: 0.00330826
+        aw_Wd_lateral_change: -0.73683
+        aw_Wd_floor_change: -0.600554
+        aw_Wb_vertical_change: 1.10549e-05
+        derailment_coefficient_change_worst: 0.0884961
+        wheelset_lateral_force_change_worst: 0.0972149
+        wheel_load_reduction_change_worst: 0.0164169
+        derailment_coefficient_max: 0.0549047
+        wheelset_lateral_force_max_kN: 5.67375
+        lateral_stroke_max_m: 0.00307812
         vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 1.08983
-        lateral_force_peak_kN: 4.31808
+        lateral_force_rms_kN: 1.10021
+        lateral_force_peak_kN: 4.24931
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0303289
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.144876
-        curve_wheelset_lateral_force_max_kN: 14.7248
+        curve_lateral_stroke_max_m: 0.0300172
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.146119
+        curve_wheelset_lateral_force_max_kN: 14.8632
       violates:
       - Q/P
       - H
@@ -612,108 +608,108 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00893571
-        aw_Wd_floor_3pt: 0.0148024
+        aw_Wd_lateral_3pt: 0.00932206
+        aw_Wd_floor_3pt: 0.0186262
         aw_Wb_vertical_3pt: 0.0344102
-        derailment_coefficient_max: 0.0457354
-        wheelset_lateral_force_max_kN: 4.52997
+        derailment_coefficient_max: 0.0459222
+        wheelset_lateral_force_max_kN: 4.55471
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162435
-        lateral_stroke_max_m: 0.00253404
-        vertical_stroke_max_m: 0.00153424
-        lateral_force_rms_kN: 1.04984
-        lateral_force_peak_kN: 3.63199
+        wheel_load_reduction_max: 0.16227
+        lateral_stroke_max_m: 0.00271253
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.07868
+        lateral_force_peak_kN: 4.13442
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00847153
-        aw_Wd_floor_3pt: 0.0122099
+        aw_Wd_lateral_3pt: 0.00861786
+        aw_Wd_floor_3pt: 0.0137022
         aw_Wb_vertical_3pt: 0.0325152
-        derailment_coefficient_max: 0.0466857
-        wheelset_lateral_force_max_kN: 4.69163
+        derailment_coefficient_max: 0.0467315
+        wheelset_lateral_force_max_kN: 4.68972
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.181963
-        lateral_stroke_max_m: 0.00280121
+        wheel_load_reduction_max: 0.182798
+        lateral_stroke_max_m: 0.00300628
         vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 0.971133
-        lateral_force_peak_kN: 3.62355
+        lateral_force_rms_kN: 0.991777
+        lateral_force_peak_kN: 3.74187
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.010715
-        aw_Wd_floor_3pt: 0.0154679
-        aw_Wb_vertical_3pt: 0.0374677
-        derailment_coefficient_max: 0.0523208
-        wheelset_lateral_force_max_kN: 5.34542
+        aw_Wd_lateral_3pt: 0.0109152
+        aw_Wd_floor_3pt: 0.0181002
+        aw_Wb_vertical_3pt: 0.0374678
+        derailment_coefficient_max: 0.0527664
+        wheelset_lateral_force_max_kN: 5.3752
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.230754
-        lateral_stroke_max_m: 0.00246594
+        wheel_load_reduction_max: 0.230426
+        lateral_stroke_max_m: 0.00256024
         vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 1.19154
-        lateral_force_peak_kN: 3.60217
+        lateral_force_rms_kN: 1.20601
+        lateral_force_peak_kN: 3.87199
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0100914
-        aw_Wd_floor_3pt: 0.015007
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0547719
-        wheelset_lateral_force_max_kN: 5.64969
+        aw_Wd_lateral_3pt: 0.0101783
+        aw_Wd_floor_3pt: 0.01679
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0549047
+        wheelset_lateral_force_max_kN: 5.67375
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.247798
-        lateral_stroke_max_m: 0.00330826
+        wheel_load_reduction_max: 0.248041
+        lateral_stroke_max_m: 0.00307812
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.1468
-        lateral_force_peak_kN: 4.31808
+        lateral_force_rms_kN: 1.12438
+        lateral_force_peak_kN: 4.24931
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.0138367
-        aw_Wd_floor_3pt: 0.0220663
-        aw_Wb_vertical_3pt: 0.0361882
-        derailment_coefficient_max: 0.144876
-        wheelset_lateral_force_max_kN: 14.7248
+        aw_Wd_lateral_3pt: 0.0166165
+        aw_Wd_floor_3pt: 0.0281639
+        aw_Wb_vertical_3pt: 0.036186
+        derailment_coefficient_max: 0.146119
+        wheelset_lateral_force_max_kN: 14.8632
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.457587
-        lateral_stroke_max_m: 0.0303289
-        vertical_stroke_max_m: 0.00428996
-        lateral_force_rms_kN: 1.66796
-        lateral_force_peak_kN: 5.60577
+        wheel_load_reduction_max: 0.442589
+        lateral_stroke_max_m: 0.0300172
+        vertical_stroke_max_m: 0.00429035
+        lateral_force_rms_kN: 4.33397
+        lateral_force_peak_kN: 9.89282
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 1000000.0
         highpass_hz: 1.0
       summary:
-        aw_Wd_lateral_change: -0.734309
-        aw_Wd_floor_change: -0.658459
-        aw_Wb_vertical_change: 9.87195e-06
-        derailment_coefficient_change_worst: 0.0795449
-        wheelset_lateral_force_change_worst: 0.0909027
-        wheel_load_reduction_change_worst: 0.00850933
-        derailment_coefficient_max: 0.0542733
-        wheelset_lateral_force_max_kN: 5.58814
-        lateral_stroke_max_m: 0.00310595
+        aw_Wd_lateral_change: -0.728451
+        aw_Wd_floor_change: -0.612376
+        aw_Wb_vertical_change: 9.16606e-06
+        derailment_coefficient_change_worst: 0.0800484
+        wheelset_lateral_force_change_worst: 0.0900665
+        wheel_load_reduction_change_worst: 0.0129556
+        derailment_coefficient_max: 0.0544213
+        wheelset_lateral_force_max_kN: 5.61599
+        lateral_stroke_max_m: 0.00323535
         vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 1.033
-        lateral_force_peak_kN: 4.09798
+        lateral_force_rms_kN: 1.04141
+        lateral_force_peak_kN: 4.11703
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0287214
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.144771
-        curve_wheelset_lateral_force_max_kN: 14.7176
+        curve_lateral_stroke_max_m: 0.0287994
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.144514
+        curve_wheelset_lateral_force_max_kN: 14.6774
       violates:
       - Q/P
       - H
@@ -721,108 +717,108 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0092888
-        aw_Wd_floor_3pt: 0.0149032
+        aw_Wd_lateral_3pt: 0.00974581
+        aw_Wd_floor_3pt: 0.0180117
         aw_Wb_vertical_3pt: 0.0344101
-        derailment_coefficient_max: 0.0451861
-        wheelset_lateral_force_max_kN: 4.46858
+        derailment_coefficient_max: 0.0452763
+        wheelset_lateral_force_max_kN: 4.48424
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162339
-        lateral_stroke_max_m: 0.00257577
+        wheel_load_reduction_max: 0.162342
+        lateral_stroke_max_m: 0.00271178
         vertical_stroke_max_m: 0.00153424
-        lateral_force_rms_kN: 0.993363
-        lateral_force_peak_kN: 3.47475
+        lateral_force_rms_kN: 1.01465
+        lateral_force_peak_kN: 3.84895
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00874626
-        aw_Wd_floor_3pt: 0.0119805
+        aw_Wd_lateral_3pt: 0.00885346
+        aw_Wd_floor_3pt: 0.0130866
         aw_Wb_vertical_3pt: 0.0325152
-        derailment_coefficient_max: 0.0462961
-        wheelset_lateral_force_max_kN: 4.65805
+        derailment_coefficient_max: 0.0463688
+        wheelset_lateral_force_max_kN: 4.65916
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.181393
-        lateral_stroke_max_m: 0.0028697
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 0.927069
-        lateral_force_peak_kN: 3.45302
+        wheel_load_reduction_max: 0.182176
+        lateral_stroke_max_m: 0.00323535
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 0.94309
+        lateral_force_peak_kN: 3.59629
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0109921
-        aw_Wd_floor_3pt: 0.0158515
+        aw_Wd_lateral_3pt: 0.0112819
+        aw_Wd_floor_3pt: 0.0182144
         aw_Wb_vertical_3pt: 0.0374676
-        derailment_coefficient_max: 0.0519448
-        wheelset_lateral_force_max_kN: 5.33361
+        derailment_coefficient_max: 0.0523036
+        wheelset_lateral_force_max_kN: 5.32322
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.228775
-        lateral_stroke_max_m: 0.0023649
+        wheel_load_reduction_max: 0.228362
+        lateral_stroke_max_m: 0.00246725
         vertical_stroke_max_m: 0.00166549
-        lateral_force_rms_kN: 1.1346
-        lateral_force_peak_kN: 3.49156
+        lateral_force_rms_kN: 1.14283
+        lateral_force_peak_kN: 3.73426
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0103598
-        aw_Wd_floor_3pt: 0.0146819
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0542733
-        wheelset_lateral_force_max_kN: 5.58814
+        aw_Wd_lateral_3pt: 0.0104077
+        aw_Wd_floor_3pt: 0.0160868
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0544213
+        wheelset_lateral_force_max_kN: 5.61599
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.247402
-        lateral_stroke_max_m: 0.00310595
+        wheel_load_reduction_max: 0.24784
+        lateral_stroke_max_m: 0.00302864
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.07699
-        lateral_force_peak_kN: 4.09798
+        lateral_force_rms_kN: 1.06508
+        lateral_force_peak_kN: 4.11703
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.0139136
-        aw_Wd_floor_3pt: 0.0223437
-        aw_Wb_vertical_3pt: 0.036188
-        derailment_coefficient_max: 0.144771
-        wheelset_lateral_force_max_kN: 14.7176
+        aw_Wd_lateral_3pt: 0.0182816
+        aw_Wd_floor_3pt: 0.0299733
+        aw_Wb_vertical_3pt: 0.0361842
+        derailment_coefficient_max: 0.144514
+        wheelset_lateral_force_max_kN: 14.6774
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.45583
-        lateral_stroke_max_m: 0.0287214
-        vertical_stroke_max_m: 0.00429003
-        lateral_force_rms_kN: 1.4568
-        lateral_force_peak_kN: 4.82234
+        wheel_load_reduction_max: 0.443826
+        lateral_stroke_max_m: 0.0287994
+        vertical_stroke_max_m: 0.00429076
+        lateral_force_rms_kN: 3.5436
+        lateral_force_peak_kN: 9.95781
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 3000000.0
         highpass_hz: 0.2
       summary:
-        aw_Wd_lateral_change: -0.904674
-        aw_Wd_floor_change: -0.717752
-        aw_Wb_vertical_change: 1.53448e-05
-        derailment_coefficient_change_worst: 0.150008
-        wheelset_lateral_force_change_worst: 0.249399
-        wheel_load_reduction_change_worst: 0.0278828
-        derailment_coefficient_max: 0.0598826
-        wheelset_lateral_force_max_kN: 6.15876
-        lateral_stroke_max_m: 0.00334686
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.443
-        lateral_force_peak_kN: 5.57619
+        aw_Wd_lateral_change: -0.858709
+        aw_Wd_floor_change: -0.631699
+        aw_Wb_vertical_change: 1.41499e-05
+        derailment_coefficient_change_worst: 0.159464
+        wheelset_lateral_force_change_worst: 0.262562
+        wheel_load_reduction_change_worst: 0.0356029
+        derailment_coefficient_max: 0.0604569
+        wheelset_lateral_force_max_kN: 6.22951
+        lateral_stroke_max_m: 0.00486637
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.472
+        lateral_force_peak_kN: 6.20007
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0415571
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.14425
-        curve_wheelset_lateral_force_max_kN: 14.7713
+        curve_lateral_stroke_max_m: 0.0410098
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.143795
+        curve_wheelset_lateral_force_max_kN: 15.038
       violates:
       - curve stroke
       - Q/P
@@ -831,108 +827,108 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00327503
-        aw_Wd_floor_3pt: 0.013675
+        aw_Wd_lateral_3pt: 0.00557543
+        aw_Wd_floor_3pt: 0.0186477
         aw_Wb_vertical_3pt: 0.0344104
-        derailment_coefficient_max: 0.048081
-        wheelset_lateral_force_max_kN: 4.88667
+        derailment_coefficient_max: 0.048627
+        wheelset_lateral_force_max_kN: 4.96991
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.163981
-        lateral_stroke_max_m: 0.00284979
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.38727
-        lateral_force_peak_kN: 5.23739
+        wheel_load_reduction_max: 0.16282
+        lateral_stroke_max_m: 0.00308021
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.3944
+        lateral_force_peak_kN: 6.02714
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00313036
-        aw_Wd_floor_3pt: 0.00939946
+        aw_Wd_lateral_3pt: 0.00448372
+        aw_Wd_floor_3pt: 0.0115682
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0488538
-        wheelset_lateral_force_max_kN: 4.937
+        derailment_coefficient_max: 0.0489701
+        wheelset_lateral_force_max_kN: 4.94373
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184877
-        lateral_stroke_max_m: 0.00318921
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.26683
-        lateral_force_peak_kN: 4.32179
+        wheel_load_reduction_max: 0.186249
+        lateral_stroke_max_m: 0.00486637
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.3431
+        lateral_force_peak_kN: 4.13011
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00385645
-        aw_Wd_floor_3pt: 0.0113135
-        aw_Wb_vertical_3pt: 0.037468
-        derailment_coefficient_max: 0.0598826
-        wheelset_lateral_force_max_kN: 6.15876
+        aw_Wd_lateral_3pt: 0.00530348
+        aw_Wd_floor_3pt: 0.0171069
+        aw_Wb_vertical_3pt: 0.0374679
+        derailment_coefficient_max: 0.0604569
+        wheelset_lateral_force_max_kN: 6.22951
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.23205
-        lateral_stroke_max_m: 0.00287429
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.57381
-        lateral_force_peak_kN: 5.57619
+        wheel_load_reduction_max: 0.232786
+        lateral_stroke_max_m: 0.0028623
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.60599
+        lateral_force_peak_kN: 6.20007
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00385152
-        aw_Wd_floor_3pt: 0.0128057
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0596768
-        wheelset_lateral_force_max_kN: 5.89715
+        aw_Wd_lateral_3pt: 0.00553904
+        aw_Wd_floor_3pt: 0.0150076
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0593741
+        wheelset_lateral_force_max_kN: 5.87048
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.244243
-        lateral_stroke_max_m: 0.00334686
+        wheel_load_reduction_max: 0.245079
+        lateral_stroke_max_m: 0.00455003
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.54408
-        lateral_force_peak_kN: 4.95829
+        lateral_force_rms_kN: 1.54451
+        lateral_force_peak_kN: 4.6565
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.016862
-        aw_Wd_floor_3pt: 0.0263706
-        aw_Wb_vertical_3pt: 0.036188
-        derailment_coefficient_max: 0.14425
-        wheelset_lateral_force_max_kN: 14.7713
+        aw_Wd_lateral_3pt: 0.0332557
+        aw_Wd_floor_3pt: 0.040832
+        aw_Wb_vertical_3pt: 0.0361897
+        derailment_coefficient_max: 0.143795
+        wheelset_lateral_force_max_kN: 15.038
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.45907
-        lateral_stroke_max_m: 0.0415571
-        vertical_stroke_max_m: 0.00428867
-        lateral_force_rms_kN: 4.51925
+        wheel_load_reduction_max: 0.441962
+        lateral_stroke_max_m: 0.0410098
+        vertical_stroke_max_m: 0.00429009
+        lateral_force_rms_kN: 7.32788
         lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 3000000.0
         highpass_hz: 0.5
       summary:
-        aw_Wd_lateral_change: -0.905101
-        aw_Wd_floor_change: -0.722946
-        aw_Wb_vertical_change: 1.4834e-05
-        derailment_coefficient_change_worst: 0.144262
-        wheelset_lateral_force_change_worst: 0.242726
-        wheel_load_reduction_change_worst: 0.0271182
-        derailment_coefficient_max: 0.0595834
-        wheelset_lateral_force_max_kN: 6.12587
-        lateral_stroke_max_m: 0.00333608
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.41712
-        lateral_force_peak_kN: 5.52031
+        aw_Wd_lateral_change: -0.859549
+        aw_Wd_floor_change: -0.641355
+        aw_Wb_vertical_change: 1.36925e-05
+        derailment_coefficient_change_worst: 0.153089
+        wheelset_lateral_force_change_worst: 0.25486
+        wheel_load_reduction_change_worst: 0.0343805
+        derailment_coefficient_max: 0.0601246
+        wheelset_lateral_force_max_kN: 6.19151
+        lateral_stroke_max_m: 0.00407562
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.42666
+        lateral_force_peak_kN: 6.04847
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0414195
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.143783
-        curve_wheelset_lateral_force_max_kN: 14.7053
+        curve_lateral_stroke_max_m: 0.0400326
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.144568
+        curve_wheelset_lateral_force_max_kN: 14.785
       violates:
       - curve stroke
       - Q/P
@@ -941,202 +937,201 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00328299
-        aw_Wd_floor_3pt: 0.0134674
+        aw_Wd_lateral_3pt: 0.00556725
+        aw_Wd_floor_3pt: 0.0182674
         aw_Wb_vertical_3pt: 0.0344104
-        derailment_coefficient_max: 0.0478942
-        wheelset_lateral_force_max_kN: 4.869
+        derailment_coefficient_max: 0.0484356
+        wheelset_lateral_force_max_kN: 4.94925
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.163781
-        lateral_stroke_max_m: 0.00274402
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.36014
-        lateral_force_peak_kN: 5.16654
+        wheel_load_reduction_max: 0.162908
+        lateral_stroke_max_m: 0.00278889
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.3647
+        lateral_force_peak_kN: 5.80444
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00311075
-        aw_Wd_floor_3pt: 0.00913592
+        aw_Wd_lateral_3pt: 0.00442962
+        aw_Wd_floor_3pt: 0.0111556
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0487213
-        wheelset_lateral_force_max_kN: 4.92144
+        derailment_coefficient_max: 0.0488272
+        wheelset_lateral_force_max_kN: 4.92758
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.18474
-        lateral_stroke_max_m: 0.00315547
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.24673
-        lateral_force_peak_kN: 4.25787
+        wheel_load_reduction_max: 0.186029
+        lateral_stroke_max_m: 0.00407562
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.28208
+        lateral_force_peak_kN: 4.055
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00383402
-        aw_Wd_floor_3pt: 0.0112642
+        aw_Wd_lateral_3pt: 0.00530712
+        aw_Wd_floor_3pt: 0.0167229
         aw_Wb_vertical_3pt: 0.0374679
-        derailment_coefficient_max: 0.0595834
-        wheelset_lateral_force_max_kN: 6.12587
+        derailment_coefficient_max: 0.0601246
+        wheelset_lateral_force_max_kN: 6.19151
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.231611
-        lateral_stroke_max_m: 0.00281509
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.54837
-        lateral_force_peak_kN: 5.52031
+        wheel_load_reduction_max: 0.231888
+        lateral_stroke_max_m: 0.00287343
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.56997
+        lateral_force_peak_kN: 6.04847
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00382313
-        aw_Wd_floor_3pt: 0.0125089
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0594872
-        wheelset_lateral_force_max_kN: 5.87722
+        aw_Wd_lateral_3pt: 0.00548212
+        aw_Wd_floor_3pt: 0.0145868
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0592166
+        wheelset_lateral_force_max_kN: 5.85346
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.244229
-        lateral_stroke_max_m: 0.00333608
+        wheel_load_reduction_max: 0.244982
+        lateral_stroke_max_m: 0.00402245
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.51324
-        lateral_force_peak_kN: 4.87802
+        lateral_force_rms_kN: 1.48988
+        lateral_force_peak_kN: 4.56096
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.0068162
-        aw_Wd_floor_3pt: 0.0192111
-        aw_Wb_vertical_3pt: 0.0361925
-        derailment_coefficient_max: 0.143783
-        wheelset_lateral_force_max_kN: 14.7053
+        aw_Wd_lateral_3pt: 0.0194861
+        aw_Wd_floor_3pt: 0.0288876
+        aw_Wb_vertical_3pt: 0.0361898
+        derailment_coefficient_max: 0.144568
+        wheelset_lateral_force_max_kN: 14.785
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.458893
-        lateral_stroke_max_m: 0.0414195
-        vertical_stroke_max_m: 0.00428991
-        lateral_force_rms_kN: 3.44988
+        wheel_load_reduction_max: 0.440787
+        lateral_stroke_max_m: 0.0400326
+        vertical_stroke_max_m: 0.00429002
+        lateral_force_rms_kN: 6.33777
         lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 3000000.0
         highpass_hz: 1.0
       summary:
-        aw_Wd_lateral_change: -0.901249
-        aw_Wd_floor_change: -0.72945
-        aw_Wb_vertical_change: 1.39926e-05
-        derailment_coefficient_change_worst: 0.134942
-        wheelset_lateral_force_change_worst: 0.23204
-        wheel_load_reduction_change_worst: 0.025451
-        derailment_coefficient_max: 0.0591965
-        wheelset_lateral_force_max_kN: 6.07319
-        lateral_stroke_max_m: 0.00339161
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.37702
-        lateral_force_peak_kN: 5.42916
+        aw_Wd_lateral_change: -0.858091
+        aw_Wd_floor_change: -0.654438
+        aw_Wb_vertical_change: 1.29393e-05
+        derailment_coefficient_change_worst: 0.144061
+        wheelset_lateral_force_change_worst: 0.242737
+        wheel_load_reduction_change_worst: 0.0313596
+        derailment_coefficient_max: 0.0596538
+        wheelset_lateral_force_max_kN: 6.13169
+        lateral_stroke_max_m: 0.00341261
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.38098
+        lateral_force_peak_kN: 5.85696
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0346311
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.143541
-        curve_wheelset_lateral_force_max_kN: 14.657
+        curve_lateral_stroke_max_m: 0.0350642
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.145253
+        curve_wheelset_lateral_force_max_kN: 14.8469
       violates:
-      - curve stroke
       - Q/P
       - H
       cases:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00347445
-        aw_Wd_floor_3pt: 0.0132163
+        aw_Wd_lateral_3pt: 0.00564995
+        aw_Wd_floor_3pt: 0.0177288
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0475952
-        wheelset_lateral_force_max_kN: 4.84169
+        derailment_coefficient_max: 0.0481345
+        wheelset_lateral_force_max_kN: 4.91613
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.163485
-        lateral_stroke_max_m: 0.00268135
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.31912
-        lateral_force_peak_kN: 5.04553
+        wheel_load_reduction_max: 0.162914
+        lateral_stroke_max_m: 0.00295854
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.32412
+        lateral_force_peak_kN: 5.54653
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00322166
-        aw_Wd_floor_3pt: 0.0087864
+        aw_Wd_lateral_3pt: 0.00444514
+        aw_Wd_floor_3pt: 0.0106082
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.048502
-        wheelset_lateral_force_max_kN: 4.89624
+        derailment_coefficient_max: 0.0486015
+        wheelset_lateral_force_max_kN: 4.90217
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.18444
-        lateral_stroke_max_m: 0.00299596
+        wheel_load_reduction_max: 0.185485
+        lateral_stroke_max_m: 0.00329158
         vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.21556
-        lateral_force_peak_kN: 4.19301
+        lateral_force_rms_kN: 1.23869
+        lateral_force_peak_kN: 4.15215
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00398252
-        aw_Wd_floor_3pt: 0.0112765
+        aw_Wd_lateral_3pt: 0.00544125
+        aw_Wd_floor_3pt: 0.0162499
         aw_Wb_vertical_3pt: 0.0374678
-        derailment_coefficient_max: 0.0590981
-        wheelset_lateral_force_max_kN: 6.07319
+        derailment_coefficient_max: 0.0596538
+        wheelset_lateral_force_max_kN: 6.13169
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.230826
-        lateral_stroke_max_m: 0.0027305
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.50752
-        lateral_force_peak_kN: 5.42916
+        wheel_load_reduction_max: 0.230766
+        lateral_stroke_max_m: 0.0029477
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.52059
+        lateral_force_peak_kN: 5.85696
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00394553
-        aw_Wd_floor_3pt: 0.012095
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0591965
-        wheelset_lateral_force_max_kN: 5.8465
+        aw_Wd_lateral_3pt: 0.00548197
+        aw_Wd_floor_3pt: 0.0139893
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0589721
+        wheelset_lateral_force_max_kN: 5.82704
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.244382
-        lateral_stroke_max_m: 0.00339161
+        wheel_load_reduction_max: 0.244858
+        lateral_stroke_max_m: 0.00341261
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.46589
-        lateral_force_peak_kN: 4.78281
+        lateral_force_rms_kN: 1.44053
+        lateral_force_peak_kN: 4.60616
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00472816
-        aw_Wd_floor_3pt: 0.0179079
-        aw_Wb_vertical_3pt: 0.0361908
-        derailment_coefficient_max: 0.143541
-        wheelset_lateral_force_max_kN: 14.657
+        aw_Wd_lateral_3pt: 0.011392
+        aw_Wd_floor_3pt: 0.0252867
+        aw_Wb_vertical_3pt: 0.0361885
+        derailment_coefficient_max: 0.145253
+        wheelset_lateral_force_max_kN: 14.8469
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.45861
-        lateral_stroke_max_m: 0.0346311
-        vertical_stroke_max_m: 0.00429006
-        lateral_force_rms_kN: 2.32455
-        lateral_force_peak_kN: 8.2555
+        wheel_load_reduction_max: 0.441793
+        lateral_stroke_max_m: 0.0350642
+        vertical_stroke_max_m: 0.00429012
+        lateral_force_rms_kN: 5.97718
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     margin: 0.2
     chosen:
       type: lateral_skyhook
-      velocity: estimated
+      velocity: accelerometer
       c_sky_Ns_per_m: 1000000.0
-      highpass_hz: 0.5
-    family: lateral_skyhook
+      highpass_hz: 0.2
   modal_skyhook:
+    family: modal_skyhook
     objective: lateral
     grid:
       c_sway_Ns_per_m:
@@ -1151,29 +1146,29 @@ families:
     candidates:
     - spec:
         type: modal_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sway_Ns_per_m: 300000.0
         c_yaw_Ns_per_m: 3000000.0
         highpass_hz: 0.5
       summary:
-        aw_Wd_lateral_change: -0.706549
-        aw_Wd_floor_change: -0.650293
-        aw_Wb_vertical_change: 1.19243e-05
-        derailment_coefficient_change_worst: 0.101866
-        wheelset_lateral_force_change_worst: 0.165592
-        wheel_load_reduction_change_worst: 0.0186006
-        derailment_coefficient_max: 0.0561447
-        wheelset_lateral_force_max_kN: 5.74565
-        lateral_stroke_max_m: 0.00294946
+        aw_Wd_lateral_change: -0.723836
+        aw_Wd_floor_change: -0.622504
+        aw_Wb_vertical_change: 1.14847e-05
+        derailment_coefficient_change_worst: 0.102474
+        wheelset_lateral_force_change_worst: 0.170249
+        wheel_load_reduction_change_worst: 0.0211169
+        derailment_coefficient_max: 0.0563959
+        wheelset_lateral_force_max_kN: 5.77404
+        lateral_stroke_max_m: 0.00300449
         vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.10611
-        lateral_force_peak_kN: 4.36999
+        lateral_force_rms_kN: 1.11895
+        lateral_force_peak_kN: 4.52595
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0288309
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145354
-        curve_wheelset_lateral_force_max_kN: 14.8161
+        curve_lateral_stroke_max_m: 0.0283613
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.145021
+        curve_wheelset_lateral_force_max_kN: 14.7585
       violates:
       - Q/P
       - H
@@ -1181,550 +1176,549 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0103269
-        aw_Wd_floor_3pt: 0.0147923
-        aw_Wb_vertical_3pt: 0.0344101
-        derailment_coefficient_max: 0.0455968
-        wheelset_lateral_force_max_kN: 4.63188
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.161429
-        lateral_stroke_max_m: 0.00218462
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.03051
-        lateral_force_peak_kN: 3.60081
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 300.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00969109
-        aw_Wd_floor_3pt: 0.0124695
-        aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0472533
-        wheelset_lateral_force_max_kN: 4.75945
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.183208
-        lateral_stroke_max_m: 0.00254034
-        vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.00155
-        lateral_force_peak_kN: 3.45623
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0120335
-        aw_Wd_floor_3pt: 0.0175409
-        aw_Wb_vertical_3pt: 0.0374677
-        derailment_coefficient_max: 0.0561447
-        wheelset_lateral_force_max_kN: 5.74565
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.227238
-        lateral_stroke_max_m: 0.00233358
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.20433
-        lateral_force_peak_kN: 4.36999
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.011435
-        aw_Wd_floor_3pt: 0.0142498
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0559466
-        wheelset_lateral_force_max_kN: 5.63192
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245288
-        lateral_stroke_max_m: 0.00294946
-        vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.18803
-        lateral_force_peak_kN: 4.13594
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      curve_case:
-        speed_kmh: 350.0
-        seed: 1001
-        scenario: curve
-        aw_Wd_lateral_3pt: 0.0150966
-        aw_Wd_floor_3pt: 0.0241309
-        aw_Wb_vertical_3pt: 0.0361865
-        derailment_coefficient_max: 0.145354
-        wheelset_lateral_force_max_kN: 14.8161
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.451161
-        lateral_stroke_max_m: 0.0288309
-        vertical_stroke_max_m: 0.00428944
-        lateral_force_rms_kN: 1.48354
-        lateral_force_peak_kN: 4.57205
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-    - spec:
-        type: modal_skyhook
-        velocity: estimated
-        c_sway_Ns_per_m: 300000.0
-        c_yaw_Ns_per_m: 3000000.0
-        highpass_hz: 1.0
-      summary:
-        aw_Wd_lateral_change: -0.689805
-        aw_Wd_floor_change: -0.639868
-        aw_Wb_vertical_change: 1.03562e-05
-        derailment_coefficient_change_worst: 0.0879499
-        wheelset_lateral_force_change_worst: 0.159026
-        wheel_load_reduction_change_worst: 0.0171878
-        derailment_coefficient_max: 0.0561106
-        wheelset_lateral_force_max_kN: 5.71328
-        lateral_stroke_max_m: 0.00282443
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.06372
-        lateral_force_peak_kN: 4.29589
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0276939
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145299
-        curve_wheelset_lateral_force_max_kN: 14.8088
-      violates:
-      - Q/P
-      - H
-      cases:
-      - speed_kmh: 300.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0108714
-        aw_Wd_floor_3pt: 0.015377
-        aw_Wb_vertical_3pt: 0.03441
-        derailment_coefficient_max: 0.0456117
-        wheelset_lateral_force_max_kN: 4.63465
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.161694
-        lateral_stroke_max_m: 0.00219661
-        vertical_stroke_max_m: 0.00153424
-        lateral_force_rms_kN: 0.994498
-        lateral_force_peak_kN: 3.51769
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 300.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0104911
-        aw_Wd_floor_3pt: 0.0127519
-        aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.0466565
-        wheelset_lateral_force_max_kN: 4.69188
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.182954
-        lateral_stroke_max_m: 0.00258068
-        vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 0.962276
-        lateral_force_peak_kN: 3.24799
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0125565
-        aw_Wd_floor_3pt: 0.0182446
-        aw_Wb_vertical_3pt: 0.0374676
-        derailment_coefficient_max: 0.0558434
-        wheelset_lateral_force_max_kN: 5.71328
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.225832
-        lateral_stroke_max_m: 0.00232405
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.16431
-        lateral_force_peak_kN: 4.29589
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0120067
-        aw_Wd_floor_3pt: 0.0145084
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0561106
-        wheelset_lateral_force_max_kN: 5.60302
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245514
-        lateral_stroke_max_m: 0.00282443
-        vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.13382
-        lateral_force_peak_kN: 3.89389
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      curve_case:
-        speed_kmh: 350.0
-        seed: 1001
-        scenario: curve
-        aw_Wd_lateral_3pt: 0.0153246
-        aw_Wd_floor_3pt: 0.0246858
-        aw_Wb_vertical_3pt: 0.0361864
-        derailment_coefficient_max: 0.145299
-        wheelset_lateral_force_max_kN: 14.8088
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.45009
-        lateral_stroke_max_m: 0.0276939
-        vertical_stroke_max_m: 0.00428952
-        lateral_force_rms_kN: 1.42209
-        lateral_force_peak_kN: 4.40832
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-    - spec:
-        type: modal_skyhook
-        velocity: estimated
-        c_sway_Ns_per_m: 300000.0
-        c_yaw_Ns_per_m: 10000000.0
-        highpass_hz: 0.5
-      summary:
-        aw_Wd_lateral_change: -0.713669
-        aw_Wd_floor_change: -0.657241
-        aw_Wb_vertical_change: 1.16704e-05
-        derailment_coefficient_change_worst: 0.112338
-        wheelset_lateral_force_change_worst: 0.126414
-        wheel_load_reduction_change_worst: 0.0206341
-        derailment_coefficient_max: 0.0565573
-        wheelset_lateral_force_max_kN: 5.67661
-        lateral_stroke_max_m: 0.00296312
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.10786
-        lateral_force_peak_kN: 4.32973
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0292024
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145277
-        curve_wheelset_lateral_force_max_kN: 14.7888
-      violates:
-      - Q/P
-      - H
-      cases:
-      - speed_kmh: 300.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0101032
-        aw_Wd_floor_3pt: 0.0145337
-        aw_Wb_vertical_3pt: 0.03441
-        derailment_coefficient_max: 0.0439488
-        wheelset_lateral_force_max_kN: 4.44918
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162086
-        lateral_stroke_max_m: 0.00219505
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.03968
-        lateral_force_peak_kN: 3.58244
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 300.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00946919
-        aw_Wd_floor_3pt: 0.0122359
-        aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0477024
-        wheelset_lateral_force_max_kN: 4.80633
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.183573
-        lateral_stroke_max_m: 0.00255529
-        vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.00807
-        lateral_force_peak_kN: 3.68884
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0117298
-        aw_Wd_floor_3pt: 0.0171943
-        aw_Wb_vertical_3pt: 0.0374677
-        derailment_coefficient_max: 0.0544706
-        wheelset_lateral_force_max_kN: 5.55252
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.227466
-        lateral_stroke_max_m: 0.00234909
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.20624
-        lateral_force_peak_kN: 4.29502
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0111282
-        aw_Wd_floor_3pt: 0.0139192
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0565573
-        wheelset_lateral_force_max_kN: 5.67661
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245829
-        lateral_stroke_max_m: 0.00296312
-        vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.17747
-        lateral_force_peak_kN: 4.32973
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      curve_case:
-        speed_kmh: 350.0
-        seed: 1001
-        scenario: curve
-        aw_Wd_lateral_3pt: 0.014905
-        aw_Wd_floor_3pt: 0.0239818
-        aw_Wb_vertical_3pt: 0.036186
-        derailment_coefficient_max: 0.145277
-        wheelset_lateral_force_max_kN: 14.7888
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.450287
-        lateral_stroke_max_m: 0.0292024
-        vertical_stroke_max_m: 0.00428947
-        lateral_force_rms_kN: 1.50447
-        lateral_force_peak_kN: 4.73276
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-    - spec:
-        type: modal_skyhook
-        velocity: estimated
-        c_sway_Ns_per_m: 300000.0
-        c_yaw_Ns_per_m: 10000000.0
-        highpass_hz: 1.0
-      summary:
-        aw_Wd_lateral_change: -0.697657
-        aw_Wd_floor_change: -0.647688
-        aw_Wb_vertical_change: 1.06352e-05
-        derailment_coefficient_change_worst: 0.0996116
-        wheelset_lateral_force_change_worst: 0.126355
-        wheel_load_reduction_change_worst: 0.0205416
-        derailment_coefficient_max: 0.0568023
-        wheelset_lateral_force_max_kN: 5.62401
-        lateral_stroke_max_m: 0.00285074
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.08002
-        lateral_force_peak_kN: 4.29932
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0290136
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145257
-        curve_wheelset_lateral_force_max_kN: 14.8013
-      violates:
-      - Q/P
-      - H
-      cases:
-      - speed_kmh: 300.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0106112
-        aw_Wd_floor_3pt: 0.0150644
-        aw_Wb_vertical_3pt: 0.03441
-        derailment_coefficient_max: 0.0441115
-        wheelset_lateral_force_max_kN: 4.46806
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162268
-        lateral_stroke_max_m: 0.00218528
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.01614
-        lateral_force_peak_kN: 3.49838
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 300.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0102489
-        aw_Wd_floor_3pt: 0.0124951
-        aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0471566
-        wheelset_lateral_force_max_kN: 4.74333
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.183557
-        lateral_stroke_max_m: 0.00260627
-        vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 0.981158
-        lateral_force_peak_kN: 3.50401
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0122134
-        aw_Wd_floor_3pt: 0.0178364
-        aw_Wb_vertical_3pt: 0.0374676
-        derailment_coefficient_max: 0.0544473
-        wheelset_lateral_force_max_kN: 5.55223
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.225933
-        lateral_stroke_max_m: 0.00232711
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.1825
-        lateral_force_peak_kN: 4.29932
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      - speed_kmh: 350.0
-        seed: 1002
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0116852
-        aw_Wd_floor_3pt: 0.0141623
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0568023
-        wheelset_lateral_force_max_kN: 5.62401
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.246017
-        lateral_stroke_max_m: 0.00285074
-        vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.14029
-        lateral_force_peak_kN: 4.1262
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-      curve_case:
-        speed_kmh: 350.0
-        seed: 1001
-        scenario: curve
-        aw_Wd_lateral_3pt: 0.0150612
-        aw_Wd_floor_3pt: 0.0244367
-        aw_Wb_vertical_3pt: 0.0361863
-        derailment_coefficient_max: 0.145257
-        wheelset_lateral_force_max_kN: 14.8013
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.448966
-        lateral_stroke_max_m: 0.0290136
-        vertical_stroke_max_m: 0.00428943
-        lateral_force_rms_kN: 1.46359
-        lateral_force_peak_kN: 4.63101
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-    - spec:
-        type: modal_skyhook
-        velocity: estimated
-        c_sway_Ns_per_m: 1000000.0
-        c_yaw_Ns_per_m: 3000000.0
-        highpass_hz: 0.5
-      summary:
-        aw_Wd_lateral_change: -0.816983
-        aw_Wd_floor_change: -0.699422
-        aw_Wb_vertical_change: 1.23877e-05
-        derailment_coefficient_change_worst: 0.113962
-        wheelset_lateral_force_change_worst: 0.190111
-        wheel_load_reduction_change_worst: 0.0232714
-        derailment_coefficient_max: 0.0579714
-        wheelset_lateral_force_max_kN: 5.86651
-        lateral_stroke_max_m: 0.00339737
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.24942
-        lateral_force_peak_kN: 4.78877
-        vertical_force_rms_kN: 0.0
-        vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.031235
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145049
-        curve_wheelset_lateral_force_max_kN: 14.812
-      violates:
-      - curve stroke
-      - Q/P
-      - H
-      cases:
-      - speed_kmh: 300.0
-        seed: 1001
-        scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00646464
-        aw_Wd_floor_3pt: 0.0133406
+        aw_Wd_lateral_3pt: 0.0101156
+        aw_Wd_floor_3pt: 0.0164954
         aw_Wb_vertical_3pt: 0.0344102
-        derailment_coefficient_max: 0.0466967
-        wheelset_lateral_force_max_kN: 4.75371
+        derailment_coefficient_max: 0.0458845
+        wheelset_lateral_force_max_kN: 4.66168
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162572
-        lateral_stroke_max_m: 0.0024943
-        vertical_stroke_max_m: 0.00153424
-        lateral_force_rms_kN: 1.18533
-        lateral_force_peak_kN: 4.26355
+        wheel_load_reduction_max: 0.161999
+        lateral_stroke_max_m: 0.00241004
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.05125
+        lateral_force_peak_kN: 3.82905
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00593707
-        aw_Wd_floor_3pt: 0.0105513
+        aw_Wd_lateral_3pt: 0.00887912
+        aw_Wd_floor_3pt: 0.0132704
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.047772
-        wheelset_lateral_force_max_kN: 4.82111
+        derailment_coefficient_max: 0.0473316
+        wheelset_lateral_force_max_kN: 4.76475
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184048
-        lateral_stroke_max_m: 0.00283075
+        wheel_load_reduction_max: 0.183643
+        lateral_stroke_max_m: 0.00269596
         vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.11408
-        lateral_force_peak_kN: 3.93424
+        lateral_force_rms_kN: 1.01472
+        lateral_force_peak_kN: 3.57381
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00763791
-        aw_Wd_floor_3pt: 0.0133933
-        aw_Wb_vertical_3pt: 0.0374678
-        derailment_coefficient_max: 0.0572346
-        wheelset_lateral_force_max_kN: 5.86651
+        aw_Wd_lateral_3pt: 0.0118276
+        aw_Wd_floor_3pt: 0.018719
+        aw_Wb_vertical_3pt: 0.0374677
+        derailment_coefficient_max: 0.0563959
+        wheelset_lateral_force_max_kN: 5.77404
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.228907
-        lateral_stroke_max_m: 0.00251037
+        wheel_load_reduction_max: 0.227716
+        lateral_stroke_max_m: 0.00255259
         vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.36029
-        lateral_force_peak_kN: 4.78877
+        lateral_force_rms_kN: 1.21364
+        lateral_force_peak_kN: 4.52595
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00711085
-        aw_Wd_floor_3pt: 0.0131311
+        aw_Wd_lateral_3pt: 0.0102299
+        aw_Wd_floor_3pt: 0.0152938
         aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0579714
-        wheelset_lateral_force_max_kN: 5.70412
+        derailment_coefficient_max: 0.0558866
+        wheelset_lateral_force_max_kN: 5.67819
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245216
-        lateral_stroke_max_m: 0.00339737
+        wheel_load_reduction_max: 0.245281
+        lateral_stroke_max_m: 0.00300449
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.33799
-        lateral_force_peak_kN: 4.69289
+        lateral_force_rms_kN: 1.19618
+        lateral_force_peak_kN: 4.23869
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00978847
-        aw_Wd_floor_3pt: 0.0197151
-        aw_Wb_vertical_3pt: 0.0361888
-        derailment_coefficient_max: 0.145049
-        wheelset_lateral_force_max_kN: 14.812
+        aw_Wd_lateral_3pt: 0.0201757
+        aw_Wd_floor_3pt: 0.029344
+        aw_Wb_vertical_3pt: 0.0361837
+        derailment_coefficient_max: 0.145021
+        wheelset_lateral_force_max_kN: 14.7585
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.455461
-        lateral_stroke_max_m: 0.031235
-        vertical_stroke_max_m: 0.00428978
-        lateral_force_rms_kN: 1.83521
-        lateral_force_peak_kN: 6.09035
+        wheel_load_reduction_max: 0.435034
+        lateral_stroke_max_m: 0.0283613
+        vertical_stroke_max_m: 0.00428932
+        lateral_force_rms_kN: 2.62231
+        lateral_force_peak_kN: 9.06988
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: modal_skyhook
-        velocity: estimated
+        velocity: accelerometer
+        c_sway_Ns_per_m: 300000.0
+        c_yaw_Ns_per_m: 3000000.0
+        highpass_hz: 1.0
+      summary:
+        aw_Wd_lateral_change: -0.702564
+        aw_Wd_floor_change: -0.620457
+        aw_Wb_vertical_change: 9.99484e-06
+        derailment_coefficient_change_worst: 0.0909587
+        wheelset_lateral_force_change_worst: 0.161039
+        wheel_load_reduction_change_worst: 0.0190565
+        derailment_coefficient_max: 0.0559835
+        wheelset_lateral_force_max_kN: 5.7286
+        lateral_stroke_max_m: 0.00282612
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.07423
+        lateral_force_peak_kN: 4.42657
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+        curve_lateral_stroke_max_m: 0.0277637
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.1439
+        curve_wheelset_lateral_force_max_kN: 14.6453
+      violates:
+      - Q/P
+      - H
+      cases:
+      - speed_kmh: 300.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0107943
+        aw_Wd_floor_3pt: 0.0166329
+        aw_Wb_vertical_3pt: 0.0344101
+        derailment_coefficient_max: 0.0458768
+        wheelset_lateral_force_max_kN: 4.66406
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.161875
+        lateral_stroke_max_m: 0.0024427
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.00814
+        lateral_force_peak_kN: 3.67442
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 300.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00980815
+        aw_Wd_floor_3pt: 0.013203
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.0468372
+        wheelset_lateral_force_max_kN: 4.70955
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.183273
+        lateral_stroke_max_m: 0.00271706
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 0.974925
+        lateral_force_peak_kN: 3.32414
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0124539
+        aw_Wd_floor_3pt: 0.0192782
+        aw_Wb_vertical_3pt: 0.0374676
+        derailment_coefficient_max: 0.0559766
+        wheelset_lateral_force_max_kN: 5.7286
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.22608
+        lateral_stroke_max_m: 0.00250439
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.17125
+        lateral_force_peak_kN: 4.42657
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.011092
+        aw_Wd_floor_3pt: 0.015141
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0559835
+        wheelset_lateral_force_max_kN: 5.63666
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.2455
+        lateral_stroke_max_m: 0.00282612
+        vertical_stroke_max_m: 0.00154608
+        lateral_force_rms_kN: 1.14262
+        lateral_force_peak_kN: 3.97439
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      curve_case:
+        speed_kmh: 350.0
+        seed: 1001
+        scenario: curve
+        aw_Wd_lateral_3pt: 0.0232788
+        aw_Wd_floor_3pt: 0.0313352
+        aw_Wb_vertical_3pt: 0.0361825
+        derailment_coefficient_max: 0.1439
+        wheelset_lateral_force_max_kN: 14.6453
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.434186
+        lateral_stroke_max_m: 0.0277637
+        vertical_stroke_max_m: 0.00428975
+        lateral_force_rms_kN: 2.24761
+        lateral_force_peak_kN: 7.11279
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+    - spec:
+        type: modal_skyhook
+        velocity: accelerometer
+        c_sway_Ns_per_m: 300000.0
+        c_yaw_Ns_per_m: 10000000.0
+        highpass_hz: 0.5
+      summary:
+        aw_Wd_lateral_change: -0.731517
+        aw_Wd_floor_change: -0.629481
+        aw_Wb_vertical_change: 1.12604e-05
+        derailment_coefficient_change_worst: 0.112889
+        wheelset_lateral_force_change_worst: 0.131183
+        wheel_load_reduction_change_worst: 0.0228094
+        derailment_coefficient_max: 0.0564943
+        wheelset_lateral_force_max_kN: 5.71343
+        lateral_stroke_max_m: 0.00302378
+        vertical_stroke_max_m: 0.00166548
+        lateral_force_rms_kN: 1.12064
+        lateral_force_peak_kN: 4.45044
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+        curve_lateral_stroke_max_m: 0.0278629
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.14494
+        curve_wheelset_lateral_force_max_kN: 14.75
+      violates:
+      - Q/P
+      - H
+      cases:
+      - speed_kmh: 300.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00987949
+        aw_Wd_floor_3pt: 0.0162305
+        aw_Wb_vertical_3pt: 0.0344101
+        derailment_coefficient_max: 0.0442264
+        wheelset_lateral_force_max_kN: 4.47878
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.162666
+        lateral_stroke_max_m: 0.00240792
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.06012
+        lateral_force_peak_kN: 3.6317
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 300.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00863916
+        aw_Wd_floor_3pt: 0.0130366
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.0477787
+        wheelset_lateral_force_max_kN: 4.81289
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.183948
+        lateral_stroke_max_m: 0.00271945
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.0211
+        lateral_force_peak_kN: 3.8069
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0115095
+        aw_Wd_floor_3pt: 0.0183645
+        aw_Wb_vertical_3pt: 0.0374677
+        derailment_coefficient_max: 0.0547158
+        wheelset_lateral_force_max_kN: 5.58128
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.228215
+        lateral_stroke_max_m: 0.00255724
+        vertical_stroke_max_m: 0.00166548
+        lateral_force_rms_kN: 1.2156
+        lateral_force_peak_kN: 4.45044
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00988664
+        aw_Wd_floor_3pt: 0.0149704
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0564943
+        wheelset_lateral_force_max_kN: 5.71343
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.245758
+        lateral_stroke_max_m: 0.00302378
+        vertical_stroke_max_m: 0.00154608
+        lateral_force_rms_kN: 1.18574
+        lateral_force_peak_kN: 4.43664
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      curve_case:
+        speed_kmh: 350.0
+        seed: 1001
+        scenario: curve
+        aw_Wd_lateral_3pt: 0.0199469
+        aw_Wd_floor_3pt: 0.0287094
+        aw_Wb_vertical_3pt: 0.0361847
+        derailment_coefficient_max: 0.14494
+        wheelset_lateral_force_max_kN: 14.75
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.433636
+        lateral_stroke_max_m: 0.0278629
+        vertical_stroke_max_m: 0.00428942
+        lateral_force_rms_kN: 2.63582
+        lateral_force_peak_kN: 8.88835
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+    - spec:
+        type: modal_skyhook
+        velocity: accelerometer
+        c_sway_Ns_per_m: 300000.0
+        c_yaw_Ns_per_m: 10000000.0
+        highpass_hz: 1.0
+      summary:
+        aw_Wd_lateral_change: -0.710713
+        aw_Wd_floor_change: -0.62833
+        aw_Wb_vertical_change: 1.03124e-05
+        derailment_coefficient_change_worst: 0.102538
+        wheelset_lateral_force_change_worst: 0.128488
+        wheel_load_reduction_change_worst: 0.0222956
+        derailment_coefficient_max: 0.0566603
+        wheelset_lateral_force_max_kN: 5.65899
+        lateral_stroke_max_m: 0.00285536
+        vertical_stroke_max_m: 0.00166548
+        lateral_force_rms_kN: 1.09033
+        lateral_force_peak_kN: 4.42973
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+        curve_lateral_stroke_max_m: 0.0277031
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.143956
+        curve_wheelset_lateral_force_max_kN: 14.6343
+      violates:
+      - Q/P
+      - H
+      cases:
+      - speed_kmh: 300.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0105276
+        aw_Wd_floor_3pt: 0.0163136
+        aw_Wb_vertical_3pt: 0.03441
+        derailment_coefficient_max: 0.0443746
+        wheelset_lateral_force_max_kN: 4.49788
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.16247
+        lateral_stroke_max_m: 0.00242703
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.02939
+        lateral_force_peak_kN: 3.52834
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 300.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00955757
+        aw_Wd_floor_3pt: 0.0129492
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.0473344
+        wheelset_lateral_force_max_kN: 4.76145
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.183855
+        lateral_stroke_max_m: 0.00267045
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 0.993469
+        lateral_force_peak_kN: 3.581
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0121018
+        aw_Wd_floor_3pt: 0.0188596
+        aw_Wb_vertical_3pt: 0.0374677
+        derailment_coefficient_max: 0.0545804
+        wheelset_lateral_force_max_kN: 5.56799
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.226472
+        lateral_stroke_max_m: 0.00250815
+        vertical_stroke_max_m: 0.00166548
+        lateral_force_rms_kN: 1.18941
+        lateral_force_peak_kN: 4.42973
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.0107507
+        aw_Wd_floor_3pt: 0.0147971
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0566603
+        wheelset_lateral_force_max_kN: 5.65899
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.245958
+        lateral_stroke_max_m: 0.00285536
+        vertical_stroke_max_m: 0.00154608
+        lateral_force_rms_kN: 1.14904
+        lateral_force_peak_kN: 4.20885
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      curve_case:
+        speed_kmh: 350.0
+        seed: 1001
+        scenario: curve
+        aw_Wd_lateral_3pt: 0.0226136
+        aw_Wd_floor_3pt: 0.0305608
+        aw_Wb_vertical_3pt: 0.0361842
+        derailment_coefficient_max: 0.143956
+        wheelset_lateral_force_max_kN: 14.6343
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.43192
+        lateral_stroke_max_m: 0.0277031
+        vertical_stroke_max_m: 0.00428963
+        lateral_force_rms_kN: 2.26808
+        lateral_force_peak_kN: 7.04945
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+    - spec:
+        type: modal_skyhook
+        velocity: accelerometer
+        c_sway_Ns_per_m: 1000000.0
+        c_yaw_Ns_per_m: 3000000.0
+        highpass_hz: 0.5
+      summary:
+        aw_Wd_lateral_change: -0.809764
+        aw_Wd_floor_change: -0.637423
+        aw_Wb_vertical_change: 1.13943e-05
+        derailment_coefficient_change_worst: 0.113337
+        wheelset_lateral_force_change_worst: 0.199056
+        wheel_load_reduction_change_worst: 0.028984
+        derailment_coefficient_max: 0.0579163
+        wheelset_lateral_force_max_kN: 5.91617
+        lateral_stroke_max_m: 0.00317351
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.25872
+        lateral_force_peak_kN: 5.05546
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+        curve_lateral_stroke_max_m: 0.0301152
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.145574
+        curve_wheelset_lateral_force_max_kN: 14.8632
+      violates:
+      - Q/P
+      - H
+      cases:
+      - speed_kmh: 300.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00696362
+        aw_Wd_floor_3pt: 0.0174131
+        aw_Wb_vertical_3pt: 0.0344102
+        derailment_coefficient_max: 0.0472529
+        wheelset_lateral_force_max_kN: 4.81235
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.162611
+        lateral_stroke_max_m: 0.00273988
+        vertical_stroke_max_m: 0.00153425
+        lateral_force_rms_kN: 1.21111
+        lateral_force_peak_kN: 4.77957
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 300.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00614461
+        aw_Wd_floor_3pt: 0.0122273
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.047798
+        wheelset_lateral_force_max_kN: 4.81755
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.185058
+        lateral_stroke_max_m: 0.00301927
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.13182
+        lateral_force_peak_kN: 4.04872
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1001
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00789681
+        aw_Wd_floor_3pt: 0.0163125
+        aw_Wb_vertical_3pt: 0.0374678
+        derailment_coefficient_max: 0.0576589
+        wheelset_lateral_force_max_kN: 5.91617
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.229
+        lateral_stroke_max_m: 0.00265473
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.37296
+        lateral_force_peak_kN: 5.05546
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      - speed_kmh: 350.0
+        seed: 1002
+        scenario: spatial_rigid
+        aw_Wd_lateral_3pt: 0.00722937
+        aw_Wd_floor_3pt: 0.0151068
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0579163
+        wheelset_lateral_force_max_kN: 5.70944
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.245753
+        lateral_stroke_max_m: 0.00317351
+        vertical_stroke_max_m: 0.00154608
+        lateral_force_rms_kN: 1.319
+        lateral_force_peak_kN: 4.63049
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+      curve_case:
+        speed_kmh: 350.0
+        seed: 1001
+        scenario: curve
+        aw_Wd_lateral_3pt: 0.0127006
+        aw_Wd_floor_3pt: 0.0259014
+        aw_Wb_vertical_3pt: 0.0361866
+        derailment_coefficient_max: 0.145574
+        wheelset_lateral_force_max_kN: 14.8632
+        wheelset_lateral_force_limit_kN: 47.278
+        wheel_load_reduction_max: 0.440599
+        lateral_stroke_max_m: 0.0301152
+        vertical_stroke_max_m: 0.00428987
+        lateral_force_rms_kN: 4.40819
+        lateral_force_peak_kN: 9.97219
+        vertical_force_rms_kN: 0.0
+        vertical_force_peak_kN: 0.0
+    - spec:
+        type: modal_skyhook
+        velocity: accelerometer
         c_sway_Ns_per_m: 1000000.0
         c_yaw_Ns_per_m: 3000000.0
         highpass_hz: 1.0
       summary:
-        aw_Wd_lateral_change: -0.809134
-        aw_Wd_floor_change: -0.70291
-        aw_Wb_vertical_change: 1.1406e-05
-        derailment_coefficient_change_worst: 0.106592
-        wheelset_lateral_force_change_worst: 0.180449
-        wheel_load_reduction_change_worst: 0.0215489
-        derailment_coefficient_max: 0.0578324
-        wheelset_lateral_force_max_kN: 5.81888
-        lateral_stroke_max_m: 0.00321932
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.20187
-        lateral_force_peak_kN: 4.69326
+        aw_Wd_lateral_change: -0.801263
+        aw_Wd_floor_change: -0.652209
+        aw_Wb_vertical_change: 1.05641e-05
+        derailment_coefficient_change_worst: 0.106585
+        wheelset_lateral_force_change_worst: 0.187509
+        wheel_load_reduction_change_worst: 0.0261843
+        derailment_coefficient_max: 0.0577459
+        wheelset_lateral_force_max_kN: 5.8592
+        lateral_stroke_max_m: 0.00322186
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.20921
+        lateral_force_peak_kN: 4.93661
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0289477
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.144841
-        curve_wheelset_lateral_force_max_kN: 14.7803
+        curve_lateral_stroke_max_m: 0.0288689
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.144056
+        curve_wheelset_lateral_force_max_kN: 14.6756
       violates:
       - Q/P
       - H
@@ -1732,220 +1726,219 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00676288
-        aw_Wd_floor_3pt: 0.0133106
+        aw_Wd_lateral_3pt: 0.00735312
+        aw_Wd_floor_3pt: 0.0166283
         aw_Wb_vertical_3pt: 0.0344101
-        derailment_coefficient_max: 0.0465513
-        wheelset_lateral_force_max_kN: 4.73679
+        derailment_coefficient_max: 0.047029
+        wheelset_lateral_force_max_kN: 4.78796
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162262
-        lateral_stroke_max_m: 0.0024278
+        wheel_load_reduction_max: 0.162374
+        lateral_stroke_max_m: 0.00263189
         vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.13778
-        lateral_force_peak_kN: 4.15642
+        lateral_force_rms_kN: 1.15618
+        lateral_force_peak_kN: 4.54206
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00622964
-        aw_Wd_floor_3pt: 0.0102413
+        aw_Wd_lateral_3pt: 0.00639407
+        aw_Wd_floor_3pt: 0.0115118
         aw_Wb_vertical_3pt: 0.0325153
-        derailment_coefficient_max: 0.047456
-        wheelset_lateral_force_max_kN: 4.78344
+        derailment_coefficient_max: 0.0475081
+        wheelset_lateral_force_max_kN: 4.78407
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.183738
-        lateral_stroke_max_m: 0.0028637
+        wheel_load_reduction_max: 0.184555
+        lateral_stroke_max_m: 0.00322186
         vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.07715
-        lateral_force_peak_kN: 3.79764
+        lateral_force_rms_kN: 1.09051
+        lateral_force_peak_kN: 3.93563
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00787186
-        aw_Wd_floor_3pt: 0.0136884
+        aw_Wd_lateral_3pt: 0.00824841
+        aw_Wd_floor_3pt: 0.0162973
         aw_Wb_vertical_3pt: 0.0374677
-        derailment_coefficient_max: 0.056795
-        wheelset_lateral_force_max_kN: 5.81888
+        derailment_coefficient_max: 0.057129
+        wheelset_lateral_force_max_kN: 5.8592
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.22778
-        lateral_stroke_max_m: 0.00238332
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.31399
-        lateral_force_peak_kN: 4.69326
+        wheel_load_reduction_max: 0.228104
+        lateral_stroke_max_m: 0.00252687
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.32143
+        lateral_force_peak_kN: 4.93661
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00743396
-        aw_Wd_floor_3pt: 0.0127322
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0578324
-        wheelset_lateral_force_max_kN: 5.69323
+        aw_Wd_lateral_3pt: 0.00750608
+        aw_Wd_floor_3pt: 0.0143014
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0577459
+        wheelset_lateral_force_max_kN: 5.68599
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.24527
-        lateral_stroke_max_m: 0.00321932
+        wheel_load_reduction_max: 0.245756
+        lateral_stroke_max_m: 0.00310302
         vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.27856
-        lateral_force_peak_kN: 4.52545
+        lateral_force_rms_kN: 1.26871
+        lateral_force_peak_kN: 4.54974
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00983386
-        aw_Wd_floor_3pt: 0.0199347
-        aw_Wb_vertical_3pt: 0.0361885
-        derailment_coefficient_max: 0.144841
-        wheelset_lateral_force_max_kN: 14.7803
+        aw_Wd_lateral_3pt: 0.014028
+        aw_Wd_floor_3pt: 0.0269514
+        aw_Wb_vertical_3pt: 0.036185
+        derailment_coefficient_max: 0.144056
+        wheelset_lateral_force_max_kN: 14.6756
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.453753
-        lateral_stroke_max_m: 0.0289477
-        vertical_stroke_max_m: 0.00428983
-        lateral_force_rms_kN: 1.64702
-        lateral_force_peak_kN: 5.2045
+        wheel_load_reduction_max: 0.442399
+        lateral_stroke_max_m: 0.0288689
+        vertical_stroke_max_m: 0.00429009
+        lateral_force_rms_kN: 3.63585
+        lateral_force_peak_kN: 9.99828
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: modal_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sway_Ns_per_m: 1000000.0
         c_yaw_Ns_per_m: 10000000.0
         highpass_hz: 0.5
       summary:
-        aw_Wd_lateral_change: -0.826264
-        aw_Wd_floor_change: -0.704516
-        aw_Wb_vertical_change: 1.21664e-05
-        derailment_coefficient_change_worst: 0.12463
-        wheelset_lateral_force_change_worst: 0.151125
-        wheel_load_reduction_change_worst: 0.0233861
-        derailment_coefficient_max: 0.0585922
-        wheelset_lateral_force_max_kN: 5.77829
-        lateral_stroke_max_m: 0.00340788
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.25005
-        lateral_force_peak_kN: 4.90228
+        aw_Wd_lateral_change: -0.818811
+        aw_Wd_floor_change: -0.64205
+        aw_Wb_vertical_change: 1.11764e-05
+        derailment_coefficient_change_worst: 0.124028
+        wheelset_lateral_force_change_worst: 0.160408
+        wheel_load_reduction_change_worst: 0.026376
+        derailment_coefficient_max: 0.0585377
+        wheelset_lateral_force_max_kN: 5.7777
+        lateral_stroke_max_m: 0.00318913
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.25932
+        lateral_force_peak_kN: 4.91557
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0316161
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.145041
-        curve_wheelset_lateral_force_max_kN: 14.7853
+        curve_lateral_stroke_max_m: 0.0304625
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.145576
+        curve_wheelset_lateral_force_max_kN: 14.8499
       violates:
-      - curve stroke
       - Q/P
       - H
       cases:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0061726
-        aw_Wd_floor_3pt: 0.0131604
+        aw_Wd_lateral_3pt: 0.00668368
+        aw_Wd_floor_3pt: 0.0172475
         aw_Wb_vertical_3pt: 0.0344101
-        derailment_coefficient_max: 0.0450475
-        wheelset_lateral_force_max_kN: 4.57011
+        derailment_coefficient_max: 0.0455881
+        wheelset_lateral_force_max_kN: 4.62894
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162915
-        lateral_stroke_max_m: 0.00250634
+        wheel_load_reduction_max: 0.162904
+        lateral_stroke_max_m: 0.00274211
         vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.19224
-        lateral_force_peak_kN: 3.99903
+        lateral_force_rms_kN: 1.21798
+        lateral_force_peak_kN: 4.52245
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00562983
-        aw_Wd_floor_3pt: 0.0103609
-        aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0482295
-        wheelset_lateral_force_max_kN: 4.86949
+        aw_Wd_lateral_3pt: 0.00584818
+        aw_Wd_floor_3pt: 0.0120554
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.048257
+        wheelset_lateral_force_max_kN: 4.86607
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184068
-        lateral_stroke_max_m: 0.00286149
+        wheel_load_reduction_max: 0.184589
+        lateral_stroke_max_m: 0.00304951
         vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.11947
-        lateral_force_peak_kN: 4.16243
+        lateral_force_rms_kN: 1.13701
+        lateral_force_peak_kN: 4.27996
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00727571
-        aw_Wd_floor_3pt: 0.0131474
+        aw_Wd_lateral_3pt: 0.00753979
+        aw_Wd_floor_3pt: 0.0160928
         aw_Wb_vertical_3pt: 0.0374677
-        derailment_coefficient_max: 0.0555662
-        wheelset_lateral_force_max_kN: 5.67433
+        derailment_coefficient_max: 0.0560026
+        wheelset_lateral_force_max_kN: 5.72548
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.229456
-        lateral_stroke_max_m: 0.00249143
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.36061
-        lateral_force_peak_kN: 4.6507
+        wheel_load_reduction_max: 0.229187
+        lateral_stroke_max_m: 0.00266941
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.37336
+        lateral_force_peak_kN: 4.91557
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00670228
-        aw_Wd_floor_3pt: 0.0128948
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0585922
-        wheelset_lateral_force_max_kN: 5.77829
+        aw_Wd_lateral_3pt: 0.00682647
+        aw_Wd_floor_3pt: 0.0148899
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0585377
+        wheelset_lateral_force_max_kN: 5.7777
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245109
-        lateral_stroke_max_m: 0.00340788
+        wheel_load_reduction_max: 0.245167
+        lateral_stroke_max_m: 0.00318913
         vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.3279
-        lateral_force_peak_kN: 4.90228
+        lateral_force_rms_kN: 1.30892
+        lateral_force_peak_kN: 4.84324
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00947462
-        aw_Wd_floor_3pt: 0.0195523
-        aw_Wb_vertical_3pt: 0.0361883
-        derailment_coefficient_max: 0.145041
-        wheelset_lateral_force_max_kN: 14.7853
+        aw_Wd_lateral_3pt: 0.0122881
+        aw_Wd_floor_3pt: 0.0255983
+        aw_Wb_vertical_3pt: 0.0361867
+        derailment_coefficient_max: 0.145576
+        wheelset_lateral_force_max_kN: 14.8499
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.454415
-        lateral_stroke_max_m: 0.0316161
-        vertical_stroke_max_m: 0.0042898
-        lateral_force_rms_kN: 1.8525
-        lateral_force_peak_kN: 6.16458
+        wheel_load_reduction_max: 0.439721
+        lateral_stroke_max_m: 0.0304625
+        vertical_stroke_max_m: 0.00428972
+        lateral_force_rms_kN: 4.42009
+        lateral_force_peak_kN: 9.96823
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     - spec:
         type: modal_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sway_Ns_per_m: 1000000.0
         c_yaw_Ns_per_m: 10000000.0
         highpass_hz: 1.0
       summary:
-        aw_Wd_lateral_change: -0.818939
-        aw_Wd_floor_change: -0.708698
-        aw_Wb_vertical_change: 1.17394e-05
-        derailment_coefficient_change_worst: 0.118414
-        wheelset_lateral_force_change_worst: 0.147795
-        wheel_load_reduction_change_worst: 0.0237716
-        derailment_coefficient_max: 0.0585093
-        wheelset_lateral_force_max_kN: 5.77146
-        lateral_stroke_max_m: 0.00324182
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.21502
-        lateral_force_peak_kN: 4.76105
+        aw_Wd_lateral_change: -0.810748
+        aw_Wd_floor_change: -0.657565
+        aw_Wb_vertical_change: 1.09067e-05
+        derailment_coefficient_change_worst: 0.118371
+        wheelset_lateral_force_change_worst: 0.155006
+        wheel_load_reduction_change_worst: 0.0265068
+        derailment_coefficient_max: 0.0584223
+        wheelset_lateral_force_max_kN: 5.76519
+        lateral_stroke_max_m: 0.00323721
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.2223
+        lateral_force_peak_kN: 4.87378
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.030271
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.144824
-        curve_wheelset_lateral_force_max_kN: 14.7751
+        curve_lateral_stroke_max_m: 0.0293575
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.143691
+        curve_wheelset_lateral_force_max_kN: 14.6266
       violates:
       - Q/P
       - H
@@ -1953,93 +1946,93 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00644073
-        aw_Wd_floor_3pt: 0.0130896
+        aw_Wd_lateral_3pt: 0.007048
+        aw_Wd_floor_3pt: 0.0164177
         aw_Wb_vertical_3pt: 0.0344101
-        derailment_coefficient_max: 0.0450606
-        wheelset_lateral_force_max_kN: 4.57183
+        derailment_coefficient_max: 0.0455278
+        wheelset_lateral_force_max_kN: 4.62341
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162605
-        lateral_stroke_max_m: 0.00241188
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.15533
-        lateral_force_peak_kN: 3.95606
+        wheel_load_reduction_max: 0.162648
+        lateral_stroke_max_m: 0.00262924
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.17348
+        lateral_force_peak_kN: 4.34808
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00590734
-        aw_Wd_floor_3pt: 0.0100332
-        aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0479629
-        wheelset_lateral_force_max_kN: 4.83729
+        aw_Wd_lateral_3pt: 0.00608556
+        aw_Wd_floor_3pt: 0.0113263
+        aw_Wb_vertical_3pt: 0.0325153
+        derailment_coefficient_max: 0.0480141
+        wheelset_lateral_force_max_kN: 4.83853
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184138
-        lateral_stroke_max_m: 0.0028802
+        wheel_load_reduction_max: 0.184613
+        lateral_stroke_max_m: 0.00323721
         vertical_stroke_max_m: 0.00139889
-        lateral_force_rms_kN: 1.09315
-        lateral_force_peak_kN: 4.0428
+        lateral_force_rms_kN: 1.10616
+        lateral_force_peak_kN: 4.18374
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00747588
-        aw_Wd_floor_3pt: 0.0133971
+        aw_Wd_lateral_3pt: 0.00786197
+        aw_Wd_floor_3pt: 0.0160266
         aw_Wb_vertical_3pt: 0.0374677
-        derailment_coefficient_max: 0.055408
-        wheelset_lateral_force_max_kN: 5.65792
+        derailment_coefficient_max: 0.0557485
+        wheelset_lateral_force_max_kN: 5.69883
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.228698
-        lateral_stroke_max_m: 0.00236561
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.32834
-        lateral_force_peak_kN: 4.63067
+        wheel_load_reduction_max: 0.228276
+        lateral_stroke_max_m: 0.00254461
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.33596
+        lateral_force_peak_kN: 4.87378
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00702372
-        aw_Wd_floor_3pt: 0.0124781
-        aw_Wb_vertical_3pt: 0.037975
-        derailment_coefficient_max: 0.0585093
-        wheelset_lateral_force_max_kN: 5.77146
+        aw_Wd_lateral_3pt: 0.00710225
+        aw_Wd_floor_3pt: 0.0140647
+        aw_Wb_vertical_3pt: 0.0379749
+        derailment_coefficient_max: 0.0584223
+        wheelset_lateral_force_max_kN: 5.76519
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245331
-        lateral_stroke_max_m: 0.00324182
+        wheel_load_reduction_max: 0.245304
+        lateral_stroke_max_m: 0.0031316
         vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.28326
-        lateral_force_peak_kN: 4.76105
+        lateral_force_rms_kN: 1.27359
+        lateral_force_peak_kN: 4.7884
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00945728
-        aw_Wd_floor_3pt: 0.019706
-        aw_Wb_vertical_3pt: 0.0361884
-        derailment_coefficient_max: 0.144824
-        wheelset_lateral_force_max_kN: 14.7751
+        aw_Wd_lateral_3pt: 0.0135046
+        aw_Wd_floor_3pt: 0.0265321
+        aw_Wb_vertical_3pt: 0.0361856
+        derailment_coefficient_max: 0.143691
+        wheelset_lateral_force_max_kN: 14.6266
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.452865
-        lateral_stroke_max_m: 0.030271
-        vertical_stroke_max_m: 0.00428973
-        lateral_force_rms_kN: 1.68257
-        lateral_force_peak_kN: 5.58362
+        wheel_load_reduction_max: 0.441908
+        lateral_stroke_max_m: 0.0293575
+        vertical_stroke_max_m: 0.00429001
+        lateral_force_rms_kN: 3.63612
+        lateral_force_peak_kN: 9.99723
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     margin: 0.2
     chosen:
       type: modal_skyhook
-      velocity: estimated
+      velocity: accelerometer
       c_sway_Ns_per_m: 1000000.0
       c_yaw_Ns_per_m: 10000000.0
-      highpass_hz: 1.0
-    family: modal_skyhook
+      highpass_hz: 0.5
   spatial_vertical_skyhook:
+    family: spatial_vertical_skyhook
     objective: vertical
     grid:
       c_sky_Ns_per_m:
@@ -2054,16 +2047,16 @@ families:
         highpass_hz: 0.2
         c_sky_Ns_per_m: 1600000.0
       summary:
-        aw_Wd_lateral_change: -0.000224607
-        aw_Wd_floor_change: -0.000334679
+        aw_Wd_lateral_change: -0.000224639
+        aw_Wd_floor_change: -0.000334739
         aw_Wb_vertical_change: -0.451878
-        derailment_coefficient_change_worst: -0.000533653
-        wheelset_lateral_force_change_worst: 0.0023578
-        wheel_load_reduction_change_worst: -0.0162223
-        derailment_coefficient_max: 0.0530814
-        wheelset_lateral_force_max_kN: 5.2745
-        lateral_stroke_max_m: 0.0020413
-        vertical_stroke_max_m: 0.00335756
+        derailment_coefficient_change_worst: -0.000525141
+        wheelset_lateral_force_change_worst: 0.00237625
+        wheel_load_reduction_change_worst: -0.0162164
+        derailment_coefficient_max: 0.0531239
+        wheelset_lateral_force_max_kN: 5.2775
+        lateral_stroke_max_m: 0.00204158
+        vertical_stroke_max_m: 0.00335757
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.13995
@@ -2073,30 +2066,30 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0373792
-        aw_Wd_floor_3pt: 0.0436363
+        aw_Wd_lateral_3pt: 0.0373856
+        aw_Wd_floor_3pt: 0.0436456
         aw_Wb_vertical_3pt: 0.0193761
-        derailment_coefficient_max: 0.0447046
-        wheelset_lateral_force_max_kN: 4.48935
+        derailment_coefficient_max: 0.0447682
+        wheelset_lateral_force_max_kN: 4.49453
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.158688
-        lateral_stroke_max_m: 0.00184776
-        vertical_stroke_max_m: 0.00249444
+        wheel_load_reduction_max: 0.15868
+        lateral_stroke_max_m: 0.00184792
+        vertical_stroke_max_m: 0.00249451
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.09683
-        vertical_force_peak_kN: 3.57334
+        vertical_force_peak_kN: 3.57333
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0335845
-        aw_Wd_floor_3pt: 0.0360432
+        aw_Wd_lateral_3pt: 0.0335906
+        aw_Wd_floor_3pt: 0.0360516
         aw_Wb_vertical_3pt: 0.0173061
-        derailment_coefficient_max: 0.0428619
-        wheelset_lateral_force_max_kN: 4.27577
+        derailment_coefficient_max: 0.0429096
+        wheelset_lateral_force_max_kN: 4.28017
         wheelset_lateral_force_limit_kN: 47.278
         wheel_load_reduction_max: 0.175361
-        lateral_stroke_max_m: 0.0020413
+        lateral_stroke_max_m: 0.00204158
         vertical_stroke_max_m: 0.00324456
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
@@ -2105,15 +2098,15 @@ families:
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0423986
-        aw_Wd_floor_3pt: 0.0512787
+        aw_Wd_lateral_3pt: 0.0424047
+        aw_Wd_floor_3pt: 0.0512876
         aw_Wb_vertical_3pt: 0.019861
-        derailment_coefficient_max: 0.0518236
-        wheelset_lateral_force_max_kN: 4.91882
+        derailment_coefficient_max: 0.0518944
+        wheelset_lateral_force_max_kN: 4.92357
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.226122
-        lateral_stroke_max_m: 0.0018573
-        vertical_stroke_max_m: 0.00245458
+        wheel_load_reduction_max: 0.226138
+        lateral_stroke_max_m: 0.00185749
+        vertical_stroke_max_m: 0.00245451
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.11854
@@ -2121,15 +2114,15 @@ families:
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0351399
-        aw_Wd_floor_3pt: 0.0382774
+        aw_Wd_lateral_3pt: 0.0351456
+        aw_Wd_floor_3pt: 0.0382853
         aw_Wb_vertical_3pt: 0.0215335
-        derailment_coefficient_max: 0.0530814
-        wheelset_lateral_force_max_kN: 5.2745
+        derailment_coefficient_max: 0.0531239
+        wheelset_lateral_force_max_kN: 5.2775
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.246582
-        lateral_stroke_max_m: 0.00160029
-        vertical_stroke_max_m: 0.00335756
+        wheel_load_reduction_max: 0.246558
+        lateral_stroke_max_m: 0.00160045
+        vertical_stroke_max_m: 0.00335757
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.31378
@@ -2140,16 +2133,16 @@ families:
         highpass_hz: 0.2
         c_sky_Ns_per_m: 3200000.0
       summary:
-        aw_Wd_lateral_change: -0.000285756
-        aw_Wd_floor_change: -0.000402494
+        aw_Wd_lateral_change: -0.000285864
+        aw_Wd_floor_change: -0.000402617
         aw_Wb_vertical_change: -0.695666
-        derailment_coefficient_change_worst: -0.000430058
-        wheelset_lateral_force_change_worst: 0.00238802
-        wheel_load_reduction_change_worst: 0.000428803
-        derailment_coefficient_max: 0.0534963
-        wheelset_lateral_force_max_kN: 5.2482
-        lateral_stroke_max_m: 0.00204105
-        vertical_stroke_max_m: 0.00361809
+        derailment_coefficient_change_worst: -0.000428764
+        wheelset_lateral_force_change_worst: 0.00241112
+        wheel_load_reduction_change_worst: 0.000526279
+        derailment_coefficient_max: 0.0535385
+        wheelset_lateral_force_max_kN: 5.25112
+        lateral_stroke_max_m: 0.00204132
+        vertical_stroke_max_m: 0.00361808
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.37007
@@ -2159,15 +2152,15 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0373706
-        aw_Wd_floor_3pt: 0.0436239
+        aw_Wd_lateral_3pt: 0.0373769
+        aw_Wd_floor_3pt: 0.0436332
         aw_Wb_vertical_3pt: 0.0112333
-        derailment_coefficient_max: 0.0447037
-        wheelset_lateral_force_max_kN: 4.49066
+        derailment_coefficient_max: 0.0447672
+        wheelset_lateral_force_max_kN: 4.49584
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.159203
-        lateral_stroke_max_m: 0.00184671
-        vertical_stroke_max_m: 0.00265581
+        wheel_load_reduction_max: 0.159201
+        lateral_stroke_max_m: 0.00184687
+        vertical_stroke_max_m: 0.00265591
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.39851
@@ -2175,14 +2168,14 @@ families:
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0335741
-        aw_Wd_floor_3pt: 0.036031
+        aw_Wd_lateral_3pt: 0.0335802
+        aw_Wd_floor_3pt: 0.0360394
         aw_Wb_vertical_3pt: 0.00946611
-        derailment_coefficient_max: 0.0428086
-        wheelset_lateral_force_max_kN: 4.27648
+        derailment_coefficient_max: 0.0428563
+        wheelset_lateral_force_max_kN: 4.2809
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.179939
-        lateral_stroke_max_m: 0.00204105
+        wheel_load_reduction_max: 0.17994
+        lateral_stroke_max_m: 0.00204132
         vertical_stroke_max_m: 0.00346142
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
@@ -2191,15 +2184,15 @@ families:
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0424108
-        aw_Wd_floor_3pt: 0.0512946
+        aw_Wd_lateral_3pt: 0.0424169
+        aw_Wd_floor_3pt: 0.0513034
         aw_Wb_vertical_3pt: 0.0110148
-        derailment_coefficient_max: 0.0518526
-        wheelset_lateral_force_max_kN: 4.89972
+        derailment_coefficient_max: 0.0519233
+        wheelset_lateral_force_max_kN: 4.9044
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.22751
-        lateral_stroke_max_m: 0.0018551
-        vertical_stroke_max_m: 0.00266709
+        wheel_load_reduction_max: 0.227525
+        lateral_stroke_max_m: 0.00185529
+        vertical_stroke_max_m: 0.00266699
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.31284
@@ -2207,15 +2200,15 @@ families:
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0351402
-        aw_Wd_floor_3pt: 0.038279
+        aw_Wd_lateral_3pt: 0.0351459
+        aw_Wd_floor_3pt: 0.0382869
         aw_Wb_vertical_3pt: 0.0116112
-        derailment_coefficient_max: 0.0534963
-        wheelset_lateral_force_max_kN: 5.2482
+        derailment_coefficient_max: 0.0535385
+        wheelset_lateral_force_max_kN: 5.25112
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.240699
-        lateral_stroke_max_m: 0.00160094
-        vertical_stroke_max_m: 0.00361809
+        wheel_load_reduction_max: 0.240676
+        lateral_stroke_max_m: 0.00160109
+        vertical_stroke_max_m: 0.00361808
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.56572
@@ -2226,49 +2219,49 @@ families:
         highpass_hz: 0.2
         c_sky_Ns_per_m: 6400000.0
       summary:
-        aw_Wd_lateral_change: -0.000456496
-        aw_Wd_floor_change: -0.000577019
+        aw_Wd_lateral_change: -0.000456683
+        aw_Wd_floor_change: -0.000577194
         aw_Wb_vertical_change: -0.892229
-        derailment_coefficient_change_worst: 0.00426729
-        wheelset_lateral_force_change_worst: 0.00269392
-        wheel_load_reduction_change_worst: 0.0156706
-        derailment_coefficient_max: 0.0537477
-        wheelset_lateral_force_max_kN: 5.23717
-        lateral_stroke_max_m: 0.00204097
-        vertical_stroke_max_m: 0.00354993
+        derailment_coefficient_change_worst: 0.00427859
+        wheelset_lateral_force_change_worst: 0.00271829
+        wheel_load_reduction_change_worst: 0.0157704
+        derailment_coefficient_max: 0.0537906
+        wheelset_lateral_force_max_kN: 5.24003
+        lateral_stroke_max_m: 0.00204124
+        vertical_stroke_max_m: 0.00354994
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.47918
-        vertical_force_peak_kN: 6.00907
+        vertical_force_peak_kN: 6.00905
       violates: []
       cases:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0373567
-        aw_Wd_floor_3pt: 0.0436074
+        aw_Wd_lateral_3pt: 0.037363
+        aw_Wd_floor_3pt: 0.0436166
         aw_Wb_vertical_3pt: 0.00372042
-        derailment_coefficient_max: 0.0446721
-        wheelset_lateral_force_max_kN: 4.49203
+        derailment_coefficient_max: 0.0447358
+        wheelset_lateral_force_max_kN: 4.49722
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.161906
-        lateral_stroke_max_m: 0.00184506
-        vertical_stroke_max_m: 0.00294631
+        wheel_load_reduction_max: 0.161905
+        lateral_stroke_max_m: 0.00184522
+        vertical_stroke_max_m: 0.00294648
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.52214
-        vertical_force_peak_kN: 4.52075
+        vertical_force_peak_kN: 4.52074
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0335764
-        aw_Wd_floor_3pt: 0.0360339
+        aw_Wd_lateral_3pt: 0.0335825
+        aw_Wd_floor_3pt: 0.0360423
         aw_Wb_vertical_3pt: 0.00353956
-        derailment_coefficient_max: 0.0427902
-        wheelset_lateral_force_max_kN: 4.27666
+        derailment_coefficient_max: 0.0428379
+        wheelset_lateral_force_max_kN: 4.28108
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.182681
-        lateral_stroke_max_m: 0.00204097
+        wheel_load_reduction_max: 0.182682
+        lateral_stroke_max_m: 0.00204124
         vertical_stroke_max_m: 0.00347744
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
@@ -2277,15 +2270,15 @@ families:
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0424066
-        aw_Wd_floor_3pt: 0.0512892
+        aw_Wd_lateral_3pt: 0.0424127
+        aw_Wd_floor_3pt: 0.051298
         aw_Wb_vertical_3pt: 0.00407102
-        derailment_coefficient_max: 0.0518394
-        wheelset_lateral_force_max_kN: 4.88845
+        derailment_coefficient_max: 0.0519102
+        wheelset_lateral_force_max_kN: 4.89307
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.228514
-        lateral_stroke_max_m: 0.00185427
-        vertical_stroke_max_m: 0.00276526
+        wheel_load_reduction_max: 0.228529
+        lateral_stroke_max_m: 0.00185446
+        vertical_stroke_max_m: 0.00276514
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.43874
@@ -2293,68 +2286,68 @@ families:
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0351303
-        aw_Wd_floor_3pt: 0.0382678
+        aw_Wd_lateral_3pt: 0.035136
+        aw_Wd_floor_3pt: 0.0382757
         aw_Wb_vertical_3pt: 0.00400429
-        derailment_coefficient_max: 0.0537477
-        wheelset_lateral_force_max_kN: 5.23717
+        derailment_coefficient_max: 0.0537906
+        wheelset_lateral_force_max_kN: 5.24003
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.24121
-        lateral_stroke_max_m: 0.00160096
-        vertical_stroke_max_m: 0.00354993
+        wheel_load_reduction_max: 0.241187
+        lateral_stroke_max_m: 0.00160111
+        vertical_stroke_max_m: 0.00354994
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.66241
-        vertical_force_peak_kN: 6.00907
+        vertical_force_peak_kN: 6.00905
     - spec:
         type: spatial_skyhook
         velocity: estimated
         highpass_hz: 0.2
         c_sky_Ns_per_m: 12800000.0
       summary:
-        aw_Wd_lateral_change: -0.000538428
-        aw_Wd_floor_change: -0.000652767
+        aw_Wd_lateral_change: -0.000538613
+        aw_Wd_floor_change: -0.000652928
         aw_Wb_vertical_change: -0.861286
-        derailment_coefficient_change_worst: 0.00525851
-        wheelset_lateral_force_change_worst: 0.00271085
-        wheel_load_reduction_change_worst: 0.0171138
-        derailment_coefficient_max: 0.0538008
-        wheelset_lateral_force_max_kN: 5.23697
-        lateral_stroke_max_m: 0.00204097
+        derailment_coefficient_change_worst: 0.00526515
+        wheelset_lateral_force_change_worst: 0.00273571
+        wheel_load_reduction_change_worst: 0.0172132
+        derailment_coefficient_max: 0.0538435
+        wheelset_lateral_force_max_kN: 5.23981
+        lateral_stroke_max_m: 0.00204125
         vertical_stroke_max_m: 0.0035416
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.50369
-        vertical_force_peak_kN: 5.93651
+        vertical_force_peak_kN: 5.93648
       violates: []
       cases:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0373521
-        aw_Wd_floor_3pt: 0.0436025
+        aw_Wd_lateral_3pt: 0.0373585
+        aw_Wd_floor_3pt: 0.0436118
         aw_Wb_vertical_3pt: 0.00470541
-        derailment_coefficient_max: 0.0446625
-        wheelset_lateral_force_max_kN: 4.49211
+        derailment_coefficient_max: 0.0447262
+        wheelset_lateral_force_max_kN: 4.4973
         wheelset_lateral_force_limit_kN: 47.278
         wheel_load_reduction_max: 0.161752
-        lateral_stroke_max_m: 0.00184457
-        vertical_stroke_max_m: 0.00305399
+        lateral_stroke_max_m: 0.00184473
+        vertical_stroke_max_m: 0.00305424
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.51205
-        vertical_force_peak_kN: 4.44683
+        vertical_force_peak_kN: 4.44682
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0335777
-        aw_Wd_floor_3pt: 0.0360363
+        aw_Wd_lateral_3pt: 0.0335839
+        aw_Wd_floor_3pt: 0.0360447
         aw_Wb_vertical_3pt: 0.00443952
-        derailment_coefficient_max: 0.0427972
-        wheelset_lateral_force_max_kN: 4.27886
+        derailment_coefficient_max: 0.0428449
+        wheelset_lateral_force_max_kN: 4.28316
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.18294
-        lateral_stroke_max_m: 0.00204097
+        wheel_load_reduction_max: 0.182941
+        lateral_stroke_max_m: 0.00204125
         vertical_stroke_max_m: 0.00353099
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
@@ -2363,43 +2356,43 @@ families:
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0424026
-        aw_Wd_floor_3pt: 0.0512841
+        aw_Wd_lateral_3pt: 0.0424087
+        aw_Wd_floor_3pt: 0.0512929
         aw_Wb_vertical_3pt: 0.00527237
-        derailment_coefficient_max: 0.0518322
-        wheelset_lateral_force_max_kN: 4.88393
+        derailment_coefficient_max: 0.051903
+        wheelset_lateral_force_max_kN: 4.88852
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.229415
-        lateral_stroke_max_m: 0.00185382
-        vertical_stroke_max_m: 0.00277272
+        wheel_load_reduction_max: 0.229411
+        lateral_stroke_max_m: 0.001854
+        vertical_stroke_max_m: 0.00277259
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.51124
-        vertical_force_peak_kN: 4.96111
+        vertical_force_peak_kN: 4.96112
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.035125
-        aw_Wd_floor_3pt: 0.0382617
+        aw_Wd_lateral_3pt: 0.0351307
+        aw_Wd_floor_3pt: 0.0382696
         aw_Wb_vertical_3pt: 0.0053488
-        derailment_coefficient_max: 0.0538008
-        wheelset_lateral_force_max_kN: 5.23697
+        derailment_coefficient_max: 0.0538435
+        wheelset_lateral_force_max_kN: 5.23981
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.24316
-        lateral_stroke_max_m: 0.00160083
+        wheel_load_reduction_max: 0.243137
+        lateral_stroke_max_m: 0.00160099
         vertical_stroke_max_m: 0.0035416
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
         vertical_force_rms_kN: 1.66397
-        vertical_force_peak_kN: 5.93651
+        vertical_force_peak_kN: 5.93648
     margin: 0.05
     chosen:
       type: spatial_skyhook
       velocity: estimated
       highpass_hz: 0.2
       c_sky_Ns_per_m: 6400000.0
-    family: spatial_vertical_skyhook
   lqg_lateral:
+    family: lqg_lateral
     objective: lateral
     grid:
       r_force:
@@ -2412,28 +2405,29 @@ families:
     candidates:
     - spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.01
         q_roll: 0.3
       summary:
-        aw_Wd_lateral_change: -0.924779
-        aw_Wd_floor_change: -0.770031
-        aw_Wb_vertical_change: 1.56878e-05
-        derailment_coefficient_change_worst: 0.0776262
-        wheelset_lateral_force_change_worst: 0.1628
-        wheel_load_reduction_change_worst: 0.0266519
-        derailment_coefficient_max: 0.0565775
-        wheelset_lateral_force_max_kN: 5.84139
-        lateral_stroke_max_m: 0.00322624
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.34971
-        lateral_force_peak_kN: 5.32027
+        aw_Wd_lateral_change: -0.893996
+        aw_Wd_floor_change: -0.78115
+        aw_Wb_vertical_change: 1.50558e-05
+        derailment_coefficient_change_worst: 0.0742362
+        wheelset_lateral_force_change_worst: 0.158604
+        wheel_load_reduction_change_worst: 0.0279426
+        derailment_coefficient_max: 0.0564058
+        wheelset_lateral_force_max_kN: 5.82092
+        lateral_stroke_max_m: 0.00308082
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.30276
+        lateral_force_peak_kN: 5.33927
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0334739
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.141876
-        curve_wheelset_lateral_force_max_kN: 14.5837
+        curve_lateral_stroke_max_m: 0.0241927
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.142499
+        curve_wheelset_lateral_force_max_kN: 15.0444
       violates:
       - Q/P
       - H
@@ -2442,82 +2436,82 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0027346
-        aw_Wd_floor_3pt: 0.0115041
+        aw_Wd_lateral_3pt: 0.0040311
+        aw_Wd_floor_3pt: 0.010422
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0431359
-        wheelset_lateral_force_max_kN: 4.33777
+        derailment_coefficient_max: 0.0433177
+        wheelset_lateral_force_max_kN: 4.38132
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.163346
-        lateral_stroke_max_m: 0.0027226
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.28684
-        lateral_force_peak_kN: 4.65265
+        wheel_load_reduction_max: 0.162499
+        lateral_stroke_max_m: 0.00254957
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.23277
+        lateral_force_peak_kN: 4.51955
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0023313
-        aw_Wd_floor_3pt: 0.00675424
+        aw_Wd_lateral_3pt: 0.00343544
+        aw_Wd_floor_3pt: 0.00681696
         aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0461777
-        wheelset_lateral_force_max_kN: 4.62001
+        derailment_coefficient_max: 0.0461193
+        wheelset_lateral_force_max_kN: 4.62413
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184656
-        lateral_stroke_max_m: 0.00293296
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.19875
-        lateral_force_peak_kN: 4.45876
+        wheel_load_reduction_max: 0.184871
+        lateral_stroke_max_m: 0.00308082
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.16566
+        lateral_force_peak_kN: 4.21488
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00292832
-        aw_Wd_floor_3pt: 0.0104382
-        aw_Wb_vertical_3pt: 0.037468
-        derailment_coefficient_max: 0.0561136
-        wheelset_lateral_force_max_kN: 5.73188
+        aw_Wd_lateral_3pt: 0.00407836
+        aw_Wd_floor_3pt: 0.0099272
+        aw_Wb_vertical_3pt: 0.0374679
+        derailment_coefficient_max: 0.056003
+        wheelset_lateral_force_max_kN: 5.71658
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.228864
-        lateral_stroke_max_m: 0.00277198
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.49633
-        lateral_force_peak_kN: 5.32027
+        wheel_load_reduction_max: 0.228243
+        lateral_stroke_max_m: 0.00263042
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.44771
+        lateral_force_peak_kN: 5.33927
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00313827
-        aw_Wd_floor_3pt: 0.0101657
-        aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0565775
-        wheelset_lateral_force_max_kN: 5.84139
+        aw_Wd_lateral_3pt: 0.00414129
+        aw_Wd_floor_3pt: 0.00973381
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0564058
+        wheelset_lateral_force_max_kN: 5.82092
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245077
-        lateral_stroke_max_m: 0.00322624
+        wheel_load_reduction_max: 0.245716
+        lateral_stroke_max_m: 0.00296577
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.41691
-        lateral_force_peak_kN: 5.17266
+        lateral_force_rms_kN: 1.3649
+        lateral_force_peak_kN: 4.91365
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00330548
-        aw_Wd_floor_3pt: 0.0172226
-        aw_Wb_vertical_3pt: 0.0361907
-        derailment_coefficient_max: 0.141876
-        wheelset_lateral_force_max_kN: 14.5837
+        aw_Wd_lateral_3pt: 0.0195531
+        aw_Wd_floor_3pt: 0.0234571
+        aw_Wb_vertical_3pt: 0.0361935
+        derailment_coefficient_max: 0.142499
+        wheelset_lateral_force_max_kN: 15.0444
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.455504
-        lateral_stroke_max_m: 0.0334739
-        vertical_stroke_max_m: 0.00428997
-        lateral_force_rms_kN: 3.59056
-        lateral_force_peak_kN: 9.42658
+        wheel_load_reduction_max: 0.441175
+        lateral_stroke_max_m: 0.0241927
+        vertical_stroke_max_m: 0.00428984
+        lateral_force_rms_kN: 6.36047
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       damping:
@@ -2549,28 +2543,29 @@ families:
             running_gear_damping_ratio: 0.106632
     - spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.01
         q_roll: 1.0
       summary:
-        aw_Wd_lateral_change: -0.882221
-        aw_Wd_floor_change: -0.79799
-        aw_Wb_vertical_change: 1.56892e-05
-        derailment_coefficient_change_worst: 0.0794665
-        wheelset_lateral_force_change_worst: 0.164606
-        wheel_load_reduction_change_worst: 0.0263154
-        derailment_coefficient_max: 0.0562332
-        wheelset_lateral_force_max_kN: 5.80064
-        lateral_stroke_max_m: 0.00308796
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.31039
-        lateral_force_peak_kN: 5.31201
+        aw_Wd_lateral_change: -0.860698
+        aw_Wd_floor_change: -0.793755
+        aw_Wb_vertical_change: 1.53367e-05
+        derailment_coefficient_change_worst: 0.0784505
+        wheelset_lateral_force_change_worst: 0.164131
+        wheel_load_reduction_change_worst: 0.028797
+        derailment_coefficient_max: 0.0562943
+        wheelset_lateral_force_max_kN: 5.80762
+        lateral_stroke_max_m: 0.0030296
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.28403
+        lateral_force_peak_kN: 5.38425
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0328181
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.141887
-        curve_wheelset_lateral_force_max_kN: 14.5735
+        curve_lateral_stroke_max_m: 0.0244792
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.142448
+        curve_wheelset_lateral_force_max_kN: 14.9608
       violates:
       - Q/P
       - H
@@ -2578,82 +2573,82 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00414965
-        aw_Wd_floor_3pt: 0.00997927
+        aw_Wd_lateral_3pt: 0.00525152
+        aw_Wd_floor_3pt: 0.00954547
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0429802
-        wheelset_lateral_force_max_kN: 4.34464
+        derailment_coefficient_max: 0.0434697
+        wheelset_lateral_force_max_kN: 4.3982
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.16305
-        lateral_stroke_max_m: 0.00261223
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.23894
-        lateral_force_peak_kN: 4.48712
+        wheel_load_reduction_max: 0.162511
+        lateral_stroke_max_m: 0.00254853
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.20902
+        lateral_force_peak_kN: 4.42475
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00381514
-        aw_Wd_floor_3pt: 0.00578132
+        aw_Wd_lateral_3pt: 0.00456671
+        aw_Wd_floor_3pt: 0.0067515
         aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0460101
-        wheelset_lateral_force_max_kN: 4.61431
+        derailment_coefficient_max: 0.0460905
+        wheelset_lateral_force_max_kN: 4.6202
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184595
-        lateral_stroke_max_m: 0.00276168
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.17403
-        lateral_force_peak_kN: 4.30398
+        wheel_load_reduction_max: 0.185025
+        lateral_stroke_max_m: 0.0030296
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.15913
+        lateral_force_peak_kN: 4.16064
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00430294
-        aw_Wd_floor_3pt: 0.00987709
+        aw_Wd_lateral_3pt: 0.0051201
+        aw_Wd_floor_3pt: 0.00963359
         aw_Wb_vertical_3pt: 0.0374679
-        derailment_coefficient_max: 0.0562094
-        wheelset_lateral_force_max_kN: 5.74079
+        derailment_coefficient_max: 0.0562327
+        wheelset_lateral_force_max_kN: 5.74385
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.227304
-        lateral_stroke_max_m: 0.00267439
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.45644
-        lateral_force_peak_kN: 5.31201
+        wheel_load_reduction_max: 0.226895
+        lateral_stroke_max_m: 0.00262651
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.42717
+        lateral_force_peak_kN: 5.38425
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00509926
-        aw_Wd_floor_3pt: 0.00867336
-        aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0562332
-        wheelset_lateral_force_max_kN: 5.80064
+        aw_Wd_lateral_3pt: 0.00562894
+        aw_Wd_floor_3pt: 0.00886058
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0562943
+        wheelset_lateral_force_max_kN: 5.80762
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245337
-        lateral_stroke_max_m: 0.00308796
-        vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.37213
-        lateral_force_peak_kN: 4.96853
+        wheel_load_reduction_max: 0.245972
+        lateral_stroke_max_m: 0.00282311
+        vertical_stroke_max_m: 0.00154608
+        lateral_force_rms_kN: 1.34081
+        lateral_force_peak_kN: 4.79694
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00472003
-        aw_Wd_floor_3pt: 0.0163217
-        aw_Wb_vertical_3pt: 0.0361903
-        derailment_coefficient_max: 0.141887
-        wheelset_lateral_force_max_kN: 14.5735
+        aw_Wd_lateral_3pt: 0.0191245
+        aw_Wd_floor_3pt: 0.0226928
+        aw_Wb_vertical_3pt: 0.0361934
+        derailment_coefficient_max: 0.142448
+        wheelset_lateral_force_max_kN: 14.9608
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.45422
-        lateral_stroke_max_m: 0.0328181
-        vertical_stroke_max_m: 0.00428992
-        lateral_force_rms_kN: 2.91417
-        lateral_force_peak_kN: 7.99794
+        wheel_load_reduction_max: 0.440921
+        lateral_stroke_max_m: 0.0244792
+        vertical_stroke_max_m: 0.00428987
+        lateral_force_rms_kN: 6.35095
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       damping:
@@ -2685,28 +2680,29 @@ families:
             running_gear_damping_ratio: 0.106632
     - spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.01
         q_roll: 3.0
       summary:
-        aw_Wd_lateral_change: -0.837851
-        aw_Wd_floor_change: -0.809186
-        aw_Wb_vertical_change: 1.5478e-05
-        derailment_coefficient_change_worst: 0.082866
-        wheelset_lateral_force_change_worst: 0.168934
-        wheel_load_reduction_change_worst: 0.0257602
-        derailment_coefficient_max: 0.0563864
-        wheelset_lateral_force_max_kN: 5.77743
-        lateral_stroke_max_m: 0.00295453
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.27955
-        lateral_force_peak_kN: 5.29705
+        aw_Wd_lateral_change: -0.826875
+        aw_Wd_floor_change: -0.794231
+        aw_Wb_vertical_change: 1.55465e-05
+        derailment_coefficient_change_worst: 0.0835178
+        wheelset_lateral_force_change_worst: 0.170413
+        wheel_load_reduction_change_worst: 0.0297348
+        derailment_coefficient_max: 0.056497
+        wheelset_lateral_force_max_kN: 5.8171
+        lateral_stroke_max_m: 0.00300764
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.2773
+        lateral_force_peak_kN: 5.43187
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0345263
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.142091
-        curve_wheelset_lateral_force_max_kN: 14.5776
+        curve_lateral_stroke_max_m: 0.0249842
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.142416
+        curve_wheelset_lateral_force_max_kN: 14.8166
       violates:
       - Q/P
       - H
@@ -2714,82 +2710,82 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00550876
-        aw_Wd_floor_3pt: 0.00906165
+        aw_Wd_lateral_3pt: 0.00633509
+        aw_Wd_floor_3pt: 0.00922136
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0431652
-        wheelset_lateral_force_max_kN: 4.36595
+        derailment_coefficient_max: 0.0435981
+        wheelset_lateral_force_max_kN: 4.41241
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.163183
-        lateral_stroke_max_m: 0.00251321
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.20712
-        lateral_force_peak_kN: 4.33678
+        wheel_load_reduction_max: 0.1627
+        lateral_stroke_max_m: 0.00254558
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.20236
+        lateral_force_peak_kN: 4.34211
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00564252
-        aw_Wd_floor_3pt: 0.00566389
-        aw_Wb_vertical_3pt: 0.0325155
-        derailment_coefficient_max: 0.0458925
-        wheelset_lateral_force_max_kN: 4.59952
+        aw_Wd_lateral_3pt: 0.00598119
+        aw_Wd_floor_3pt: 0.00714637
+        aw_Wb_vertical_3pt: 0.0325154
+        derailment_coefficient_max: 0.0459711
+        wheelset_lateral_force_max_kN: 4.60464
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184495
-        lateral_stroke_max_m: 0.0026256
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.14899
-        lateral_force_peak_kN: 4.14387
+        wheel_load_reduction_max: 0.185193
+        lateral_stroke_max_m: 0.00300764
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.15542
+        lateral_force_peak_kN: 4.10615
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00564812
-        aw_Wd_floor_3pt: 0.0096457
+        aw_Wd_lateral_3pt: 0.00614848
+        aw_Wd_floor_3pt: 0.00960379
         aw_Wb_vertical_3pt: 0.0374679
-        derailment_coefficient_max: 0.0563864
-        wheelset_lateral_force_max_kN: 5.76212
+        derailment_coefficient_max: 0.056497
+        wheelset_lateral_force_max_kN: 5.77484
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.226184
-        lateral_stroke_max_m: 0.00258582
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.42592
-        lateral_force_peak_kN: 5.29705
+        wheel_load_reduction_max: 0.226181
+        lateral_stroke_max_m: 0.00262086
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.42089
+        lateral_force_peak_kN: 5.43187
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00703271
-        aw_Wd_floor_3pt: 0.00806104
+        aw_Wd_lateral_3pt: 0.00703387
+        aw_Wd_floor_3pt: 0.00867491
         aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0561394
-        wheelset_lateral_force_max_kN: 5.77743
+        derailment_coefficient_max: 0.0563749
+        wheelset_lateral_force_max_kN: 5.8171
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245588
-        lateral_stroke_max_m: 0.00295453
+        wheel_load_reduction_max: 0.246247
+        lateral_stroke_max_m: 0.00272253
         vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.33617
-        lateral_force_peak_kN: 4.7531
+        lateral_force_rms_kN: 1.33052
+        lateral_force_peak_kN: 4.69221
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00632296
-        aw_Wd_floor_3pt: 0.0157055
-        aw_Wb_vertical_3pt: 0.0361897
-        derailment_coefficient_max: 0.142091
-        wheelset_lateral_force_max_kN: 14.5776
+        aw_Wd_lateral_3pt: 0.0184397
+        aw_Wd_floor_3pt: 0.0222505
+        aw_Wb_vertical_3pt: 0.036193
+        derailment_coefficient_max: 0.142416
+        wheelset_lateral_force_max_kN: 14.8166
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.452814
-        lateral_stroke_max_m: 0.0345263
-        vertical_stroke_max_m: 0.00428989
-        lateral_force_rms_kN: 2.5026
-        lateral_force_peak_kN: 7.32913
+        wheel_load_reduction_max: 0.440826
+        lateral_stroke_max_m: 0.0249842
+        vertical_stroke_max_m: 0.0042899
+        lateral_force_rms_kN: 6.30464
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       damping:
@@ -2821,28 +2817,29 @@ families:
             running_gear_damping_ratio: 0.106632
     - spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.1
         q_roll: 0.3
       summary:
-        aw_Wd_lateral_change: -0.927678
-        aw_Wd_floor_change: -0.774286
-        aw_Wb_vertical_change: 1.51439e-05
-        derailment_coefficient_change_worst: 0.0771607
-        wheelset_lateral_force_change_worst: 0.157969
-        wheel_load_reduction_change_worst: 0.0259658
-        derailment_coefficient_max: 0.0560844
-        wheelset_lateral_force_max_kN: 5.78802
-        lateral_stroke_max_m: 0.00321141
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.28457
-        lateral_force_peak_kN: 5.02686
+        aw_Wd_lateral_change: -0.894112
+        aw_Wd_floor_change: -0.781292
+        aw_Wb_vertical_change: 1.45378e-05
+        derailment_coefficient_change_worst: 0.0746326
+        wheelset_lateral_force_change_worst: 0.144724
+        wheel_load_reduction_change_worst: 0.0272839
+        derailment_coefficient_max: 0.0559213
+        wheelset_lateral_force_max_kN: 5.76893
+        lateral_stroke_max_m: 0.00304087
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.23795
+        lateral_force_peak_kN: 4.8634
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0346234
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.142236
-        curve_wheelset_lateral_force_max_kN: 14.5475
+        curve_lateral_stroke_max_m: 0.0230569
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.142768
+        curve_wheelset_lateral_force_max_kN: 14.9091
       violates:
       - Q/P
       - H
@@ -2851,82 +2848,82 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00262009
-        aw_Wd_floor_3pt: 0.011316
+        aw_Wd_lateral_3pt: 0.00402877
+        aw_Wd_floor_3pt: 0.0104512
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0431369
-        wheelset_lateral_force_max_kN: 4.33502
+        derailment_coefficient_max: 0.0432335
+        wheelset_lateral_force_max_kN: 4.36998
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162915
-        lateral_stroke_max_m: 0.00269803
+        wheel_load_reduction_max: 0.162171
+        lateral_stroke_max_m: 0.00251495
         vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.22547
-        lateral_force_peak_kN: 4.47253
+        lateral_force_rms_kN: 1.1722
+        lateral_force_peak_kN: 4.33659
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00224095
-        aw_Wd_floor_3pt: 0.00662683
+        aw_Wd_lateral_3pt: 0.00343648
+        aw_Wd_floor_3pt: 0.00681487
         aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0461938
-        wheelset_lateral_force_max_kN: 4.63588
+        derailment_coefficient_max: 0.0461363
+        wheelset_lateral_force_max_kN: 4.62889
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184532
-        lateral_stroke_max_m: 0.00291725
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.13867
-        lateral_force_peak_kN: 4.32779
+        wheel_load_reduction_max: 0.184752
+        lateral_stroke_max_m: 0.00304087
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.10581
+        lateral_force_peak_kN: 4.09607
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00275258
-        aw_Wd_floor_3pt: 0.0102275
+        aw_Wd_lateral_3pt: 0.00406284
+        aw_Wd_floor_3pt: 0.00995171
         aw_Wb_vertical_3pt: 0.0374679
-        derailment_coefficient_max: 0.0555644
-        wheelset_lateral_force_max_kN: 5.70807
+        derailment_coefficient_max: 0.0553587
+        wheelset_lateral_force_max_kN: 5.64809
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.228794
-        lateral_stroke_max_m: 0.0027424
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.42775
-        lateral_force_peak_kN: 4.85127
+        wheel_load_reduction_max: 0.228116
+        lateral_stroke_max_m: 0.00258853
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.37922
+        lateral_force_peak_kN: 4.8634
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00307851
-        aw_Wd_floor_3pt: 0.00997158
-        aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0560844
-        wheelset_lateral_force_max_kN: 5.78802
+        aw_Wd_lateral_3pt: 0.00413889
+        aw_Wd_floor_3pt: 0.00967035
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0559213
+        wheelset_lateral_force_max_kN: 5.76893
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.244994
-        lateral_stroke_max_m: 0.00321141
+        wheel_load_reduction_max: 0.245609
+        lateral_stroke_max_m: 0.00295797
         vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.34638
-        lateral_force_peak_kN: 5.02686
+        lateral_force_rms_kN: 1.29457
+        lateral_force_peak_kN: 4.78476
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.0029639
-        aw_Wd_floor_3pt: 0.0169686
-        aw_Wb_vertical_3pt: 0.0361905
-        derailment_coefficient_max: 0.142236
-        wheelset_lateral_force_max_kN: 14.5475
+        aw_Wd_lateral_3pt: 0.0182464
+        aw_Wd_floor_3pt: 0.0225142
+        aw_Wb_vertical_3pt: 0.0361926
+        derailment_coefficient_max: 0.142768
+        wheelset_lateral_force_max_kN: 14.9091
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.455533
-        lateral_stroke_max_m: 0.0346234
-        vertical_stroke_max_m: 0.00428998
-        lateral_force_rms_kN: 3.28279
-        lateral_force_peak_kN: 8.60977
+        wheel_load_reduction_max: 0.441443
+        lateral_stroke_max_m: 0.0230569
+        vertical_stroke_max_m: 0.00428987
+        lateral_force_rms_kN: 6.08179
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       damping:
@@ -2958,28 +2955,29 @@ families:
             running_gear_damping_ratio: 0.10663
     - spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.1
         q_roll: 1.0
       summary:
-        aw_Wd_lateral_change: -0.883133
-        aw_Wd_floor_change: -0.800234
-        aw_Wb_vertical_change: 1.52037e-05
-        derailment_coefficient_change_worst: 0.0747344
-        wheelset_lateral_force_change_worst: 0.155123
-        wheel_load_reduction_change_worst: 0.0256716
-        derailment_coefficient_max: 0.0557274
-        wheelset_lateral_force_max_kN: 5.74464
-        lateral_stroke_max_m: 0.00307186
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.24532
-        lateral_force_peak_kN: 4.84124
+        aw_Wd_lateral_change: -0.861125
+        aw_Wd_floor_change: -0.793848
+        aw_Wb_vertical_change: 1.48418e-05
+        derailment_coefficient_change_worst: 0.0737651
+        wheelset_lateral_force_change_worst: 0.150365
+        wheel_load_reduction_change_worst: 0.0282175
+        derailment_coefficient_max: 0.0558051
+        wheelset_lateral_force_max_kN: 5.75437
+        lateral_stroke_max_m: 0.00299225
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.21913
+        lateral_force_peak_kN: 4.9124
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0335456
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.142178
-        curve_wheelset_lateral_force_max_kN: 14.5353
+        curve_lateral_stroke_max_m: 0.0233573
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.142694
+        curve_wheelset_lateral_force_max_kN: 14.8371
       violates:
       - Q/P
       - H
@@ -2987,82 +2985,82 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00409094
-        aw_Wd_floor_3pt: 0.00987697
+        aw_Wd_lateral_3pt: 0.00522638
+        aw_Wd_floor_3pt: 0.00956812
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0429852
-        wheelset_lateral_force_max_kN: 4.34337
+        derailment_coefficient_max: 0.0433834
+        wheelset_lateral_force_max_kN: 4.38648
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.16264
-        lateral_stroke_max_m: 0.00258016
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.17739
-        lateral_force_peak_kN: 4.31965
+        wheel_load_reduction_max: 0.162184
+        lateral_stroke_max_m: 0.00251781
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.14785
+        lateral_force_peak_kN: 4.25268
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00381155
-        aw_Wd_floor_3pt: 0.00571736
+        aw_Wd_lateral_3pt: 0.00456969
+        aw_Wd_floor_3pt: 0.00673706
         aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0460898
-        wheelset_lateral_force_max_kN: 4.6262
+        derailment_coefficient_max: 0.0460991
+        wheelset_lateral_force_max_kN: 4.6237
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184479
-        lateral_stroke_max_m: 0.00273602
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.11415
-        lateral_force_peak_kN: 4.17904
+        wheel_load_reduction_max: 0.18492
+        lateral_stroke_max_m: 0.00299225
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.09946
+        lateral_force_peak_kN: 4.04652
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0042198
-        aw_Wd_floor_3pt: 0.00977703
+        aw_Wd_lateral_3pt: 0.00508175
+        aw_Wd_floor_3pt: 0.00967526
         aw_Wb_vertical_3pt: 0.0374679
-        derailment_coefficient_max: 0.0556228
-        wheelset_lateral_force_max_kN: 5.69404
+        derailment_coefficient_max: 0.0555926
+        wheelset_lateral_force_max_kN: 5.67593
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.227188
-        lateral_stroke_max_m: 0.00263508
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.38843
-        lateral_force_peak_kN: 4.84124
+        wheel_load_reduction_max: 0.226769
+        lateral_stroke_max_m: 0.00258857
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.35915
+        lateral_force_peak_kN: 4.9124
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00509893
-        aw_Wd_floor_3pt: 0.008562
-        aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0557274
-        wheelset_lateral_force_max_kN: 5.74464
+        aw_Wd_lateral_3pt: 0.00562117
+        aw_Wd_floor_3pt: 0.00881069
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0558051
+        wheelset_lateral_force_max_kN: 5.75437
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245234
-        lateral_stroke_max_m: 0.00307186
-        vertical_stroke_max_m: 0.00154609
-        lateral_force_rms_kN: 1.3013
-        lateral_force_peak_kN: 4.8278
+        wheel_load_reduction_max: 0.245887
+        lateral_stroke_max_m: 0.00278101
+        vertical_stroke_max_m: 0.00154608
+        lateral_force_rms_kN: 1.27004
+        lateral_force_peak_kN: 4.67212
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00455477
-        aw_Wd_floor_3pt: 0.0161673
-        aw_Wb_vertical_3pt: 0.0361902
-        derailment_coefficient_max: 0.142178
-        wheelset_lateral_force_max_kN: 14.5353
+        aw_Wd_lateral_3pt: 0.0181203
+        aw_Wd_floor_3pt: 0.0220598
+        aw_Wb_vertical_3pt: 0.0361926
+        derailment_coefficient_max: 0.142694
+        wheelset_lateral_force_max_kN: 14.8371
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.454144
-        lateral_stroke_max_m: 0.0335456
-        vertical_stroke_max_m: 0.00428993
-        lateral_force_rms_kN: 2.73927
-        lateral_force_peak_kN: 7.44403
+        wheel_load_reduction_max: 0.441128
+        lateral_stroke_max_m: 0.0233573
+        vertical_stroke_max_m: 0.0042899
+        lateral_force_rms_kN: 6.07175
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       damping:
@@ -3094,28 +3092,29 @@ families:
             running_gear_damping_ratio: 0.10663
     - spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.1
         q_roll: 3.0
       summary:
-        aw_Wd_lateral_change: -0.838391
-        aw_Wd_floor_change: -0.810085
-        aw_Wb_vertical_change: 1.51049e-05
-        derailment_coefficient_change_worst: 0.0705816
-        wheelset_lateral_force_change_worst: 0.155252
-        wheel_load_reduction_change_worst: 0.0251557
-        derailment_coefficient_max: 0.0557441
-        wheelset_lateral_force_max_kN: 5.71691
-        lateral_stroke_max_m: 0.0029389
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.21392
-        lateral_force_peak_kN: 4.82418
+        aw_Wd_lateral_change: -0.827776
+        aw_Wd_floor_change: -0.794667
+        aw_Wb_vertical_change: 1.51259e-05
+        derailment_coefficient_change_worst: 0.0714722
+        wheelset_lateral_force_change_worst: 0.156853
+        wheel_load_reduction_change_worst: 0.0291977
+        derailment_coefficient_max: 0.0558771
+        wheelset_lateral_force_max_kN: 5.7623
+        lateral_stroke_max_m: 0.00297141
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.21323
+        lateral_force_peak_kN: 4.96678
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-        curve_lateral_stroke_max_m: 0.0343314
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.142258
-        curve_wheelset_lateral_force_max_kN: 14.5376
+        curve_lateral_stroke_max_m: 0.0239662
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.142603
+        curve_wheelset_lateral_force_max_kN: 14.7821
       violates:
       - Q/P
       - H
@@ -3123,82 +3122,82 @@ families:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.0054686
-        aw_Wd_floor_3pt: 0.00901734
+        aw_Wd_lateral_3pt: 0.00629384
+        aw_Wd_floor_3pt: 0.00922472
         aw_Wb_vertical_3pt: 0.0344103
-        derailment_coefficient_max: 0.0431018
-        wheelset_lateral_force_max_kN: 4.35712
+        derailment_coefficient_max: 0.0435082
+        wheelset_lateral_force_max_kN: 4.40015
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.162761
-        lateral_stroke_max_m: 0.00249047
-        vertical_stroke_max_m: 0.00153425
-        lateral_force_rms_kN: 1.14488
-        lateral_force_peak_kN: 4.18153
+        wheel_load_reduction_max: 0.162384
+        lateral_stroke_max_m: 0.00252057
+        vertical_stroke_max_m: 0.00153426
+        lateral_force_rms_kN: 1.14181
+        lateral_force_peak_kN: 4.18364
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00565314
-        aw_Wd_floor_3pt: 0.00564709
+        aw_Wd_lateral_3pt: 0.00597323
+        aw_Wd_floor_3pt: 0.00712145
         aw_Wb_vertical_3pt: 0.0325154
-        derailment_coefficient_max: 0.0459117
-        wheelset_lateral_force_max_kN: 4.60386
+        derailment_coefficient_max: 0.0459619
+        wheelset_lateral_force_max_kN: 4.60601
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.184387
-        lateral_stroke_max_m: 0.00260858
-        vertical_stroke_max_m: 0.0013989
-        lateral_force_rms_kN: 1.08903
-        lateral_force_peak_kN: 4.02413
+        wheel_load_reduction_max: 0.185097
+        lateral_stroke_max_m: 0.00297141
+        vertical_stroke_max_m: 0.00139889
+        lateral_force_rms_kN: 1.09675
+        lateral_force_peak_kN: 3.99815
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00559268
-        aw_Wd_floor_3pt: 0.00961032
+        aw_Wd_lateral_3pt: 0.0060852
+        aw_Wd_floor_3pt: 0.00961843
         aw_Wb_vertical_3pt: 0.0374679
-        derailment_coefficient_max: 0.0557441
-        wheelset_lateral_force_max_kN: 5.69467
+        derailment_coefficient_max: 0.0558689
+        wheelset_lateral_force_max_kN: 5.70794
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.22613
-        lateral_stroke_max_m: 0.00255541
-        vertical_stroke_max_m: 0.00166548
-        lateral_force_rms_kN: 1.35727
-        lateral_force_peak_kN: 4.82418
+        wheel_load_reduction_max: 0.226102
+        lateral_stroke_max_m: 0.00258871
+        vertical_stroke_max_m: 0.00166549
+        lateral_force_rms_kN: 1.35396
+        lateral_force_peak_kN: 4.96678
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00702926
-        aw_Wd_floor_3pt: 0.00800643
-        aw_Wb_vertical_3pt: 0.0379751
-        derailment_coefficient_max: 0.0555891
-        wheelset_lateral_force_max_kN: 5.71691
+        aw_Wd_lateral_3pt: 0.0070068
+        aw_Wd_floor_3pt: 0.00862069
+        aw_Wb_vertical_3pt: 0.037975
+        derailment_coefficient_max: 0.0558771
+        wheelset_lateral_force_max_kN: 5.7623
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.245501
-        lateral_stroke_max_m: 0.0029389
+        wheel_load_reduction_max: 0.246197
+        lateral_stroke_max_m: 0.00268825
         vertical_stroke_max_m: 0.00154608
-        lateral_force_rms_kN: 1.26451
-        lateral_force_peak_kN: 4.61091
+        lateral_force_rms_kN: 1.26041
+        lateral_force_peak_kN: 4.56756
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00623966
-        aw_Wd_floor_3pt: 0.0156407
-        aw_Wb_vertical_3pt: 0.0361897
-        derailment_coefficient_max: 0.142258
-        wheelset_lateral_force_max_kN: 14.5376
+        aw_Wd_lateral_3pt: 0.0175021
+        aw_Wd_floor_3pt: 0.0216954
+        aw_Wb_vertical_3pt: 0.0361921
+        derailment_coefficient_max: 0.142603
+        wheelset_lateral_force_max_kN: 14.7821
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.45294
-        lateral_stroke_max_m: 0.0343314
-        vertical_stroke_max_m: 0.0042899
-        lateral_force_rms_kN: 2.40617
-        lateral_force_peak_kN: 7.15703
+        wheel_load_reduction_max: 0.440965
+        lateral_stroke_max_m: 0.0239662
+        vertical_stroke_max_m: 0.00428991
+        lateral_force_rms_kN: 6.02603
+        lateral_force_peak_kN: 10.0
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       damping:
@@ -3231,10 +3230,10 @@ families:
     margin: 0.2
     chosen:
       type: lqg_lateral
+      accelerometers: vehicle
       q_velocity: 1.0
       r_force: 0.1
       q_roll: 1.0
-    family: lqg_lateral
   modal_skyhook_vertical:
     family: modal_skyhook_vertical
     objective: both
@@ -3242,125 +3241,119 @@ families:
     candidates:
     - spec:
         type: spatial_combined
-        velocity: estimated
+        velocity: accelerometer
         c_sway_Ns_per_m: 1000000.0
         c_yaw_Ns_per_m: 10000000.0
-        lateral_highpass_hz: 1.0
+        lateral_highpass_hz: 0.5
         c_sky_vertical_Ns_per_m: 6400000.0
         vertical_highpass_hz: 0.2
       summary:
-        aw_Wd_lateral_change: -0.818933
-        aw_Wd_floor_change: -0.708702
+        aw_Wd_lateral_change: -0.818801
+        aw_Wd_floor_change: -0.642054
         aw_Wb_vertical_change: -0.892225
-        derailment_coefficient_change_worst: 0.115261
-        wheelset_lateral_force_change_worst: 0.151507
-        wheel_load_reduction_change_worst: 0.042625
-        derailment_coefficient_max: 0.0587876
-        wheelset_lateral_force_max_kN: 5.74689
-        lateral_stroke_max_m: 0.00324134
-        vertical_stroke_max_m: 0.00355113
-        lateral_force_rms_kN: 1.21516
-        lateral_force_peak_kN: 4.7541
+        derailment_coefficient_change_worst: 0.120856
+        wheelset_lateral_force_change_worst: 0.16415
+        wheel_load_reduction_change_worst: 0.0513224
+        derailment_coefficient_max: 0.0588171
+        wheelset_lateral_force_max_kN: 5.76929
+        lateral_stroke_max_m: 0.00318785
+        vertical_stroke_max_m: 0.00355104
+        lateral_force_rms_kN: 1.25945
+        lateral_force_peak_kN: 4.91472
         vertical_force_rms_kN: 1.47918
-        vertical_force_peak_kN: 6.00625
-        curve_lateral_stroke_max_m: 0.0302564
-        curve_passive_stroke_m: 0.0262027
-        curve_derailment_coefficient_max: 0.143006
-        curve_wheelset_lateral_force_max_kN: 14.7953
+        vertical_force_peak_kN: 6.0066
+        curve_lateral_stroke_max_m: 0.0304836
+        curve_passive_stroke_m: 0.0341683
+        curve_derailment_coefficient_max: 0.14385
+        curve_wheelset_lateral_force_max_kN: 14.8769
       violates:
       - Q/P
       - H
+      - dP/P
       cases:
       - speed_kmh: 300.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00644156
-        aw_Wd_floor_3pt: 0.0130925
+        aw_Wd_lateral_3pt: 0.00668489
+        aw_Wd_floor_3pt: 0.0172504
         aw_Wb_vertical_3pt: 0.0037205
-        derailment_coefficient_max: 0.0452548
-        wheelset_lateral_force_max_kN: 4.56412
+        derailment_coefficient_max: 0.0457844
+        wheelset_lateral_force_max_kN: 4.62126
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.157823
-        lateral_stroke_max_m: 0.00241677
-        vertical_stroke_max_m: 0.0029515
-        lateral_force_rms_kN: 1.15554
-        lateral_force_peak_kN: 3.96224
+        wheel_load_reduction_max: 0.158761
+        lateral_stroke_max_m: 0.00274057
+        vertical_stroke_max_m: 0.00295569
+        lateral_force_rms_kN: 1.21817
+        lateral_force_peak_kN: 4.52841
         vertical_force_rms_kN: 1.52201
-        vertical_force_peak_kN: 4.52188
+        vertical_force_peak_kN: 4.52184
       - speed_kmh: 300.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00590557
-        aw_Wd_floor_3pt: 0.0100288
-        aw_Wb_vertical_3pt: 0.00353956
-        derailment_coefficient_max: 0.0478278
-        wheelset_lateral_force_max_kN: 4.8418
+        aw_Wd_lateral_3pt: 0.00584598
+        aw_Wd_floor_3pt: 0.0120516
+        aw_Wb_vertical_3pt: 0.00353958
+        derailment_coefficient_max: 0.0481208
+        wheelset_lateral_force_max_kN: 4.87082
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.187529
-        lateral_stroke_max_m: 0.00287773
+        wheel_load_reduction_max: 0.189076
+        lateral_stroke_max_m: 0.00304726
         vertical_stroke_max_m: 0.00347741
-        lateral_force_rms_kN: 1.093
-        lateral_force_peak_kN: 4.04228
-        vertical_force_rms_kN: 1.29352
+        lateral_force_rms_kN: 1.13685
+        lateral_force_peak_kN: 4.27922
+        vertical_force_rms_kN: 1.29357
         vertical_force_peak_kN: 4.32381
       - speed_kmh: 350.0
         seed: 1001
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00747843
-        aw_Wd_floor_3pt: 0.0134025
-        aw_Wb_vertical_3pt: 0.00407161
-        derailment_coefficient_max: 0.0548475
-        wheelset_lateral_force_max_kN: 5.67622
+        aw_Wd_lateral_3pt: 0.00754308
+        aw_Wd_floor_3pt: 0.0160977
+        aw_Wb_vertical_3pt: 0.00407159
+        derailment_coefficient_max: 0.0554382
+        wheelset_lateral_force_max_kN: 5.74394
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.227573
-        lateral_stroke_max_m: 0.00236974
-        vertical_stroke_max_m: 0.0027518
-        lateral_force_rms_kN: 1.32868
-        lateral_force_peak_kN: 4.63025
-        vertical_force_rms_kN: 1.43878
-        vertical_force_peak_kN: 4.75983
+        wheel_load_reduction_max: 0.228095
+        lateral_stroke_max_m: 0.00266912
+        vertical_stroke_max_m: 0.00275322
+        lateral_force_rms_kN: 1.37366
+        lateral_force_peak_kN: 4.91472
+        vertical_force_rms_kN: 1.43877
+        vertical_force_peak_kN: 4.75975
       - speed_kmh: 350.0
         seed: 1002
         scenario: spatial_rigid
-        aw_Wd_lateral_3pt: 0.00702346
-        aw_Wd_floor_3pt: 0.0124755
-        aw_Wb_vertical_3pt: 0.00400421
-        derailment_coefficient_max: 0.0587876
-        wheelset_lateral_force_max_kN: 5.74689
+        aw_Wd_lateral_3pt: 0.0068263
+        aw_Wd_floor_3pt: 0.0148871
+        aw_Wb_vertical_3pt: 0.00400423
+        derailment_coefficient_max: 0.0588171
+        wheelset_lateral_force_max_kN: 5.76929
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.238808
-        lateral_stroke_max_m: 0.00324134
-        vertical_stroke_max_m: 0.00355113
-        lateral_force_rms_kN: 1.28343
-        lateral_force_peak_kN: 4.7541
+        wheel_load_reduction_max: 0.238557
+        lateral_stroke_max_m: 0.00318785
+        vertical_stroke_max_m: 0.00355104
+        lateral_force_rms_kN: 1.3091
+        lateral_force_peak_kN: 4.83542
         vertical_force_rms_kN: 1.6624
-        vertical_force_peak_kN: 6.00625
+        vertical_force_peak_kN: 6.0066
       curve_case:
         speed_kmh: 350.0
         seed: 1001
         scenario: curve
-        aw_Wd_lateral_3pt: 0.00946093
-        aw_Wd_floor_3pt: 0.019712
-        aw_Wb_vertical_3pt: 0.0039523
-        derailment_coefficient_max: 0.143006
-        wheelset_lateral_force_max_kN: 14.7953
+        aw_Wd_lateral_3pt: 0.0122898
+        aw_Wd_floor_3pt: 0.0256121
+        aw_Wb_vertical_3pt: 0.00395264
+        derailment_coefficient_max: 0.14385
+        wheelset_lateral_force_max_kN: 14.8769
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.458688
-        lateral_stroke_max_m: 0.0302564
-        vertical_stroke_max_m: 0.00749754
-        lateral_force_rms_kN: 1.68597
-        lateral_force_peak_kN: 5.57727
-        vertical_force_rms_kN: 1.58348
-        vertical_force_peak_kN: 4.85001
+        wheel_load_reduction_max: 0.445721
+        lateral_stroke_max_m: 0.0304836
+        vertical_stroke_max_m: 0.00750264
+        lateral_force_rms_kN: 4.42119
+        lateral_force_peak_kN: 9.9677
+        vertical_force_rms_kN: 1.58379
+        vertical_force_peak_kN: 4.85323
     margin: 0.2
-    chosen:
-      type: spatial_combined
-      velocity: estimated
-      c_sway_Ns_per_m: 1000000.0
-      c_yaw_Ns_per_m: 10000000.0
-      lateral_highpass_hz: 1.0
-      c_sky_vertical_Ns_per_m: 6400000.0
-      vertical_highpass_hz: 0.2
+    chosen: null
 lateral_margin: 0.2
 check_ballasted:
   scenario: spatial
@@ -3370,15 +3363,15 @@ check_ballasted:
     speed_kmh: 300.0
     seed: 1001
     scenario: spatial
-    aw_Wd_lateral_3pt: 0.0372832
-    aw_Wd_floor_3pt: 0.0435579
-    aw_Wb_vertical_3pt: 0.0346509
-    derailment_coefficient_max: 0.0592291
-    wheelset_lateral_force_max_kN: 6.09521
+    aw_Wd_lateral_3pt: 0.0384763
+    aw_Wd_floor_3pt: 0.0449812
+    aw_Wb_vertical_3pt: 0.0346504
+    derailment_coefficient_max: 0.0536449
+    wheelset_lateral_force_max_kN: 5.41342
     wheelset_lateral_force_limit_kN: 47.278
-    wheel_load_reduction_max: 0.268676
-    lateral_stroke_max_m: 0.00184972
-    vertical_stroke_max_m: 0.00153883
+    wheel_load_reduction_max: 0.235454
+    lateral_stroke_max_m: 0.00187687
+    vertical_stroke_max_m: 0.00153882
     lateral_force_rms_kN: 0.0
     lateral_force_peak_kN: 0.0
     vertical_force_rms_kN: 0.0
@@ -3387,78 +3380,78 @@ check_ballasted:
     lateral_skyhook:
       spec:
         type: lateral_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sky_Ns_per_m: 1000000.0
-        highpass_hz: 0.5
+        highpass_hz: 0.2
       summary:
-        aw_Wd_lateral_change: -0.758649
-        aw_Wd_floor_change: -0.659914
-        aw_Wb_vertical_change: 1.31261e-05
-        derailment_coefficient_change_worst: -0.00719886
-        wheelset_lateral_force_change_worst: -0.0327625
-        wheel_load_reduction_change_worst: -0.0212091
-        derailment_coefficient_max: 0.0588027
-        wheelset_lateral_force_max_kN: 5.89552
-        lateral_stroke_max_m: 0.00254087
-        vertical_stroke_max_m: 0.00153878
-        lateral_force_rms_kN: 1.05292
-        lateral_force_peak_kN: 3.64892
+        aw_Wd_lateral_change: -0.753343
+        aw_Wd_floor_change: -0.567732
+        aw_Wb_vertical_change: 1.73569e-05
+        derailment_coefficient_change_worst: -0.00206017
+        wheelset_lateral_force_change_worst: 0.0122755
+        wheel_load_reduction_change_worst: -0.0162217
+        derailment_coefficient_max: 0.0535344
+        wheelset_lateral_force_max_kN: 5.47987
+        lateral_stroke_max_m: 0.00264553
+        vertical_stroke_max_m: 0.00153877
+        lateral_force_rms_kN: 1.15265
+        lateral_force_peak_kN: 4.37479
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       case:
         speed_kmh: 300.0
         seed: 1001
         scenario: spatial
-        aw_Wd_lateral_3pt: 0.00899833
-        aw_Wd_floor_3pt: 0.0148134
-        aw_Wb_vertical_3pt: 0.0346513
-        derailment_coefficient_max: 0.0588027
-        wheelset_lateral_force_max_kN: 5.89552
+        aw_Wd_lateral_3pt: 0.00949044
+        aw_Wd_floor_3pt: 0.019444
+        aw_Wb_vertical_3pt: 0.034651
+        derailment_coefficient_max: 0.0535344
+        wheelset_lateral_force_max_kN: 5.47987
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.262977
-        lateral_stroke_max_m: 0.00254087
-        vertical_stroke_max_m: 0.00153878
-        lateral_force_rms_kN: 1.05292
-        lateral_force_peak_kN: 3.64892
+        wheel_load_reduction_max: 0.231634
+        lateral_stroke_max_m: 0.00264553
+        vertical_stroke_max_m: 0.00153877
+        lateral_force_rms_kN: 1.15265
+        lateral_force_peak_kN: 4.37479
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     modal_skyhook:
       spec:
         type: modal_skyhook
-        velocity: estimated
+        velocity: accelerometer
         c_sway_Ns_per_m: 1000000.0
         c_yaw_Ns_per_m: 10000000.0
-        highpass_hz: 1.0
+        highpass_hz: 0.5
       summary:
-        aw_Wd_lateral_change: -0.826387
-        aw_Wd_floor_change: -0.699874
-        aw_Wb_vertical_change: 9.9106e-06
-        derailment_coefficient_change_worst: 0.0335584
-        wheelset_lateral_force_change_worst: 0.0108269
-        wheel_load_reduction_change_worst: -0.0175401
-        derailment_coefficient_max: 0.0612167
-        wheelset_lateral_force_max_kN: 6.1612
-        lateral_stroke_max_m: 0.00241409
-        vertical_stroke_max_m: 0.00153879
-        lateral_force_rms_kN: 1.1742
-        lateral_force_peak_kN: 4.04184
+        aw_Wd_lateral_change: -0.821083
+        aw_Wd_floor_change: -0.614537
+        aw_Wb_vertical_change: 1.07899e-05
+        derailment_coefficient_change_worst: 0.0625646
+        wheelset_lateral_force_change_worst: 0.0521981
+        wheel_load_reduction_change_worst: -0.0120546
+        derailment_coefficient_max: 0.0570012
+        wheelset_lateral_force_max_kN: 5.69599
+        lateral_stroke_max_m: 0.00273934
+        vertical_stroke_max_m: 0.00153877
+        lateral_force_rms_kN: 1.25956
+        lateral_force_peak_kN: 5.09709
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       case:
         speed_kmh: 300.0
         seed: 1001
         scenario: spatial
-        aw_Wd_lateral_3pt: 0.00647283
-        aw_Wd_floor_3pt: 0.0130728
-        aw_Wb_vertical_3pt: 0.0346512
-        derailment_coefficient_max: 0.0612167
-        wheelset_lateral_force_max_kN: 6.1612
+        aw_Wd_lateral_3pt: 0.00688408
+        aw_Wd_floor_3pt: 0.0173386
+        aw_Wb_vertical_3pt: 0.0346508
+        derailment_coefficient_max: 0.0570012
+        wheelset_lateral_force_max_kN: 5.69599
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.263963
-        lateral_stroke_max_m: 0.00241409
-        vertical_stroke_max_m: 0.00153879
-        lateral_force_rms_kN: 1.1742
-        lateral_force_peak_kN: 4.04184
+        wheel_load_reduction_max: 0.232616
+        lateral_stroke_max_m: 0.00273934
+        vertical_stroke_max_m: 0.00153877
+        lateral_force_rms_kN: 1.25956
+        lateral_force_peak_kN: 5.09709
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
     spatial_vertical_skyhook:
@@ -3468,128 +3461,88 @@ check_ballasted:
         highpass_hz: 0.2
         c_sky_Ns_per_m: 6400000.0
       summary:
-        aw_Wd_lateral_change: -0.000683698
-        aw_Wd_floor_change: -0.000761668
-        aw_Wb_vertical_change: -0.86093
-        derailment_coefficient_change_worst: -0.00546436
-        wheelset_lateral_force_change_worst: 0.00336701
-        wheel_load_reduction_change_worst: -0.0332205
-        derailment_coefficient_max: 0.0589054
-        wheelset_lateral_force_max_kN: 6.11573
-        lateral_stroke_max_m: 0.00184791
-        vertical_stroke_max_m: 0.0030012
+        aw_Wd_lateral_change: -0.000735102
+        aw_Wd_floor_change: -0.00082604
+        aw_Wb_vertical_change: -0.860933
+        derailment_coefficient_change_worst: 0.00376446
+        wheelset_lateral_force_change_worst: 0.00252543
+        wheel_load_reduction_change_worst: 0.0269097
+        derailment_coefficient_max: 0.0538469
+        wheelset_lateral_force_max_kN: 5.42709
+        lateral_stroke_max_m: 0.00187455
+        vertical_stroke_max_m: 0.00300104
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
-        vertical_force_rms_kN: 1.53835
-        vertical_force_peak_kN: 4.53041
+        vertical_force_rms_kN: 1.53836
+        vertical_force_peak_kN: 4.53083
       case:
         speed_kmh: 300.0
         seed: 1001
         scenario: spatial
-        aw_Wd_lateral_3pt: 0.0372577
-        aw_Wd_floor_3pt: 0.0435247
-        aw_Wb_vertical_3pt: 0.00481889
-        derailment_coefficient_max: 0.0589054
-        wheelset_lateral_force_max_kN: 6.11573
+        aw_Wd_lateral_3pt: 0.0384481
+        aw_Wd_floor_3pt: 0.0449441
+        aw_Wb_vertical_3pt: 0.00481873
+        derailment_coefficient_max: 0.0538469
+        wheelset_lateral_force_max_kN: 5.42709
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.25975
-        lateral_stroke_max_m: 0.00184791
-        vertical_stroke_max_m: 0.0030012
+        wheel_load_reduction_max: 0.24179
+        lateral_stroke_max_m: 0.00187455
+        vertical_stroke_max_m: 0.00300104
         lateral_force_rms_kN: 0.0
         lateral_force_peak_kN: 0.0
-        vertical_force_rms_kN: 1.53835
-        vertical_force_peak_kN: 4.53041
+        vertical_force_rms_kN: 1.53836
+        vertical_force_peak_kN: 4.53083
     lqg_lateral:
       spec:
         type: lqg_lateral
+        accelerometers: vehicle
         q_velocity: 1.0
         r_force: 0.1
         q_roll: 1.0
       summary:
-        aw_Wd_lateral_change: -0.889954
-        aw_Wd_floor_change: -0.77466
-        aw_Wb_vertical_change: 1.60112e-05
-        derailment_coefficient_change_worst: 0.0212682
-        wheelset_lateral_force_change_worst: -0.0020435
-        wheel_load_reduction_change_worst: -0.0173133
-        derailment_coefficient_max: 0.0604888
-        wheelset_lateral_force_max_kN: 6.08276
-        lateral_stroke_max_m: 0.00258352
-        vertical_stroke_max_m: 0.00153879
-        lateral_force_rms_kN: 1.19731
-        lateral_force_peak_kN: 4.42576
+        aw_Wd_lateral_change: -0.863314
+        aw_Wd_floor_change: -0.787542
+        aw_Wb_vertical_change: 1.68466e-05
+        derailment_coefficient_change_worst: 0.0419839
+        wheelset_lateral_force_change_worst: 0.0180632
+        wheel_load_reduction_change_worst: -0.0163833
+        derailment_coefficient_max: 0.0558972
+        wheelset_lateral_force_max_kN: 5.5112
+        lateral_stroke_max_m: 0.00252653
+        vertical_stroke_max_m: 0.00153877
+        lateral_force_rms_kN: 1.19809
+        lateral_force_peak_kN: 4.55405
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
       case:
         speed_kmh: 300.0
         seed: 1001
         scenario: spatial
-        aw_Wd_lateral_3pt: 0.00410287
-        aw_Wd_floor_3pt: 0.00981533
-        aw_Wb_vertical_3pt: 0.0346514
-        derailment_coefficient_max: 0.0604888
-        wheelset_lateral_force_max_kN: 6.08276
+        aw_Wd_lateral_3pt: 0.00525918
+        aw_Wd_floor_3pt: 0.00955661
+        aw_Wb_vertical_3pt: 0.034651
+        derailment_coefficient_max: 0.0558972
+        wheelset_lateral_force_max_kN: 5.5112
         wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.264024
-        lateral_stroke_max_m: 0.00258352
-        vertical_stroke_max_m: 0.00153879
-        lateral_force_rms_kN: 1.19731
-        lateral_force_peak_kN: 4.42576
+        wheel_load_reduction_max: 0.231596
+        lateral_stroke_max_m: 0.00252653
+        vertical_stroke_max_m: 0.00153877
+        lateral_force_rms_kN: 1.19809
+        lateral_force_peak_kN: 4.55405
         vertical_force_rms_kN: 0.0
         vertical_force_peak_kN: 0.0
-    modal_skyhook_vertical:
-      spec:
-        type: spatial_combined
-        velocity: estimated
-        c_sway_Ns_per_m: 1000000.0
-        c_yaw_Ns_per_m: 10000000.0
-        lateral_highpass_hz: 1.0
-        c_sky_vertical_Ns_per_m: 6400000.0
-        vertical_highpass_hz: 0.2
-      summary:
-        aw_Wd_lateral_change: -0.826365
-        aw_Wd_floor_change: -0.699806
-        aw_Wb_vertical_change: -0.860926
-        derailment_coefficient_change_worst: 0.0377686
-        wheelset_lateral_force_change_worst: 0.00758042
-        wheel_load_reduction_change_worst: -0.0283835
-        derailment_coefficient_max: 0.0614661
-        wheelset_lateral_force_max_kN: 6.14142
-        lateral_stroke_max_m: 0.00241916
-        vertical_stroke_max_m: 0.0030015
-        lateral_force_rms_kN: 1.17443
-        lateral_force_peak_kN: 4.04801
-        vertical_force_rms_kN: 1.53832
-        vertical_force_peak_kN: 4.53132
-      case:
-        speed_kmh: 300.0
-        seed: 1001
-        scenario: spatial
-        aw_Wd_lateral_3pt: 0.00647366
-        aw_Wd_floor_3pt: 0.0130758
-        aw_Wb_vertical_3pt: 0.00481905
-        derailment_coefficient_max: 0.0614661
-        wheelset_lateral_force_max_kN: 6.14142
-        wheelset_lateral_force_limit_kN: 47.278
-        wheel_load_reduction_max: 0.26105
-        lateral_stroke_max_m: 0.00241916
-        vertical_stroke_max_m: 0.0030015
-        lateral_force_rms_kN: 1.17443
-        lateral_force_peak_kN: 4.04801
-        vertical_force_rms_kN: 1.53832
-        vertical_force_peak_kN: 4.53132
 chosen:
   lateral_skyhook:
     type: lateral_skyhook
-    velocity: estimated
+    velocity: accelerometer
     c_sky_Ns_per_m: 1000000.0
-    highpass_hz: 0.5
+    highpass_hz: 0.2
   modal_skyhook:
     type: modal_skyhook
-    velocity: estimated
+    velocity: accelerometer
     c_sway_Ns_per_m: 1000000.0
     c_yaw_Ns_per_m: 10000000.0
-    highpass_hz: 1.0
+    highpass_hz: 0.5
   spatial_vertical_skyhook:
     type: spatial_skyhook
     velocity: estimated
@@ -3597,14 +3550,7 @@ chosen:
     c_sky_Ns_per_m: 6400000.0
   lqg_lateral:
     type: lqg_lateral
+    accelerometers: vehicle
     q_velocity: 1.0
     r_force: 0.1
     q_roll: 1.0
-  modal_skyhook_vertical:
-    type: spatial_combined
-    velocity: estimated
-    c_sway_Ns_per_m: 1000000.0
-    c_yaw_Ns_per_m: 10000000.0
-    lateral_highpass_hz: 1.0
-    c_sky_vertical_Ns_per_m: 6400000.0
-    vertical_highpass_hz: 0.2
