@@ -36,7 +36,6 @@ import numpy as np
 
 import vtgym
 from vtgym.config import ConfigError, load_scenario, load_yaml, preset_dir
-from vtgym.metrics import weighted_rms
 from vtgym.physics import model_names
 from vtgym.runtime import single_blas_thread
 from vtgym.simulation import check_controller_model, is_spatial_arrays
@@ -52,19 +51,27 @@ MIN_SUITE_SEEDS = 6
 __all__ = ["Suite", "SuiteCase", "load_suite", "run_benchmark", "run_case", "case_metrics",
            "METRICS", "SPATIAL_METRICS", "metrics_table"]
 
-# name: (header, unit, format, lower is better?)
+class Kilo(str):
+    """A format string that shows a value given in SI (N, W) in kilo units (kN, kW): the
+    rows, CSV and JSON hold SI under the names ``*_N``, ``*_W``; the tables say kN, kW."""
+
+    def format(self, *args, **kw):
+        return str.format(self, *(a * 1e-3 for a in args), **kw)
+
+
+# name: (header, unit shown, format, lower is better?)
 METRICS = {
     "weighted_rms_Wb_3pt": ("a_w (Wb, 3 pts)", "m/s^2", "{:.4f}", True),
     "weighted_rms_Wb": ("a_w (Wb, centre)", "m/s^2", "{:.4f}", True),
     "sperling_vertical": ("W_z centre", "-", "{:.2f}", True),
     "sperling_vertical_ends": ("W_z ends", "-", "{:.2f}", True),
     "carbody_acc_9985": ("a 99.85 %", "m/s^2", "{:.3f}", True),
-    "wheel_rail_force_max_kN": ("max P", "kN", "{:.1f}", True),
+    "wheel_rail_force_max_N": ("max P", "kN", Kilo("{:.1f}"), True),
     "wheel_load_reduction": ("max dP/P", "-", "{:.3f}", True),
-    "actuator_force_rms_kN": ("u RMS", "kN", "{:.2f}", True),
-    "actuator_force_peak_kN": ("u peak", "kN", "{:.2f}", True),
-    "actuator_power_rms_kW": ("power RMS", "kW", "{:.2f}", True),
-    "actuator_power_peak_kW": ("power peak", "kW", "{:.2f}", True),
+    "actuator_force_rms_N": ("u RMS", "kN", Kilo("{:.2f}"), True),
+    "actuator_force_peak_N": ("u peak", "kN", Kilo("{:.2f}"), True),
+    "actuator_power_rms_W": ("power RMS", "kW", Kilo("{:.2f}"), True),
+    "actuator_power_peak_W": ("power peak", "kW", Kilo("{:.2f}"), True),
     "stroke_use": ("stroke use", "-", "{:.2f}", True),
     "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.2%}", True),
 }
@@ -72,7 +79,7 @@ METRICS = {
 # (not the stroke use: against a passive stroke of a few mm a change reads +1487 %; the
 # limits table gives it absolute, as a share of the clearance)
 RELATIVE = ("weighted_rms_Wb_3pt", "weighted_rms_Wb", "sperling_vertical",
-            "sperling_vertical_ends", "carbody_acc_9985", "wheel_rail_force_max_kN",
+            "sperling_vertical_ends", "carbody_acc_9985", "wheel_rail_force_max_N",
             "wheel_load_reduction")
 
 # the spatial model's figures (case_metrics of a spatial run): lateral and vertical ride,
@@ -86,31 +93,31 @@ SPATIAL_METRICS = {
     "sperling_vertical_ends": ("W_z ends", "-", "{:.2f}", True),
     "derailment_coefficient": ("max Q/P", "-", "{:.3f}", True),
     "wheel_load_reduction": ("max dP/P", "-", "{:.3f}", True),
-    "wheel_rail_force_max_kN": ("max P", "kN", "{:.1f}", True),
-    "wheelset_lateral_force_max_kN": ("max H", "kN", "{:.2f}", True),
+    "wheel_rail_force_max_N": ("max P", "kN", Kilo("{:.1f}"), True),
+    "wheelset_lateral_force_max_N": ("max H", "kN", Kilo("{:.2f}"), True),
     "wheelset_lateral_force_use": ("H / Prud'homme", "-", "{:.3f}", True),
     "bogie_lateral_acc_peak": ("bogie lat. acc. peak", "m/s^2", "{:.2f}", True),
     "lateral_stroke_use": ("lat. stroke use", "-", "{:.2f}", True),
     "vertical_stroke_use": ("vert. stroke use", "-", "{:.2f}", True),
-    "actuator_lateral_force_rms_kN": ("u lat. RMS", "kN", "{:.2f}", True),
-    "actuator_lateral_force_peak_kN": ("u lat. peak", "kN", "{:.2f}", True),
-    "actuator_lateral_power_rms_kW": ("power lat. RMS", "kW", "{:.2f}", True),
-    "actuator_lateral_power_peak_kW": ("power lat. peak", "kW", "{:.2f}", True),
-    "actuator_vertical_force_rms_kN": ("u vert. RMS", "kN", "{:.2f}", True),
-    "actuator_vertical_force_peak_kN": ("u vert. peak", "kN", "{:.2f}", True),
-    "actuator_vertical_power_rms_kW": ("power vert. RMS", "kW", "{:.2f}", True),
-    "actuator_vertical_power_peak_kW": ("power vert. peak", "kW", "{:.2f}", True),
+    "actuator_lateral_force_rms_N": ("u lat. RMS", "kN", Kilo("{:.2f}"), True),
+    "actuator_lateral_force_peak_N": ("u lat. peak", "kN", Kilo("{:.2f}"), True),
+    "actuator_lateral_power_rms_W": ("power lat. RMS", "kW", Kilo("{:.2f}"), True),
+    "actuator_lateral_power_peak_W": ("power lat. peak", "kW", Kilo("{:.2f}"), True),
+    "actuator_vertical_force_rms_N": ("u vert. RMS", "kN", Kilo("{:.2f}"), True),
+    "actuator_vertical_force_peak_N": ("u vert. peak", "kN", Kilo("{:.2f}"), True),
+    "actuator_vertical_power_rms_W": ("power vert. RMS", "kW", Kilo("{:.2f}"), True),
+    "actuator_vertical_power_peak_W": ("power vert. peak", "kW", Kilo("{:.2f}"), True),
     "actuator_force_share_above_40hz": ("u PSD > 40 Hz", "-", "{:.2%}", True),
 }
 SPATIAL_RELATIVE = ("weighted_rms_Wd_lateral_3pt", "weighted_rms_Wb_3pt", "sperling_lateral",
                     "sperling_lateral_ends", "sperling_vertical", "sperling_vertical_ends",
-                    "derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_kN",
-                    "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak")
+                    "derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_N",
+                    "wheelset_lateral_force_max_N", "bogie_lateral_acc_peak")
 # safety figures reported for the worst scenario in the summary (relative changes; the
 # strokes absolute: stroke_use_max, lateral_stroke_use_max, ...)
-WORST = ("wheel_rail_force_max_kN", "wheel_load_reduction")
-SPATIAL_WORST = ("derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_kN",
-                 "wheelset_lateral_force_max_kN", "bogie_lateral_acc_peak")
+WORST = ("wheel_rail_force_max_N", "wheel_load_reduction")
+SPATIAL_WORST = ("derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_N",
+                 "wheelset_lateral_force_max_N", "bogie_lateral_acc_peak")
 LATERAL_ACTUATORS = slice(0, 2)  # the spatial model's actuators 0, 1 (lateral front, rear)
 VERTICAL_ACTUATORS = slice(2, 6)  # 2..5: vertical left/right front, left/right rear
 
@@ -329,7 +336,14 @@ def load_suite(path=None) -> Suite:
             raise FileNotFoundError(f"benchmark suite {path!r} not found (a file, or one of "
                                     f"{', '.join(names)})")
         p = shipped
-    d = load_yaml(p.read_text())
+    return suite_from_dict(load_yaml(p.read_text()), str(p))
+
+
+def suite_from_dict(d: dict, where: str = "suite") -> Suite:
+    """A suite from its fields (a YAML file's, or a ``benchmark.json``'s ``definition``),
+    checked (``where`` names it in the errors)."""
+    d = dict(d)
+    p = where
     known = set(Suite.__dataclass_fields__)
     unknown = sorted(set(d) - known)
     if unknown:
@@ -373,8 +387,7 @@ def case_metrics(result, stroke_limit_m: float, lateral_stroke_limit_m: float = 
         return spatial_case_metrics(result, stroke_limit_m, lateral_stroke_limit_m)
     fs = 1.0 / float(np.median(np.diff(a["t"])))
     m = result.metrics()
-    aw3 = math.sqrt(np.mean([weighted_rms(a[k], fs, "Wb") ** 2
-                             for k in ("carbody_acc", "carbody_acc_front", "carbody_acc_rear")]))
+    aw3 = m["weighted_rms_Wb_3pt"].value  # the headline, as metrics() names it
     u = a["actuator_force"]
     power = result.actuator_power
     return {
@@ -383,12 +396,12 @@ def case_metrics(result, stroke_limit_m: float, lateral_stroke_limit_m: float = 
         "sperling_vertical": m["sperling_vertical"].value,
         "sperling_vertical_ends": m["sperling_vertical_ends"].value,
         "carbody_acc_9985": m["carbody_acc_9985"].value,
-        "wheel_rail_force_max_kN": m["wheel_rail_force_max"].value / 1e3,
+        "wheel_rail_force_max_N": m["wheel_rail_force_max"].value,
         "wheel_load_reduction": m["wheel_load_reduction"].value,
-        "actuator_force_rms_kN": float(np.sqrt(np.mean(u**2))) / 1e3,
-        "actuator_force_peak_kN": float(np.max(np.abs(u))) / 1e3,
-        "actuator_power_rms_kW": float(np.sqrt(np.mean(power**2))) / 1e3,
-        "actuator_power_peak_kW": float(np.max(np.abs(power))) / 1e3,
+        "actuator_force_rms_N": float(np.sqrt(np.mean(u**2))),
+        "actuator_force_peak_N": float(np.max(np.abs(u))),
+        "actuator_power_rms_W": float(np.sqrt(np.mean(power**2))),
+        "actuator_power_peak_W": float(np.max(np.abs(power))),
         "stroke_use": float(np.max(np.abs(a["secondary_stroke"]))) / stroke_limit_m,
         "actuator_force_share_above_40hz": force_share_above(u, fs),
     }
@@ -416,10 +429,9 @@ def spatial_case_metrics(result, stroke_limit_m: float,
     a = result.arrays
     fs = 1.0 / float(np.median(np.diff(a["t"])))
     m = result.metrics()
-    lat = a["carbody_lateral_acc"]  # centre, above front, above rear bogie
-    aw_lat = math.sqrt(np.mean([weighted_rms(lat[:, k], fs, "Wd") ** 2 for k in range(3)]))
-    aw_vert = math.sqrt(np.mean([weighted_rms(a[k], fs, "Wb") ** 2 for k in
-                                 ("carbody_acc", "carbody_acc_front", "carbody_acc_rear")]))
+    # the headlines, as metrics() names them (centre, above the front and the rear bogie)
+    aw_lat = m["weighted_rms_Wd_lateral_3pt"].value
+    aw_vert = m["weighted_rms_Wb_3pt"].value
     u = a["actuator_force"]
     p_lat, p_vert = spatial_actuator_power(result)
     h = m["wheelset_lateral_force"]
@@ -432,20 +444,20 @@ def spatial_case_metrics(result, stroke_limit_m: float,
         "sperling_vertical_ends": m["sperling_vertical_ends"].value,
         "derailment_coefficient": _beyond_if_undefined(m["derailment_coefficient"]),
         "wheel_load_reduction": m["wheel_load_reduction"].value,
-        "wheel_rail_force_max_kN": m["wheel_rail_force_max"].value / 1e3,
-        "wheelset_lateral_force_max_kN": h.value / 1e3,
+        "wheel_rail_force_max_N": m["wheel_rail_force_max"].value,
+        "wheelset_lateral_force_max_N": h.value,
         "wheelset_lateral_force_use": h.value / h.limit,
         "bogie_lateral_acc_peak": m["bogie_lateral_acc_peak"].value,
         "lateral_stroke_use": _peak(a["secondary_lateral_stroke"]) / lateral_stroke_limit_m,
         "vertical_stroke_use": _peak(a["secondary_stroke"]) / stroke_limit_m,
-        "actuator_lateral_force_rms_kN": _rms(u[:, LATERAL_ACTUATORS]) / 1e3,
-        "actuator_lateral_force_peak_kN": _peak(u[:, LATERAL_ACTUATORS]) / 1e3,
-        "actuator_lateral_power_rms_kW": _rms(p_lat) / 1e3,
-        "actuator_lateral_power_peak_kW": _peak(p_lat) / 1e3,
-        "actuator_vertical_force_rms_kN": _rms(u[:, VERTICAL_ACTUATORS]) / 1e3,
-        "actuator_vertical_force_peak_kN": _peak(u[:, VERTICAL_ACTUATORS]) / 1e3,
-        "actuator_vertical_power_rms_kW": _rms(p_vert) / 1e3,
-        "actuator_vertical_power_peak_kW": _peak(p_vert) / 1e3,
+        "actuator_lateral_force_rms_N": _rms(u[:, LATERAL_ACTUATORS]),
+        "actuator_lateral_force_peak_N": _peak(u[:, LATERAL_ACTUATORS]),
+        "actuator_lateral_power_rms_W": _rms(p_lat),
+        "actuator_lateral_power_peak_W": _peak(p_lat),
+        "actuator_vertical_force_rms_N": _rms(u[:, VERTICAL_ACTUATORS]),
+        "actuator_vertical_force_peak_N": _peak(u[:, VERTICAL_ACTUATORS]),
+        "actuator_vertical_power_rms_W": _rms(p_vert),
+        "actuator_vertical_power_peak_W": _peak(p_vert),
         "actuator_force_share_above_40hz": force_share_above(u, fs),
     }
 
@@ -521,9 +533,14 @@ def run_pair(suite: Suite, run: SuiteCase, name: str, spec: dict):
         ctl = make_controller(name, spec, sc)
     except Exception as e:  # noqa: BLE001 - a failed row, the suite goes on
         ctl, build_error = None, e
+    # learned (a stored policy, or a controller saying ``learned = True``) or classical:
+    # the tables compare each controller with the best classical one
+    learned = (bool(getattr(ctl, "learned", False)) if ctl is not None
+               else isinstance(spec, dict) and spec.get("type") == "policy")
     for seed in suite.seeds:
         base = {"suite": suite.name, "version": suite.version, **run.row,
-                "controller": name, "seed": int(seed)}
+                "controller": name, "seed": int(seed),
+                "controller_kind": "learned" if learned else "classical"}
         if ctl is None:
             rows.append(failed_row(base, build_error, None))
             continue
@@ -731,13 +748,34 @@ def write_json(suite: Suite, rows, names, path, wall_s: float | None = None) -> 
     """The rows with the suite and run metadata (seeds, controllers, versions, commit,
     machine) for a paper's supplementary data."""
     import json
+    from dataclasses import asdict
 
+    # the suite's fields, as a YAML of it would give them (a suite of cases has no spectra
+    # or speeds): report_from_json makes the tables again from them
+    definition = {k: v for k, v in asdict(suite).items()
+                  if suite.cases is None or k not in ("spectra", "speeds_kmh")}
     doc = {"suite": suite.name, "version": suite.version, "model": suite.model,
+           "definition": definition,
            "seeds": [int(x) for x in suite.seeds], "controllers": list(names),
            "control_rate_hz": suite.control_rate_hz, "force_limit_N": suite.force_limit_N,
            "wall_s": wall_s, "metadata": run_metadata(),
            "n_runs": len(rows), "n_failed": len(rows) - len(completed(rows)), "rows": rows}
     Path(path).write_text(json.dumps(doc, indent=1, default=float))
+
+
+def report_from_json(path) -> str:
+    """``benchmark.md`` again from a run's ``benchmark.json`` (its rows, its controllers and
+    the suite's definition it holds): the tables of a run without running it, as the
+    documentation's pages are made (``docs/benchmarks/``)."""
+    import json
+
+    doc = json.loads(Path(path).read_text())
+    suite = suite_from_dict(doc["definition"], f"{path}: definition")
+    runs = suite.runs()
+    keys = {tuple(r[c] for c in _scenario_columns(doc["rows"])) for r in doc["rows"]}
+    runs = [r for r in runs if (r.name, r.speed_kmh) in keys or tuple(
+        (r.row.get("spectrum"), r.speed_kmh)) in keys]
+    return markdown_report(suite, doc["rows"], doc["controllers"], runs)
 
 
 def _scenario_columns(rows) -> tuple:
@@ -821,19 +859,19 @@ def summary(rows, names) -> dict:
         for m in worst:
             out[c][m + "_worst"] = float(np.max([d[m] for d in cases]))
         if not spatial:
-            out[c]["actuator_force_rms_kN"] = float(np.mean(
-                [d["actuator_force_rms_kN"] for d in absolute]))
-            out[c]["actuator_force_peak_kN"] = float(np.max(
-                [d["actuator_force_peak_kN"] for d in absolute]))
+            out[c]["actuator_force_rms_N"] = float(np.mean(
+                [d["actuator_force_rms_N"] for d in absolute]))
+            out[c]["actuator_force_peak_N"] = float(np.max(
+                [d["actuator_force_peak_N"] for d in absolute]))
             out[c]["stroke_use_max"] = float(np.max([d["stroke_use"] for d in absolute]))
             out[c]["actuator_force_share_above_40hz_max"] = float(np.max(
                 [d["actuator_force_share_above_40hz"] for d in absolute]))
             continue
-        for m in ("actuator_lateral_force_rms_kN", "actuator_vertical_force_rms_kN",
-                  "actuator_lateral_power_rms_kW", "actuator_vertical_power_rms_kW"):
+        for m in ("actuator_lateral_force_rms_N", "actuator_vertical_force_rms_N",
+                  "actuator_lateral_power_rms_W", "actuator_vertical_power_rms_W"):
             out[c][m] = float(np.mean([d[m] for d in absolute]))
-        for m in ("actuator_lateral_force_peak_kN", "actuator_vertical_force_peak_kN",
-                  "actuator_lateral_power_peak_kW", "actuator_vertical_power_peak_kW"):
+        for m in ("actuator_lateral_force_peak_N", "actuator_vertical_force_peak_N",
+                  "actuator_lateral_power_peak_W", "actuator_vertical_power_peak_W"):
             out[c][m] = float(np.max([d[m] for d in absolute]))
         for m in ("lateral_stroke_use", "vertical_stroke_use", "wheelset_lateral_force_use",
                   "derailment_coefficient", "wheel_load_reduction",
@@ -926,9 +964,10 @@ def summary_markdown(rows, names) -> str:
         d = s[c]
         lines.append(f"| {c} | {_pct(d['weighted_rms_Wb_3pt'])} | "
                      f"{_pct(d['sperling_vertical'])} | {_pct(d['carbody_acc_9985'])} | "
-                     f"{_pct(d['wheel_rail_force_max_kN_worst'])} | "
+                     f"{_pct(d['wheel_rail_force_max_N_worst'])} | "
                      f"{_pct(d['wheel_load_reduction_worst'])} | "
-                     f"{d['actuator_force_rms_kN']:.2f} | {d['actuator_force_peak_kN']:.2f} | "
+                     f"{d['actuator_force_rms_N'] / 1e3:.2f} | "
+                     f"{d['actuator_force_peak_N'] / 1e3:.2f} | "
                      f"{d['stroke_use_max']:.2f} | "
                      f"{100 * d['actuator_force_share_above_40hz_max']:.2f} % |")
     return "\n".join(lines)
@@ -948,12 +987,12 @@ def _spatial_summary_markdown(s, names) -> str:
             f"{_pct(d['sperling_lateral'])} | {_pct(d['weighted_rms_Wb_3pt'])} | "
             f"{_pct(d['sperling_vertical'])} | {_pct(d['derailment_coefficient_worst'])} | "
             f"{_pct(d['wheel_load_reduction_worst'])} | "
-            f"{_pct(d['wheelset_lateral_force_max_kN_worst'])} | "
+            f"{_pct(d['wheelset_lateral_force_max_N_worst'])} | "
             f"{_pct(d['bogie_lateral_acc_peak_worst'])} | "
-            f"{d['actuator_lateral_force_rms_kN']:.2f} | "
-            f"{d['actuator_lateral_force_peak_kN']:.2f} | "
-            f"{d['actuator_vertical_force_rms_kN']:.2f} | "
-            f"{d['actuator_vertical_force_peak_kN']:.2f} | "
+            f"{d['actuator_lateral_force_rms_N'] / 1e3:.2f} | "
+            f"{d['actuator_lateral_force_peak_N'] / 1e3:.2f} | "
+            f"{d['actuator_vertical_force_rms_N'] / 1e3:.2f} | "
+            f"{d['actuator_vertical_force_peak_N'] / 1e3:.2f} | "
             f"{d['derailment_coefficient_max']:.3f} | {d['wheelset_lateral_force_use_max']:.3f} | "
             f"{d['lateral_stroke_use_max']:.2f} | {d['vertical_stroke_use_max']:.2f} | "
             f"{100 * d['actuator_force_share_above_40hz_max']:.2f} % |")
@@ -965,7 +1004,9 @@ def _scenario_table(title, key, agg, rel, metrics, names, description="",
     """One scenario's table: each cell the mean over the seeds ± their standard deviation,
     with the paired change against passive (mean ± 95 % half-width over the seeds); the
     primary metric's winner in bold where its paired difference against the runner-up
-    separates them, and that metric's change against the best other controller."""
+    separates them, and that metric's change against the best classical controller (the
+    best other one for a classical row; learned ones, ``controller_kind``, are not
+    compared against)."""
     out = [f"## {title}", ""]
     if description:
         out += [description, ""]
@@ -973,8 +1014,9 @@ def _scenario_table(title, key, agg, rel, metrics, names, description="",
     primary = primary_metric(rows) if rows else None
     rank = ranking(rows, key, names) if rows else {}
     head = [f"{metrics[m][0]} ({metrics[m][1]})" for m in cols]
+    kinds = {r["controller"]: r.get("controller_kind", "classical") for r in rows or ()}
     if primary:
-        head.insert(1, f"{metrics[primary][0]} vs best other")
+        head.insert(1, f"{metrics[primary][0]} vs best classical")
     out.append("| controller | n | " + " | ".join(head) + " |")
     out.append("|---" * (len(head) + 2) + "|")
     std = _spread(rows, names) if rows else {}
@@ -998,7 +1040,8 @@ def _scenario_table(title, key, agg, rel, metrics, names, description="",
                 cell = f"**{cell}**"
             cells.append(cell)
         if primary:
-            others = [o for o in names if o not in (c, "passive") and (*key, o) in agg]
+            others = [o for o in names if o not in (c, "passive") and (*key, o) in agg
+                      and kinds.get(o) != "learned"]
             if c == "passive" or not others:
                 vs = "-"
             else:
@@ -1026,7 +1069,7 @@ def safety_limits(rows) -> dict:
     :func:`limits_markdown`)."""
     from vtgym.metrics import LIMITS
 
-    out = {"wheel_rail_force_max_kN": (LIMITS["wheel_rail_force_max"][0] / 1e3,
+    out = {"wheel_rail_force_max_N": (LIMITS["wheel_rail_force_max"][0],
                                        LIMITS["wheel_rail_force_max"][2]),
            "wheel_load_reduction": (None, "GB/T 5599 by speed band")}
     if "derailment_coefficient" in rows[0]:
@@ -1061,7 +1104,8 @@ def limits_markdown(rows, names) -> list[str]:
            "Each safety figure's largest value over the seeds, and in brackets its share of "
            f"the limit; (!) above {100 * LIMIT_FLAG_SHARE:.0f} % of it. Limits: "
            + "; ".join(f"{metrics[m][0]}: "
-                       + ("by speed" if lim is None else f"{lim:g} {metrics[m][1]}")
+                       + ("by speed" if lim is None else
+                          f"{float(metrics[m][2].format(lim)):g} {metrics[m][1]}")
                        + f" ({src})" for m, (lim, src) in limits.items()) + ".", "",
            "| case | speed (km/h) | controller | " + " | ".join(head) + " |",
            "|---" * (len(head) + 3) + "|"]
@@ -1331,9 +1375,23 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--address", metavar="ray://HOST:PORT",
                     help="with --backend ray: the cluster to run on (default: a local Ray "
                          "on this machine's cores)")
+    ap.add_argument("--report", metavar="BENCHMARK_JSON",
+                    help="run nothing: write benchmark.md again from a run's benchmark.json "
+                         "(into --out, default beside it)")
 
 
 def run_from_args(args) -> int:
+    if getattr(args, "report", None):
+        try:
+            text = report_from_json(args.report)
+        except (ConfigError, ValueError, FileNotFoundError, KeyError) as e:
+            print(f"vtgym benchmark --report: error: {e}", file=sys.stderr)
+            return 2
+        out = Path(args.out) if args.out else Path(args.report).parent
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "benchmark.md").write_text(text)
+        print(f"wrote {out / 'benchmark.md'}")
+        return 0
     try:
         suite = load_suite(args.suite)
         if args.seeds is not None:

@@ -347,6 +347,8 @@ class PolicyController:
     the spatial task; default: the training env's).
     """
 
+    learned = True  # the benchmark compares it with the best classical controller
+
     def __init__(self, path, deterministic: bool = True, name: str | None = None,
                  scenario=None):
         zip_path, meta = load_policy_meta(path)

@@ -57,7 +57,7 @@ def candidates(family: str):
 
 def score(s: dict, objective: str) -> tuple:
     """(violates constraints, objective): lexicographic, lower is better."""
-    bad = (s["wheel_rail_force_max_kN_worst"] > SAFETY_MARGIN
+    bad = (s["wheel_rail_force_max_N_worst"] > SAFETY_MARGIN
            or s["wheel_load_reduction_worst"] > SAFETY_MARGIN or s["stroke_use_max"] >= 1.0)
     if objective == "wheel_load":
         return (False, s["wheel_load_reduction"])
@@ -79,7 +79,7 @@ def tune(suite, families, seeds, log=print) -> dict:
         for n in ranked:
             d = summ[n]
             log(f"  {n:<36s} a_w {100 * d['weighted_rms_Wb_3pt']:+6.1f} %  max P "
-                f"{100 * d['wheel_rail_force_max_kN_worst']:+5.1f} %  dP/P mean "
+                f"{100 * d['wheel_rail_force_max_N_worst']:+5.1f} %  dP/P mean "
                 f"{100 * d['wheel_load_reduction']:+5.1f} % worst "
                 f"{100 * d['wheel_load_reduction_worst']:+5.1f} %  stroke "
                 f"{d['stroke_use_max']:.2f}" + ("  (violates)" if score(
@@ -149,7 +149,7 @@ def tune_ray(suite, families, seeds, log=print, address=None, storage=None) -> d
         for n in ranked:
             d = summ[n]
             log(f"  {n:<36s} a_w {100 * d['weighted_rms_Wb_3pt']:+6.1f} %  max P "
-                f"{100 * d['wheel_rail_force_max_kN_worst']:+5.1f} %  dP/P worst "
+                f"{100 * d['wheel_rail_force_max_N_worst']:+5.1f} %  dP/P worst "
                 f"{100 * d['wheel_load_reduction_worst']:+5.1f} %  stroke "
                 f"{d['stroke_use_max']:.2f}")
         best[fam] = specs[ranked[0]]

@@ -19,10 +19,11 @@ preset with R 5500 m, 175 mm cant, 590 m transitions at 350 km/h, 88 mm cant def
 here on rigid track; the first tuning seed), where the skyhooks' lateral stroke must stay
 within ``CURVE_STROKE_MARGIN_M`` (5 mm) of passive's (the estimator must keep the
 actuators from fighting the quasi-static curving load) and the LQG's off the bump stops
-(``CURVE_BUMP_STOP_ONLY``). The lateral families read the vehicle's accelerometers, less
-the line data's a_u (``velocity: accelerometer``; the LQG's ``accelerometers: vehicle``); the LQG also its design model's least-damped
-mode with control at least as damped as without (overall, to ``DAMPING_TOL``,
-and the car body's least-damped mode no less damped than the passive car body's).
+(``CURVE_BUMP_STOP_ONLY``); the LQG also its design model's least-damped mode with control
+at least as damped as without (overall, to ``DAMPING_TOL``,
+and the car body's least-damped mode no less damped than the passive car body's). The
+lateral families read the vehicle's accelerometers with the line data's a_u (``velocity:
+accelerometer``; the LQG's ``accelerometers: vehicle``).
 
 Selection: the best objective among the admissible candidates. Where no candidate of a
 lateral family meets the +5 % on Q/P and H (a lateral actuator's reaction acts on the

@@ -128,7 +128,7 @@ def test_shipped_ars_policy_beats_the_tuned_skyhook_by_10_percent(spectrum, spee
         r = vtgym.simulate(sc, seed=77, controller=LaggedActuator(ctl, 1e4, 200.0))
         out[name] = case_metrics(r, 0.035)
     assert out["ars"]["weighted_rms_Wb_3pt"] < 0.9 * out["skyhook"]["weighted_rms_Wb_3pt"]
-    assert out["ars"]["wheel_rail_force_max_kN"] < 1.05 * out["skyhook"][
-        "wheel_rail_force_max_kN"]
-    assert out["ars"]["actuator_force_peak_kN"] <= 10.0 + 1e-9
+    assert out["ars"]["wheel_rail_force_max_N"] < 1.05 * out["skyhook"][
+        "wheel_rail_force_max_N"]
+    assert out["ars"]["actuator_force_peak_N"] <= 10.0e3 + 1e-6
     assert out["ars"]["stroke_use"] < 1.0

@@ -60,12 +60,11 @@ def test_benchmark_numbers_equal_simulate_by_hand(small_suite):
         assert row["sperling_vertical"] == pytest.approx(sperling(a["carbody_acc"], fs), rel=1e-12)
         st = carbody_acceleration_statistic(a["carbody_acc"], fs, a["x_lead"])
         assert row["carbody_acc_9985"] == pytest.approx(st["percentile"], rel=1e-12)
-        assert row["wheel_rail_force_max_kN"] == pytest.approx(a["wheel_rail_force"].max() / 1e3)
-        assert row["actuator_force_peak_kN"] == pytest.approx(
-            np.abs(a["actuator_force"]).max() / 1e3)
+        assert row["wheel_rail_force_max_N"] == pytest.approx(a["wheel_rail_force"].max())
+        assert row["actuator_force_peak_N"] == pytest.approx(np.abs(a["actuator_force"]).max())
         assert row["stroke_use"] == pytest.approx(np.abs(a["secondary_stroke"]).max() / 0.035)
     assert rows[1]["weighted_rms_Wb_3pt"] < 0.7 * rows[0]["weighted_rms_Wb_3pt"]
-    assert rows[0]["actuator_force_rms_kN"] == 0.0 and rows[1]["actuator_power_rms_kW"] > 0
+    assert rows[0]["actuator_force_rms_N"] == 0.0 and rows[1]["actuator_power_rms_W"] > 0
 
 
 def test_case_metrics_keys_match_the_table():
@@ -151,8 +150,9 @@ def test_spatial_benchmark_rows_equal_simulate_and_metrics(spatial_bench):
     assert list(row)[:6] == ["suite", "version", "case", "speed_kmh", "controller", "seed"]
     assert (row["case"], row["speed_kmh"], row["controller"], row["seed"]) == (
         "rigid_300", 300.0, "passive", 4242)
-    assert set(row) - {"suite", "version", "case", "speed_kmh", "controller", "seed"} == set(
-        SPATIAL_METRICS)
+    assert row["controller_kind"] == "classical"
+    assert set(row) - {"suite", "version", "case", "speed_kmh", "controller", "seed",
+                       "controller_kind"} == set(SPATIAL_METRICS)
     sc = load_scenario("spatial_rigid", overrides={
         "speed_kmh": 300.0, "duration_s": 6.0, "model": "spatial",
         "control.control_rate_hz": 200.0, "control.actuator_force_limit_N": 1e4})
@@ -178,9 +178,9 @@ def test_spatial_benchmark_rows_equal_simulate_and_metrics(spatial_bench):
     P0 = r.static_wheel_force
     assert row["wheel_load_reduction"] == pytest.approx(((P0 - P.min(axis=0)) / P0).max(),
                                                         rel=1e-9)
-    assert row["wheel_rail_force_max_kN"] == pytest.approx(P.max() / 1e3, rel=1e-12)
+    assert row["wheel_rail_force_max_N"] == pytest.approx(P.max(), rel=1e-12)
     h = np.abs(a["axle_lateral_force"]).max()
-    assert row["wheelset_lateral_force_max_kN"] == pytest.approx(h / 1e3, rel=1e-9)
+    assert row["wheelset_lateral_force_max_N"] == pytest.approx(h, rel=1e-9)
     assert row["wheelset_lateral_force_use"] == pytest.approx(
         h / (10e3 + 2 * P0.mean() / 3), rel=1e-9)
     assert row["bogie_lateral_acc_peak"] == pytest.approx(
@@ -233,12 +233,11 @@ def test_spatial_actuator_figures_split_lateral_and_vertical():
     r.metrics = lambda: _FakeMetrics()  # the ride figures are not under test here
     d = spatial_case_metrics(r, 0.035, 0.04)
     u = a["actuator_force"]
-    assert d["actuator_lateral_force_peak_kN"] == pytest.approx(np.abs(u[:, :2]).max() / 1e3)
-    assert d["actuator_vertical_force_peak_kN"] == pytest.approx(np.abs(u[:, 2:]).max() / 1e3)
-    assert d["actuator_lateral_force_rms_kN"] == pytest.approx(
-        np.sqrt(np.mean(u[:, :2] ** 2)) / 1e3)
-    assert d["actuator_vertical_power_peak_kW"] == pytest.approx(np.abs(p_vert).max() / 1e3)
-    assert d["actuator_lateral_power_rms_kW"] == pytest.approx(np.sqrt(np.mean(p_lat**2)) / 1e3)
+    assert d["actuator_lateral_force_peak_N"] == pytest.approx(np.abs(u[:, :2]).max())
+    assert d["actuator_vertical_force_peak_N"] == pytest.approx(np.abs(u[:, 2:]).max())
+    assert d["actuator_lateral_force_rms_N"] == pytest.approx(np.sqrt(np.mean(u[:, :2] ** 2)))
+    assert d["actuator_vertical_power_peak_W"] == pytest.approx(np.abs(p_vert).max())
+    assert d["actuator_lateral_power_rms_W"] == pytest.approx(np.sqrt(np.mean(p_lat**2)))
 
 
 class _FakeMetrics(dict):
@@ -361,3 +360,42 @@ def test_force_share_above_40hz_is_the_variance_share_of_the_fast_tone():
     assert force_share_above(u, fs) == pytest.approx(0.2, rel=1e-3)
     assert force_share_above(np.sin(2 * np.pi * 5 * t), fs) < 1e-4
     assert force_share_above(np.zeros((100, 2)), fs) == 0.0
+
+
+def test_the_report_is_made_again_from_the_runs_json(spatial_bench, tmp_path):
+    """benchmark.md from benchmark.json alone (its rows, controllers and the suite's
+    definition): the same text the run wrote, by the API and by `vtgym benchmark
+    --report` (how docs/benchmarks/ is made)."""
+    import json
+
+    from vtgym.agents.benchmark import main, report_from_json
+
+    _, _, out = spatial_bench
+    written = (out / "benchmark.md").read_text()
+    assert report_from_json(out / "benchmark.json") == written
+    assert main(["--report", str(out / "benchmark.json"), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "benchmark.md").read_text() == written
+    doc = json.loads((out / "benchmark.json").read_text())
+    assert doc["definition"]["name"] == doc["suite"] and doc["rows"][0]["controller_kind"]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**doc, "definition": {**doc["definition"], "oops": 1}}))
+    assert main(["--report", str(bad)]) == 2
+
+
+@pytest.mark.parametrize("suite_name", ["vertical_v1", "spatial_v1"])
+def test_the_shipped_benchmark_pages_are_their_data(suite_name):
+    """docs/benchmarks/<suite>/benchmark.md is what `vtgym benchmark --report` makes of the
+    benchmark.json beside it, a run of the shipped suite at its version on all its seeds
+    and controllers."""
+    import json
+    from pathlib import Path
+
+    from vtgym.agents.benchmark import load_suite, report_from_json
+
+    here = Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / suite_name
+    doc = json.loads((here / "benchmark.json").read_text())
+    suite = load_suite(suite_name)
+    assert (doc["suite"], doc["version"]) == (suite.name, suite.version)
+    assert doc["seeds"] == list(suite.seeds) and doc["n_failed"] == 0
+    assert set(suite.controllers) <= set(doc["controllers"])
+    assert report_from_json(here / "benchmark.json") == (here / "benchmark.md").read_text()

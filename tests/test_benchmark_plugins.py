@@ -121,10 +121,10 @@ def test_a_controller_by_import_path_by_entry_point_and_from_python_runs_the_sam
     ref = by["by_path"]
     for name in ("by_entry_point", "by_factory", "by_instance"):
         assert by[name]["weighted_rms_Wb_3pt"] == ref["weighted_rms_Wb_3pt"]
-        assert by[name]["actuator_force_rms_kN"] == ref["actuator_force_rms_kN"]
+        assert by[name]["actuator_force_rms_N"] == ref["actuator_force_rms_N"]
     # and it acted (a 20 kN s/m damper beside the passive one: a stiffer ride, +8 %)
     assert abs(ref["weighted_rms_Wb_3pt"] / by["passive"]["weighted_rms_Wb_3pt"] - 1) > 0.03
-    assert ref["actuator_force_rms_kN"] > 0.05
+    assert ref["actuator_force_rms_N"] > 50.0
 
 
 def test_an_unknown_type_is_refused_with_what_is_allowed(tmp_path, plugin_module):

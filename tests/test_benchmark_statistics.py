@@ -26,7 +26,7 @@ def two_seed_rows(b_values=(0.020, 0.022), c_values=(0.021, 0.0225)):
         for seed, a in zip((1, 2), aw, strict=True):
             r = {m: 1.0 for m in METRICS}
             r.update(spectrum="china_hsr", speed_kmh=300.0, controller=ctl, seed=seed,
-                     weighted_rms_Wb_3pt=a, wheel_rail_force_max_kN=150.0 + seed,
+                     weighted_rms_Wb_3pt=a, wheel_rail_force_max_N=150.0e3 + 1e3 * seed,
                      wheel_load_reduction=0.5, stroke_use=0.3)
             rows.append(r)
     return rows
@@ -56,6 +56,27 @@ def test_a_winner_is_marked_only_where_the_interval_separates_it():
     assert r["separated"] and r["change"] == pytest.approx(1 / 1.1 - 1)
 
 
+def test_each_controller_is_measured_against_the_best_classical_one():
+    """The 'vs best classical' column: a classical row against the best other classical
+    controller, a learned row (controller_kind learned) against the best classical one,
+    never a learned one as the reference even where it is best (c here)."""
+    from vtgym.agents.benchmark import _scenario_table, aggregate, relative_to_passive
+
+    rows = two_seed_rows(b_values=(0.020, 0.022), c_values=(0.010, 0.011))
+    for r in rows:
+        r["controller_kind"] = "learned" if r["controller"] == "c" else "classical"
+    names = ["passive", "b", "c"]
+    agg = aggregate(rows, names)
+    key = ("china_hsr", 300.0)
+    text = "\n".join(_scenario_table("t", key, agg, relative_to_passive(agg), METRICS, names,
+                                     rows=rows))
+    assert "vs best classical" in text
+    line = {ln.split(" | ")[0][2:]: ln for ln in text.splitlines() if ln.startswith("| ")}
+    assert line["b"].split(" | ")[3] == "-"  # no other classical controller
+    assert line["c"].split(" | ")[3].endswith("(b)")  # -50 % against b, not against itself
+    assert line["c"].split(" | ")[3].startswith("-50 %")
+
+
 def test_percentages_never_read_minus_zero():
     assert _pct(-0.004) == "0 %" and _pct(0.004) == "0 %"
     assert _pct(-0.52) == "-52 %" and _pct(0.13) == "+13 %"
@@ -66,7 +87,7 @@ def test_the_limits_table_takes_the_worst_seed_and_flags_above_90_percent():
     text = "\n".join(limits_markdown(rows, ["passive", "b", "c"]))
     # max P: 151 and 152 kN against 170 kN: the worst (152, 89 %) and no flag
     assert "152.0 (89 %)" in text and "152.0 (89 %) (!)" not in text
-    rows[1]["wheel_rail_force_max_kN"] = 160.0  # passive seed 2: 94 % of 170
+    rows[1]["wheel_rail_force_max_N"] = 160.0e3  # passive seed 2: 94 % of 170 kN
     text = "\n".join(limits_markdown(rows, ["passive", "b", "c"]))
     assert "160.0 (94 %) (!)" in text
     # the wheel-load reduction's limit at 300 km/h: 0.80 (GB/T 5599 above 160 km/h)

@@ -28,7 +28,7 @@ def test_a_diverged_run_is_diagnosed_in_its_info_and_its_neighbour_is_left_alone
         ref.step(a[1])
     _kick(venv.core, 0)
     info = None
-    for k in range(30):
+    for _ in range(30):
         obs, _, term, _, info = venv.step(a)
         obs_ref, _, term_ref, _, _ = ref.step(a[1])
         # the neighbour's physics is bit-identical to a run alone, through the replay

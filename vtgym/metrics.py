@@ -642,6 +642,13 @@ def evaluate_run(t, carbody_acc, wheel_rail_force, static_wheel_force, x_lead,
     if fs > 200.0:
         out["weighted_rms_Wb"] = _metric("weighted_rms_Wb", weighted_rms(acc, fs, "Wb"))
         out["weighted_rms_Wk"] = _metric("weighted_rms_Wk", weighted_rms(acc, fs, "Wk"))
+        if carbody_acc_ends is not None:  # the benchmarks' headline: three points
+            ends = np.asarray(carbody_acc_ends, float)[sel]
+            points = [acc] + [ends[:, j] for j in range(ends.shape[1])]
+            out["weighted_rms_Wb_3pt"] = _limit_metric(
+                "weighted_rms_Wb_3pt", "weighted_rms_Wb", quadratic_mean(
+                    [weighted_rms(p, fs, "Wb") for p in points]),
+                "; quadratic mean of the centre and above the bogies")
     if long_enough_to_bandpass:
         st = carbody_acceleration_statistic(acc, fs, np.asarray(x_lead, float)[sel],
                                             bandpassed=acc_bp)
@@ -685,6 +692,12 @@ def bogie_lateral_acceleration_peak(acc, fs: float, band_hz=(0.5, 10.0)) -> floa
                      for j in range(acc.shape[1])))
 
 
+def quadratic_mean(values) -> float:
+    """sqrt(mean(v^2)): several points' RMS values as one (the benchmarks' "3 pts")."""
+    v = np.asarray(values, float)
+    return float(np.sqrt(np.mean(v * v)))
+
+
 def _limit_metric(name: str, key: str, value: float, note: str = "") -> Metric:
     lim, unit, src = LIMITS[key]
     return Metric(name, float(value), unit, lim, src + note)
@@ -721,10 +734,15 @@ def lateral_ride_metrics(t, carbody_lateral_acc, x_lead, skip_s: float = 0.0) ->
     if fs > 200.0:
         where = {"": "; at the centre", "_front": "; above the front bogie",
                  "_rear": "; above the rear bogie"}
-        for j, lab in enumerate(labels):  # names of <= 26 characters (the text table)
+        for j, lab in enumerate(labels):  # names of <= 28 characters (the text table)
             name = f"weighted_rms_Wd_lat{lab}" if lab else "weighted_rms_Wd_lateral"
             out[name] = _limit_metric(name, "weighted_rms_Wd", weighted_rms(acc[:, j], fs, "Wd"),
                                       where.get(lab, ""))
+        if k == 3:  # the benchmarks' headline: the quadratic mean of the three points
+            out["weighted_rms_Wd_lateral_3pt"] = _limit_metric(
+                "weighted_rms_Wd_lateral_3pt", "weighted_rms_Wd", quadratic_mean(
+                    [out[f"weighted_rms_Wd_lat{lab}" if lab else "weighted_rms_Wd_lateral"].value
+                     for lab in labels]), "; quadratic mean of the centre and above the bogies")
     if spans_more_than(acc.shape[0], fs, 3 * 0.4):  # as evaluate_run's band-pass
         x = np.asarray(x_lead, float)[sel]
         st = [carbody_acceleration_statistic(acc[:, j], fs, x) for j in range(k)]

@@ -607,7 +607,7 @@ def format_metrics_table(metrics: dict) -> str:
     """A plain-text table of indices: value, limit, utilisation, verdict (pass, FAIL, or
     ``wheel off rail`` on the contact-force safety indices of a run in which a wheel left
     the rail, with the lift and the indices left without a value said below the table)."""
-    lines = [f"{'index':26s} {'value':>12s} {'limit':>10s} {'use':>6s}  verdict"]
+    lines = [f"{'index':28s} {'value':>12s} {'limit':>10s} {'use':>6s}  verdict"]
     off_rail, undefined = "", []
     for m in metrics.values():
         scale, unit = (1e-3, "kN") if m.unit == "N" else (1.0, m.unit)
@@ -618,11 +618,11 @@ def format_metrics_table(metrics: dict) -> str:
             val = f"{m.value * scale:.4g} {unit}" if unit != "-" else f"{m.value:.4g}"
         off_rail = off_rail or m.wheel_off_rail
         if m.limit is None and not m.wheel_off_rail:
-            lines.append(f"{m.name:26s} {val:>12s}")
+            lines.append(f"{m.name:28s} {val:>12s}")
             continue
         lim = "" if m.limit is None else f"{m.limit * scale:.4g}"
         use = "" if m.utilisation is None else f"{100 * m.utilisation:5.0f}%"
-        lines.append(f"{m.name:26s} {val:>12s} {lim:>10s} {use:>6s}  {m.verdict}")
+        lines.append(f"{m.name:28s} {val:>12s} {lim:>10s} {use:>6s}  {m.verdict}")
     if off_rail:
         lines.append(f"verdict: {off_rail}")
         lines.append("  (the limits of the wheel-rail force indices presume every wheel on its "
