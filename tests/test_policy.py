@@ -27,6 +27,10 @@ from vtgym.metrics import weighted_rms
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "agents" / "pretrained" / "sac_vertical.zip"
+# the spatial SAC policy: not shipped (worse than passive laterally on spatial_v1, +15 %),
+# kept as the test data of the spatial policy path (six actuators, curve preview)
+SPATIAL = ROOT / "tests" / "data" / "policies" / "sac_spatial.zip"
+EXPORTED = {"sac_vertical": SHIPPED, "sac_spatial": SPATIAL}
 # the commit whose agents/pretrained held the SB3 originals of the shipped exports
 SB3_ORIGINALS_COMMIT = "04e94045261c705b2c2a330c17c6b3148297eb78"
 
@@ -90,10 +94,10 @@ def test_shipped_policies_are_numpy_archives_that_load_without_pickle():
         with np.load(path, allow_pickle=False) as z:
             for name in z.files:
                 assert z[name].dtype != object
-    for name in ("sac_vertical", "sac_spatial"):
+    for path in EXPORTED.values():
         with warnings.catch_warnings():
             warnings.simplefilter("error", UnsafePolicyWarning)
-            ctl = PolicyController(SHIPPED.with_name(f"{name}.zip"))
+            ctl = PolicyController(path)
         assert isinstance(ctl.model, ExportedSB3Policy) and ctl.model.algo == "SAC"
 
 
@@ -182,15 +186,15 @@ def test_shipped_exports_equal_their_sb3_originals(tmp_path):
     """The shipped archives act as the SB3 policies they were exported from (kept in git
     history, SB3_ORIGINALS_COMMIT): the same actions bit for bit on 4000 observations."""
     sb3 = pytest.importorskip("stable_baselines3")
-    for name in ("sac_vertical", "sac_spatial"):
-        rel = f"agents/pretrained/{name}.zip"
+    for name, path in EXPORTED.items():
+        rel = f"agents/pretrained/{name}.zip"  # where the originals were
         res = subprocess.run(["git", "-C", str(ROOT), "show", f"{SB3_ORIGINALS_COMMIT}:{rel}"],
                              capture_output=True, timeout=60)
         if res.returncode:
             pytest.skip(f"the SB3 originals are not in this clone's history ({res.stderr!r})")
         (tmp_path / f"{name}.zip").write_bytes(res.stdout)
         original = sb3.SAC.load(tmp_path / f"{name}.zip", device="cpu")
-        exported = ExportedSB3Policy.load(ROOT / rel, backend="torch")
+        exported = ExportedSB3Policy.load(path, backend="torch")
         obs = np.random.default_rng(3).standard_normal((4000, exported.n_obs))
         obs *= np.repeat([0.3, 1.0, 3.0, 10.0], 1000)[:, None]
         assert np.array_equal(exported.predict(obs)[0],
@@ -238,7 +242,6 @@ def test_missing_or_malformed_metadata_is_refused(tmp_path):
         PolicyController(z)
 
 
-SPATIAL = SHIPPED.with_name("sac_spatial.zip")
 
 
 def test_spatial_policy_in_simulate_equals_the_policy_in_the_env():

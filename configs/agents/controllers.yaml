@@ -81,6 +81,7 @@ lqg_lateral:        # LQR + Kalman filter on the linearised lateral subsystem, d
   q_velocity: 1.0   # swept r_force {0.01, 0.1} x q_roll {0.3, 1, 3} (q_velocity 1):
   r_force: 0.1      # -86.1 % (Q/P +7.4 %, H +15.0 %, curve 23.4 mm); q_roll 0.3: -89.4 %
   q_roll: 1.0       # but its car-body roll mode less damped than passive's
-rl_sac_spatial:     # SAC on the six spatial actuators (configs/agents/sac_spatial.yaml: 300 000
-  type: policy      # steps on the rigid-track spatial model, 24 min); validation seeds
-  path: agents/pretrained/sac_spatial.zip   # 900001-3: -1.01 per step, passive -1.15
+# rl_sac_spatial (SAC on the six spatial actuators, configs/agents/sac_spatial.yaml) is not
+# shipped: on spatial_v1 it was worse than passive laterally (+15 % Wd a_w on the six
+# held-out seeds), and a shipped policy must beat passive by >= 30 % on its primary ride
+# axis (tests/test_shipped_policies.py)
