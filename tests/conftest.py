@@ -63,7 +63,7 @@ def assert_benchmark_tables_agree(serial, fanned, rel=1e-9):
     """Two benchmark tables (lists of row dicts) hold the same rows: the same keys, equal
     non-float values, floats to ``rel``. (Not bit for bit across processes: one that
     compiled the kernels fresh and one that loaded them from numba's cache differ at
-    ~1e-12, fast-math reassociation; see README "Speed".)"""
+    ~1e-12, fast-math reassociation; see benchmarks/RESULTS.md.)"""
     assert len(serial) == len(fanned)
     for a, b in zip(serial, fanned, strict=True):
         assert a.keys() == b.keys()
