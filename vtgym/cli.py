@@ -759,6 +759,9 @@ def main(argv=None) -> int:
 
 def _main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv == ["--version"]:  # before the parser: it loads the plugins' commands
+        print(f"vtgym {_version()}")
+        return 0
     parser = build_parser(_command_of(argv))
     try:
         args, extra = parser.parse_known_args(argv)

@@ -1,14 +1,12 @@
-"""Gymnasium environments of vtgym (registered on ``import vtgym``)."""
+"""Gymnasium environments of vtgym (registered on ``import vtgym``).
+
+Registering takes only gymnasium's registry: the env classes (and the physics, numba and
+scipy under them) are imported when first used (``gym.make`` through the entry points, or
+an attribute of this package), so that ``import vtgym`` stays cheap."""
+
+import importlib
 
 from gymnasium.envs.registration import register, registry
-
-from .core import EnvConfig, SuspensionCore, VerticalSuspensionCore
-from .suspension import (
-    ActiveSuspensionEnv,
-    ActiveSuspensionVectorEnv,
-    VerticalActiveSuspensionEnv,
-    VerticalActiveSuspensionVectorEnv,
-)
 
 ENV_ID = "vtgym/VerticalActiveSuspension-v0"
 SPATIAL_ENV_ID = "vtgym/SpatialActiveSuspension-v0"
@@ -31,6 +29,26 @@ for _id, _kwargs in ENV_IDS.items():
             # whatever episode_s and control_dt_s it is given; the env truncates itself
             # and its spec reports its horizon (vtgym.envs.suspension)
         )
+
+# the package's classes, imported on first use
+_LAZY = {"EnvConfig": "core", "SuspensionCore": "core", "VerticalSuspensionCore": "core",
+         "ActiveSuspensionEnv": "suspension", "ActiveSuspensionVectorEnv": "suspension",
+         "VerticalActiveSuspensionEnv": "suspension",
+         "VerticalActiveSuspensionVectorEnv": "suspension"}
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = ["ENV_ID", "SPATIAL_ENV_ID", "ENV_IDS", "EnvConfig", "SuspensionCore",
            "VerticalSuspensionCore",
