@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import time
 from collections import OrderedDict
 
 import numpy as np
@@ -273,6 +274,9 @@ class SpatialModel(CoupledModel):
         if distance_m is None:
             distance_m = scenario.speed_m_per_s * scenario.duration_s
         self.distance_m = float(distance_m)
+        # the set-up's wall time by phase, s (benchmarks/bench_startup.py prints it)
+        self.setup_s = {}
+        clock = time.perf_counter()
         # --- the vehicle: the config's (nominal) assembly; per run its own matrices
         # (set_vehicle), stacked (n_envs, ...) for the batch kernels
         self.assembly = a = assemble_vehicle(veh, GRAVITY_M_PER_S2)
@@ -306,7 +310,11 @@ class SpatialModel(CoupledModel):
         self._contact_cache = {}  # resolved variant -> (WheelsetOnTrack, WheelContactTable)
         self._conicity_cache = {}
         self.contact_variant = np.zeros(n, dtype=np.int64)
+        self.setup_s["vehicle"] = time.perf_counter() - clock
+        clock = time.perf_counter()
         self.set_contact_variants(None)
+        self.setup_s["contact_tables"] = time.perf_counter() - clock
+        clock = time.perf_counter()
         # --- the track: two rails on the tracking ring (none on rigid track)
         from ..track import RAIL_BASIS_RING
         from .track import build_spatial_track
@@ -411,10 +419,13 @@ class SpatialModel(CoupledModel):
         self._frames = K.new_frames()
         self._static_key = None
         self.invalidate_statics()
+        self.setup_s["track_and_state"] = time.perf_counter() - clock
+        clock = time.perf_counter()
         self.stability = None
         if check_stability:
             self.check_flange_curving_step(scenario)
             self.stability = self.check_time_step_at_construction()
+        self.setup_s["stability_check"] = time.perf_counter() - clock
         self._preroll_cache = OrderedDict()  # key (_preroll_plan) -> a pre-rolled run's state
 
     # ------------------------------------------------------------------ excitation
