@@ -38,6 +38,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .behaviour_cloning import check_warm_start, clone_teachers
+
 ARS_DEFAULTS = {
     "n_directions": 8,         # random directions per iteration (2x as many rollouts)
     "top_directions": 4,       # the best pairs used in the update
@@ -60,6 +62,9 @@ ARS_DEFAULTS = {
     "hinge": 2.0,
     # a roughness-scheduled policy: {observation: <an observation name>, window_s: <s>}
     "gate": None,
+    # behaviour cloning of a classical teacher per env variant before the search
+    # (agents.behaviour_cloning: {teachers, dagger_iterations, rollouts, ridge}; null: M = 0)
+    "warm_start": None,
 }
 OBJECTIVES = ("reward", "log_cost", "ratio_to_reference")
 
@@ -262,6 +267,17 @@ def ars_update(M, delta, r_plus, r_minus, top: int, step_size: float) -> np.ndar
     return M + step_size / (top * sigma_r) * step
 
 
+def policy_features(obs, stats, gate, gate_ms):
+    """A linear policy's features of one step of every run: (obs - mean) / std, gated
+    ([x, g x], the gate's running mean square ``gate_ms`` updated) where ``gate`` says."""
+    x = (obs - stats.mean) / stats.std
+    gate_index, gate_alpha = gate
+    if gate_index >= 0:
+        gate_ms = gate_update(gate_ms, obs[:, gate_index] / stats.std[gate_index], gate_alpha)
+        x = gated_features(x, gate_ms)
+    return x, gate_ms
+
+
 def rollout(core, policies_M, obs_stats, options, n_steps, penalty, collect=None,
             gate=(-1, 0.0)):
     """Run every policy ``policies_M[b]`` (n_envs, n_act, n_features) on env b from the same
@@ -271,18 +287,13 @@ def rollout(core, policies_M, obs_stats, options, n_steps, penalty, collect=None
     n = core.n_envs
     envs = np.arange(n)
     obs = core.reset_envs(envs, options=options)
-    mean, std = obs_stats.mean, obs_stats.std
     total = np.zeros(n)
     alive = np.ones(n, dtype=bool)
-    gate_index, gate_alpha = gate
     gate_ms = None
     for _ in range(n_steps):
         if collect is not None:
             collect.append(obs[alive].copy())
-        x = (obs - mean) / std
-        if gate_index >= 0:
-            gate_ms = gate_update(gate_ms, obs[:, gate_index] / std[gate_index], gate_alpha)
-            x = gated_features(x, gate_ms)
+        x, gate_ms = policy_features(obs, obs_stats, gate, gate_ms)
         a = np.clip(np.einsum("bij,bj->bi", policies_M, x), -1.0, 1.0)
         a[~alive] = 0.0
         obs, r, term, trunc, _ = core.step(a)
@@ -418,6 +429,10 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     seen = []
     run_all(np.zeros((2 * n_dir, n_act, n_feat)), seen)
     stats.update(np.concatenate(seen))
+    warm = check_warm_start(s["warm_start"], len(variants))
+    if warm is not None:
+        M = clone_teachers(cores, n_steps, warm, stats,
+                           lambda obs, ms: policy_features(obs, stats, gate, ms), rng)
     validate()
     next_eval = n_done + every
     while n_done < steps:

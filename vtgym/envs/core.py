@@ -1087,6 +1087,18 @@ class SuspensionCore:
                 f"({self.actuator_names[j]} actuator): a diverged policy? Actions must "
                 f"be finite, in [-1, 1]")
 
+    def measurements(self, envs) -> dict:
+        """Each run's latest measurement (``{run: measurement dict}``), what the base
+        controller was last called on: for observers beside the env (a teacher labelling
+        the states a policy visits, ``agents.behaviour_cloning``)."""
+        return self._measurements(envs)
+
+    @property
+    def base_command(self) -> np.ndarray:
+        """The base controller's command (N, (n_envs, n_act), the active actuators) for the
+        coming step; zeros without a base."""
+        return self._base_cmd.copy()
+
     def _measurements(self, envs) -> dict:
         """Each run's latest measurement as ``vtgym.simulate`` gives a controller (with the
         applied forces as ``last_action``), built once for the base and the observer."""
