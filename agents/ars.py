@@ -22,6 +22,11 @@ not centred: a curve's curvature gates 0 on tangent track; an exponential window
 act as one law on smooth track and another on rough (a linear law common to both can only
 average them). M starts at zero: the gated policy starts as its base too.
 
+Warm start (``ars.warm_start``, :mod:`agents.behaviour_cloning`): before the search, M is
+fitted by DAgger to a classical teacher's command in each env variant (e.g. the base on
+tangent track and the modal skyhook in a curve), so that the search starts from the best
+classical law of each variant rather than from the base everywhere.
+
 Stored policy: ``<out>/best_model.zip`` (an ``.npz`` archive: ``M``, ``obs_mean``,
 ``obs_std``; gated: ``gate_index``, ``gate_alpha``) with ``best_model.yaml`` (``algo: ARS``,
 the env kwargs, the training config, the validation history), as the SB3 policies;

@@ -726,32 +726,9 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
     if speed_kmh is not None:
         overrides["speed_kmh"] = speed_kmh
     cfg = _resolve_scenario(scenario, overrides)
-    duration = cfg.duration_s
-    dt = cfg.numerics.dt_s
-    if record_hz is not None:
-        dec = record_decimation(record_hz, dt)
-    else:
-        dec = preset_decimation(cfg.numerics.record_hz, dt)
-    forces_full = (cfg.numerics.record_forces_at_physics_rate if record_forces_at_physics_rate
-                   is None else bool(record_forces_at_physics_rate))
-    n_total = int(round(duration / dt))
-    ctl = cfg.control
-    n_ctrl = whole_steps(1.0 / ctl.control_rate_hz, dt)
-    if n_ctrl is None:
-        raise ConfigError(
-            f"control.control_rate_hz = {ctl.control_rate_hz:g} Hz must divide the physics rate "
-            f"1/dt = {1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * 50):g} Hz)")
-    if controller is not None:
-        check_controller_model(controller, cfg.model)
+    plan = _RunPlan.of(cfg, record_hz, record_forces_at_physics_rate, controller)
     if model is None:
-        cls = model_class(cfg.model)
-        compile_notice(f"{cfg.model} model", *cls.KERNELS)
-        # a long run holds its rail profile as a moving window (constant memory)
-        window = (getattr(cls, "supports_profile_window", False)
-                  and cfg.speed_m_per_s * duration > LONG_RUN_M)
-        model = make_model(cfg, n_envs=1, distance_m=cfg.speed_m_per_s * duration,
-                           **({"profile_window_m": PROFILE_WINDOW_M} if window else {}))
-    advance_window = getattr(model, "advance_profile_window", None)
+        model = _build_model(cfg)
     if profile is None and irregularity_file is not None:
         profile = read_profile_csv(irregularity_file)
     model.set_excitation(cfg, seed, profile, random=irregularity_file is None and profile is None)
@@ -759,64 +736,152 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
         controller.reset(seed=seed)
     static_P = model.static_wheel_forces()
     model.reset()
+    recorder = _Recorder(model, plan)
+    wall = _run(model, controller, cfg, plan, recorder, progress)
+    return recorder.result(model, static_P, _metadata(cfg, model, plan, seed, controller,
+                                                      irregularity_file, wall,
+                                                      recorder.stream is not None))
 
-    n_rec = n_total // dec
-    rec = np.zeros((1, n_rec, model.channels.size))
+
+@dataclass(frozen=True)
+class _RunPlan:
+    """A run's step counts: physics steps in all, per control period and per recorded
+    sample (the decimation), the chunk each kernel call advances, and whether the forces
+    are kept at the physics rate beside a decimated record."""
+
+    dt: float
+    duration: float
+    n_total: int
+    n_ctrl: int
+    dec: int
+    chunk: int
+    forces_full: bool
+
+    @classmethod
+    def of(cls, cfg, record_hz, record_forces_at_physics_rate, controller) -> _RunPlan:
+        dt = cfg.numerics.dt_s
+        dec = (record_decimation(record_hz, dt) if record_hz is not None
+               else preset_decimation(cfg.numerics.record_hz, dt))
+        forces_full = (cfg.numerics.record_forces_at_physics_rate
+                       if record_forces_at_physics_rate is None
+                       else bool(record_forces_at_physics_rate))
+        ctl = cfg.control
+        n_ctrl = whole_steps(1.0 / ctl.control_rate_hz, dt)
+        if n_ctrl is None:
+            raise ConfigError(
+                f"control.control_rate_hz = {ctl.control_rate_hz:g} Hz must divide the physics "
+                f"rate 1/dt = {1 / dt:g} Hz into a whole number of steps (e.g. "
+                f"{1 / (dt * 50):g} Hz)")
+        if controller is not None:
+            check_controller_model(controller, cfg.model)
+        # without a controller, run in chunks only to report progress and check divergence
+        chunk = n_ctrl if controller is not None else max(dec, (int(0.05 / dt) // dec) * dec)
+        return cls(dt, cfg.duration_s, int(round(cfg.duration_s / dt)), n_ctrl, dec, chunk,
+                   forces_full)
+
+
+def _build_model(cfg) -> CoupledModel:
+    """The scenario's model for one run (its kernels' compile time announced)."""
+    cls = model_class(cfg.model)
+    compile_notice(f"{cfg.model} model", *cls.KERNELS)
+    # a long run holds its rail profile as a moving window (constant memory)
+    duration = cfg.duration_s
+    window = (getattr(cls, "supports_profile_window", False)
+              and cfg.speed_m_per_s * duration > LONG_RUN_M)
+    return make_model(cfg, n_envs=1, distance_m=cfg.speed_m_per_s * duration,
+                      **({"profile_window_m": PROFILE_WINDOW_M} if window else {}))
+
+
+class _Recorder:
+    """Where a run's physics steps go: straight into the record at its decimation, or,
+    below the physics rate, through a buffer of physics-rate rows from which the indices
+    are computed on the fly (:mod:`vtgym.streaming_indices`), the record decimated and the
+    wheel-rail forces optionally kept at every step."""
+
+    def __init__(self, model, plan: _RunPlan):
+        self.plan = plan
+        dec, chunk, n_total = plan.dec, plan.chunk, plan.n_total
+        self.rec = np.zeros((1, n_total // dec, model.channels.size))
+        # below the physics rate, the indices are computed on the fly from physics-rate rows
+        # gathered over about BUFFER_S, then decimated into the record
+        self.stream = StreamingIndices(model.channels, plan.dt, n_total) if dec > 1 else None
+        # the buffer: whole chunks and whole samples of the record (flushed when full)
+        unit = math.lcm(chunk, dec)
+        self.buf = (np.zeros((1, unit * max(1, int(round(BUFFER_S / plan.dt)) // unit),
+                              model.channels.size)) if self.stream is not None else None)
+        # the buffer's rows need the track's channels (a modal sum per wheel) only where the
+        # record keeps them, every dec-th: where each chunk starts on such a row (chunks of
+        # whole samples), the kernel computes them there alone
+        self.track_every = dec if chunk % dec == 0 else 1
+        self.n_buf = self.n_kept = self.n_full = 0
+        # the wheel-rail forces at every physics step beside a record below it (an option)
+        self.full_names = ([n for n in ("wheel_rail_force", "lateral_wheel_rail_force")
+                            if n in model.channels]
+                           if self.stream is not None and plan.forces_full else [])
+        self.full_cols = (np.concatenate([[model.channels.offset("t")]]
+                                         + [model.channels.indices(n) for n in self.full_names])
+                          if self.full_names else None)
+        self.full = np.zeros((n_total, len(self.full_cols))) if self.full_names else None
+
+    def step(self, model, done: int, n: int) -> None:
+        """Advance the model n physics steps from step ``done``, recording them."""
+        dec = self.plan.dec
+        if self.stream is not None:
+            model.step(n, 1, self.buf[:, self.n_buf:self.n_buf + n],
+                       track_every=self.track_every)
+            self.n_buf += n
+            if (self.n_buf + self.plan.chunk > self.buf.shape[1]
+                    or done + n == self.plan.n_total):
+                self._flush()
+        else:
+            start = done // dec
+            model.step(n, dec, self.rec[:, start:start + (done + n) // dec - start])
+
+    def _flush(self) -> None:
+        rows = self.buf[0, :self.n_buf]
+        self.stream.add(rows)
+        if self.full is not None:
+            self.full[self.n_full:self.n_full + self.n_buf] = rows[:, self.full_cols]
+            self.n_full += self.n_buf
+        kept = rows[self.plan.dec - 1::self.plan.dec]  # the kernel's own decimation: steps
+        self.rec[0, self.n_kept:self.n_kept + len(kept)] = kept  # n with (n+1) % dec == 0
+        self.n_kept += len(kept)
+        self.n_buf = 0
+
+    def result(self, model, static_P, metadata) -> SimulationResult:
+        physics_rate = None
+        if self.full is not None:
+            physics_rate, col = {"t": self.full[:, 0]}, 1
+            for name in self.full_names:
+                shape = model.channels[name].shape
+                k = int(np.prod(shape))
+                physics_rate[name] = self.full[:, col:col + k].reshape(
+                    (self.plan.n_total,) + shape)
+                col += k
+        return SimulationResult(arrays=result_arrays(model, self.rec[0]),
+                                static_wheel_force=static_P, metadata=metadata,
+                                indices=None if self.stream is None else self.stream.arrays(),
+                                physics_rate=physics_rate)
+
+
+def _run(model, controller, cfg, plan: _RunPlan, recorder: _Recorder, progress: bool) -> float:
+    """The run: per chunk, the controller's forces (one call per control period), the
+    physics steps, a divergence check (replayed for its diagnosis) and the profile window's
+    advance. Returns the wall time (s)."""
+    advance_window = getattr(model, "advance_profile_window", None)
+    limit = cfg.control.actuator_force_limit_N
+    n_total = plan.n_total
     wall0 = time.perf_counter()
-    # without a controller, run in chunks only to report progress and check divergence
-    chunk = n_ctrl if controller is not None else max(dec, (int(0.05 / dt) // dec) * dec)
-    # below the physics rate, the indices are computed on the fly from physics-rate rows
-    # (vtgym.streaming_indices) gathered over about BUFFER_S, then decimated into the record
-    stream = StreamingIndices(model.channels, dt, n_total) if dec > 1 else None
-    # the buffer: whole chunks and whole samples of the record (flushed when full)
-    unit = math.lcm(chunk, dec)
-    buf = (np.zeros((1, unit * max(1, int(round(BUFFER_S / dt)) // unit), model.channels.size))
-           if stream is not None else None)
-    # the buffer's rows need the track's channels (a modal sum per wheel) only where the
-    # record keeps them, every dec-th: where each chunk starts on such a row (chunks of
-    # whole samples), the kernel computes them there alone
-    track_every = dec if chunk % dec == 0 else 1
-    n_buf = 0
-    n_kept = 0
-    # the wheel-rail forces at every physics step beside a record below it (an option)
-    full_names = [n for n in ("wheel_rail_force", "lateral_wheel_rail_force")
-                  if n in model.channels] if stream is not None and forces_full else []
-    full_cols = (np.concatenate([[model.channels.offset("t")]]
-                                + [model.channels.indices(n) for n in full_names])
-                 if full_names else None)
-    full = np.zeros((n_total, len(full_cols))) if full_names else None
-    n_full = 0
-
-    def flush():
-        nonlocal n_buf, n_kept, n_full
-        rows = buf[0, :n_buf]
-        stream.add(rows)
-        if full is not None:
-            full[n_full:n_full + n_buf] = rows[:, full_cols]
-            n_full += n_buf
-        kept = rows[dec - 1::dec]  # the kernel's own decimation: steps n with (n+1) % dec == 0
-        rec[0, n_kept:n_kept + len(kept)] = kept
-        n_kept += len(kept)
-        n_buf = 0
-
     done = 0
     next_report = 0.1
-    limit = ctl.actuator_force_limit_N
     while done < n_total:
-        n = min(chunk, n_total - done)
+        n = min(plan.chunk, n_total - done)
         snapshot = replay_snapshot(model)  # to replay a divergence (diagnose_divergence)
         if controller is not None:
             u = controller_forces(controller, controller(model.measurement(0)),
                                   model.actuator_names, model.t[0])
             model.actuator_force[0] = np.clip(u, -limit, limit)
-        if stream is not None:
-            model.step(n, 1, buf[:, n_buf:n_buf + n], track_every=track_every)
-            n_buf += n
-            if n_buf + chunk > buf.shape[1] or done + n == n_total:
-                flush()
-        else:
-            start = done // dec
-            model.step(n, dec, rec[:, start:start + (done + n) // dec - start])
+        recorder.step(model, done, n)
         done += n
         if not np.all(np.isfinite(model.X[0])):  # before the window moves: the replay's
             t_bad = float(model.t[0])  # profile is the chunk's
@@ -831,38 +896,33 @@ def simulate(scenario="default", duration: float | None = None, controller=None,
             el = time.perf_counter() - wall0
             tty = sys.stderr.isatty()
             print(f"{chr(13) if tty else ''}  {100 * done / n_total:5.1f} %  "
-                  f"t = {done * dt:7.3f} s  ({done * dt / max(el, 1e-9):.1f}x real time)",
-                  end="" if tty else "\n", file=sys.stderr, flush=True)
+                  f"t = {done * plan.dt:7.3f} s  ({done * plan.dt / max(el, 1e-9):.1f}x real "
+                  "time)", end="" if tty else "\n", file=sys.stderr, flush=True)
             next_report += 0.1 if tty else 0.25
     wall = time.perf_counter() - wall0
     if progress and sys.stderr.isatty():
         print(file=sys.stderr)
-    arrays = result_arrays(model, rec[0])
+    return wall
+
+
+def _metadata(cfg, model, plan: _RunPlan, seed, controller, irregularity_file, wall,
+              streamed: bool) -> dict:
+    ctl = cfg.control
     metadata = {
         "scenario": cfg.to_dict(), "vehicle": cfg.vehicle.name, "track": cfg.track.name,
-        "speed_kmh": cfg.speed_kmh, "seed": seed, "dt_s": dt,
-        "sample_rate_hz": 1.0 / (dt * dec), "control_rate_hz": ctl.control_rate_hz,
+        "speed_kmh": cfg.speed_kmh, "seed": seed, "dt_s": plan.dt,
+        "sample_rate_hz": 1.0 / (plan.dt * plan.dec), "control_rate_hz": ctl.control_rate_hz,
         "controller": None if controller is None else getattr(
             controller, "name", type(controller).__name__),
         "irregularity_file": None if irregularity_file is None else str(irregularity_file),
         "model": model.describe(), "wall_time_s": wall,
         "channels": {ch.name: {"shape": list(ch.shape), "unit": ch.unit, "doc": ch.doc}
                      for ch in model.channels if ch.saved},
-        "real_time_factor": duration / wall if wall > 0 else float("inf"),
+        "real_time_factor": plan.duration / wall if wall > 0 else float("inf"),
         "conventions": "SI; accelerations and displacements positive up; contact forces "
                        "positive in compression; actuator force positive pushing the car body up",
     }
-    if stream is not None:
+    if streamed:
         metadata["indices"] = (f"on the fly: ride from the accelerations at "
                                f"{RIDE_HZ:g} Hz, safety from the physics-rate force extremes")
-    physics_rate = None
-    if full is not None:
-        physics_rate, col = {"t": full[:, 0]}, 1
-        for name in full_names:
-            shape = model.channels[name].shape
-            k = int(np.prod(shape))
-            physics_rate[name] = full[:, col:col + k].reshape((n_total,) + shape)
-            col += k
-    return SimulationResult(arrays=arrays, static_wheel_force=static_P, metadata=metadata,
-                            indices=None if stream is None else stream.arrays(),
-                            physics_rate=physics_rate)
+    return metadata

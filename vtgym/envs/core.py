@@ -136,7 +136,9 @@ class EnvConfig:
     # residual control on any classical controller: the action adds to its command (a name
     # in configs/agents/controllers.yaml or a spec mapping, built for the env's scenario)
     base_controller: object = None
-    residual_scale: float = 1.0  # residual control: the action's share of the force limit
+    # residual control: the action's share of the force limit, up to 2: a residual that
+    # can override a base saturated the other way (the sum is clipped to the limit)
+    residual_scale: float = 1.0
     # residual control: append the base controller's current command (force / limit) to the
     # observation, so the residual can shape the base's command (e.g. back off where it
     # saturates) without reconstructing it from the sensors
@@ -198,8 +200,8 @@ class EnvConfig:
         need(self.base_skyhook_Ns_per_m >= 0 and math.isfinite(self.base_skyhook_Ns_per_m),
              f"base_skyhook_Ns_per_m = {self.base_skyhook_Ns_per_m} must be >= 0")
         need(self.velocity_highpass_hz > 0, "velocity_highpass_hz must be > 0")
-        need(0 < self.residual_scale <= 1, f"residual_scale = {self.residual_scale} must be "
-                                           "in (0, 1]")
+        need(0 < self.residual_scale <= 2, f"residual_scale = {self.residual_scale} must be "
+                                           "in (0, 2]")
         need(self.base_controller is None or self.base_skyhook_Ns_per_m == 0,
              "base_controller and base_skyhook_Ns_per_m are two residual bases: give one")
         need(self.base_controller is None or isinstance(self.base_controller, (str, dict)),
