@@ -43,6 +43,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from vtgym.envs.core import EnvConfig, SuspensionCore
+
 from .behaviour_cloning import check_warm_start, clone_teachers
 
 ARS_DEFAULTS = {
@@ -325,19 +327,12 @@ def env_variants(cfg: dict, rollout_s: float) -> list[dict]:
     return out
 
 
-def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluate,
-              write_learning_curve) -> Path:
-    """ARS on the config's env (``agents.train``'s ``algo: ARS``); with ``env_variants``,
-    every iteration runs the perturbed policies on each variant (its own profiles)."""
-    from vtgym.envs.core import EnvConfig, SuspensionCore
-
-    s = check_ars_settings(dict(cfg.get("ars") or {}))
-    seed = int(cfg.get("seed", 0))
-    rng = np.random.default_rng(seed)
-    env_kwargs = dict(cfg.get("env", {}))
-    n_dir, top = int(s["n_directions"]), int(s["top_directions"])
+def training_cores(cfg: dict, s: dict):
+    """Each env variant's kwargs, its batched core (2 n_directions runs) and its rollout
+    length in steps; the variants must share one policy's spaces (a clear error if not)."""
     variants = env_variants(cfg, float(s["episode_s"]))
-    cores = [SuspensionCore(EnvConfig.from_kwargs(**kw), n_envs=2 * n_dir) for kw in variants]
+    cores = [SuspensionCore(EnvConfig.from_kwargs(**kw), n_envs=2 * int(s["n_directions"]))
+             for kw in variants]
     n_obs, n_act = cores[0].obs_dim, cores[0].n_actuators
     for j, c in enumerate(cores[1:], start=1):
         if (c.obs_dim, c.n_actuators) != (n_obs, n_act):
@@ -346,6 +341,32 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
                              "variants must share one policy's spaces")
     n_steps = [int(round(kw["episode_s"] / c.control_dt)) for kw, c in
                zip(variants, cores, strict=True)]
+    return variants, cores, n_steps
+
+
+def write_policy_meta(out: Path, cfg: dict, steps: int, wall_s: float, iterations: int,
+                      history: list, config_path: str | None) -> None:
+    """``best_model.yaml`` beside the stored policy: the env kwargs, the training config,
+    the validation history and the command that trains it."""
+    seed = int(cfg.get("seed", 0))
+    meta = {"algo": "ARS", "seed": seed, "total_timesteps": steps, "wall_time_s": wall_s,
+            "iterations": iterations, "env": dict(cfg.get("env", {})),
+            "training_config": cfg, "validation": history,
+            "command": f"python -m agents.train --config {config_path or '<config.yaml>'} "
+                       f"--seed {seed}"}
+    (out / "best_model.yaml").write_text(yaml.safe_dump(json.loads(json.dumps(meta))))
+
+
+def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluate,
+              write_learning_curve) -> Path:
+    """ARS on the config's env (``agents.train``'s ``algo: ARS``); with ``env_variants``,
+    every iteration runs the perturbed policies on each variant (its own profiles)."""
+    s = check_ars_settings(dict(cfg.get("ars") or {}))
+    seed = int(cfg.get("seed", 0))
+    rng = np.random.default_rng(seed)
+    n_dir, top = int(s["n_directions"]), int(s["top_directions"])
+    variants, cores, n_steps = training_cores(cfg, s)
+    n_obs, n_act = cores[0].obs_dim, cores[0].n_actuators
     # the reference controllers of each variant (objective ratio_to_reference), one run each
     ref_names = list(s["references"])
     ref_cores = [[SuspensionCore(EnvConfig.from_kwargs(**reference_kwargs(kw, name)), n_envs=1)
@@ -366,12 +387,7 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
                    if j == 0 else kw for j, kw in enumerate(variants)]
 
     def write_meta():
-        meta = {"algo": "ARS", "seed": seed, "total_timesteps": steps,
-                "wall_time_s": time.time() - t0, "iterations": it, "env": env_kwargs,
-                "training_config": cfg, "validation": history,
-                "command": f"python -m agents.train --config "
-                           f"{config_path or '<config.yaml>'} --seed {seed}"}
-        (out / "best_model.yaml").write_text(yaml.safe_dump(json.loads(json.dumps(meta))))
+        write_policy_meta(out, cfg, steps, time.time() - t0, it, history, config_path)
 
     ref_validation = {}  # variant: each validation episode's least reference cost
 
