@@ -116,14 +116,18 @@ class LinearPolicy:
 
     Gated (``gate_index`` >= 0): the features are [x, g x], g the running RMS of
     z = obs_i / std_i, i = ``gate_index`` (not centred; update ``g^2 += gate_alpha (z^2 -
-    g^2)`` per call, started at z^2); :meth:`reset_episode` starts a new episode's window."""
+    g^2)`` per call, started at z^2); :meth:`reset_episode` starts a new episode's window.
+    A saturating gate (``gate_full_at`` > 0): z = obs_i itself and the weight
+    g = min(1, RMS / gate_full_at), a switch from one law (0) to the other (1)."""
 
-    def __init__(self, M, obs_mean, obs_std, gate_index: int = -1, gate_alpha: float = 0.0):
+    def __init__(self, M, obs_mean, obs_std, gate_index: int = -1, gate_alpha: float = 0.0,
+                 gate_full_at: float = 0.0):
         self.M = np.asarray(M, float)
         self.obs_mean = np.asarray(obs_mean, float)
         self.obs_std = np.asarray(obs_std, float)
         self.gate_index = int(gate_index)
         self.gate_alpha = float(gate_alpha)
+        self.gate_full_at = float(gate_full_at)
         self.reset_episode()
 
     @property
@@ -133,12 +137,14 @@ class LinearPolicy:
     @classmethod
     def load(cls, path) -> LinearPolicy:
         with np.load(path) as z:
-            gate = ((int(z["gate_index"]), float(z["gate_alpha"])) if "gate_index" in z
-                    else (-1, 0.0))
+            gate = ((int(z["gate_index"]), float(z["gate_alpha"]),
+                     float(z["gate_full_at"]) if "gate_full_at" in z else 0.0)
+                    if "gate_index" in z else (-1, 0.0, 0.0))
             return cls(z["M"], z["obs_mean"], z["obs_std"], *gate)
 
     def save(self, path) -> None:
-        extra = ({"gate_index": self.gate_index, "gate_alpha": self.gate_alpha}
+        extra = ({"gate_index": self.gate_index, "gate_alpha": self.gate_alpha,
+                  **({"gate_full_at": self.gate_full_at} if self.gate_full_at > 0 else {})}
                  if self.gate_index >= 0 else {})
         with open(path, "wb") as f:  # an .npz archive under the policy's .zip name
             np.savez(f, M=self.M, obs_mean=self.obs_mean, obs_std=self.obs_std, **extra)
@@ -150,10 +156,10 @@ class LinearPolicy:
         obs = np.asarray(obs, float)
         x = (obs - self.obs_mean) / self.obs_std
         if self.gate_index >= 0:
-            i = self.gate_index
-            self._gate_ms = gate_update(self._gate_ms, obs[..., i] / self.obs_std[i],
+            gate = (self.gate_index, self.gate_alpha, self.gate_full_at)
+            self._gate_ms = gate_update(self._gate_ms, gate_input(obs, self.obs_std, gate),
                                         self.gate_alpha)
-            x = gated_features(x, self._gate_ms)
+            x = gated_features(x, self._gate_ms, self.gate_full_at)
         a = np.clip(x @ self.M.T, -1.0, 1.0)
         return a.astype(np.float32), None
 
@@ -164,20 +170,37 @@ def gate_update(mean_square, x_gate, alpha: float):
     return x2 if mean_square is None else mean_square + alpha * (x2 - mean_square)
 
 
-def gated_features(x, mean_square):
-    """[x, g x] with g = sqrt(mean_square) (per row for a batch)."""
-    g = np.sqrt(np.asarray(mean_square, float))[..., None]
+def gate_input(obs, obs_std, gate):
+    """The gated observation as the gate reads it: over its standard deviation, or itself
+    for a saturating gate (its ``full_at`` in the observation's own units)."""
+    index, _, full_at = gate
+    return obs[..., index] if full_at > 0 else obs[..., index] / obs_std[index]
+
+
+def gate_weight(mean_square, full_at: float = 0.0):
+    """g = sqrt(mean_square), or min(1, g / full_at) for a saturating gate."""
+    g = np.sqrt(np.asarray(mean_square, float))
+    return np.minimum(1.0, g / full_at) if full_at > 0 else g
+
+
+def gated_features(x, mean_square, full_at: float = 0.0):
+    """[x, g x] with g = :func:`gate_weight` (per row for a batch)."""
+    g = gate_weight(mean_square, full_at)[..., None]
     return np.concatenate([x, g * x], axis=-1)
 
 
-def gate_settings(gate, observation_names, control_dt_s: float) -> tuple[int, float]:
-    """(index, alpha) of ``ars.gate`` ({observation, window_s}) for an env's observation
-    names and control step; (-1, 0) without a gate. Clear errors naming the key."""
+GATE_KEYS = {"observation", "window_s"}  # and optionally full_at (a saturating gate)
+
+
+def gate_settings(gate, observation_names, control_dt_s: float) -> tuple[int, float, float]:
+    """(index, alpha, full_at) of ``ars.gate`` ({observation, window_s[, full_at]}) for an
+    env's observation names and control step; (-1, 0, 0) without a gate (full_at 0: not
+    saturating). Clear errors naming the key."""
     if gate is None:
-        return -1, 0.0
-    if not isinstance(gate, dict) or set(gate) != {"observation", "window_s"}:
+        return -1, 0.0, 0.0
+    if not (isinstance(gate, dict) and GATE_KEYS <= set(gate) <= GATE_KEYS | {"full_at"}):
         raise ValueError(f"ars.gate = {gate!r} must be a mapping with the keys observation "
-                         "and window_s (or null)")
+                         "and window_s, optionally full_at (or null)")
     names = list(observation_names)
     if gate["observation"] not in names:
         raise ValueError(f"ars.gate.observation = {gate['observation']!r}; allowed: the env's "
@@ -186,7 +209,11 @@ def gate_settings(gate, observation_names, control_dt_s: float) -> tuple[int, fl
     if not (math.isfinite(window) and window >= control_dt_s):
         raise ValueError(f"ars.gate.window_s = {gate['window_s']} must be >= the control "
                          f"step {control_dt_s} s")
-    return names.index(gate["observation"]), control_dt_s / window
+    full_at = float(gate.get("full_at", 0.0))
+    if "full_at" in gate and not (math.isfinite(full_at) and full_at > 0):
+        raise ValueError(f"ars.gate.full_at = {gate['full_at']} must be > 0 (the gated "
+                         "observation's RMS at which the second law is fully on)")
+    return names.index(gate["observation"]), control_dt_s / window, full_at
 
 
 class RunningStats:
@@ -248,9 +275,9 @@ def check_ars_settings(ars: dict) -> dict:
                          "names), and ars.references that objective")
     gate = s["gate"]
     if gate is not None and not (isinstance(gate, dict)
-                                 and set(gate) == {"observation", "window_s"}):
+                                 and GATE_KEYS <= set(gate) <= GATE_KEYS | {"full_at"}):
         raise ValueError(f"ars.gate = {gate!r} must be a mapping with the keys observation "
-                         "and window_s (or null)")
+                         "and window_s, optionally full_at (or null)")
     if not (float(s["hinge"]) >= 0 and math.isfinite(float(s["hinge"]))):
         raise ValueError(f"ars.hinge = {s['hinge']} must be >= 0")
     for key in ("step_size", "noise_std", "episode_s"):
@@ -278,15 +305,15 @@ def policy_features(obs, stats, gate, gate_ms):
     """A linear policy's features of one step of every run: (obs - mean) / std, gated
     ([x, g x], the gate's running mean square ``gate_ms`` updated) where ``gate`` says."""
     x = (obs - stats.mean) / stats.std
-    gate_index, gate_alpha = gate
+    gate_index, gate_alpha, full_at = gate
     if gate_index >= 0:
-        gate_ms = gate_update(gate_ms, obs[:, gate_index] / stats.std[gate_index], gate_alpha)
-        x = gated_features(x, gate_ms)
+        gate_ms = gate_update(gate_ms, gate_input(obs, stats.std, gate), gate_alpha)
+        x = gated_features(x, gate_ms, full_at)
     return x, gate_ms
 
 
 def rollout(core, policies_M, obs_stats, options, n_steps, penalty, collect=None,
-            gate=(-1, 0.0)):
+            gate=(-1, 0.0, 0.0)):
     """Run every policy ``policies_M[b]`` (n_envs, n_act, n_features) on env b from the same
     reset ``options``; returns each one's mean reward per step (terminated runs score
     ``-penalty`` for the steps they lost). ``collect``: a list the visited observations
@@ -355,6 +382,19 @@ def write_policy_meta(out: Path, cfg: dict, steps: int, wall_s: float, iteration
             "command": f"python -m agents.train --config {config_path or '<config.yaml>'} "
                        f"--seed {seed}"}
     (out / "best_model.yaml").write_text(yaml.safe_dump(json.loads(json.dumps(meta))))
+
+
+def warm_start(ws, cores, n_steps, stats, gate, rng, M):
+    """``ars.warm_start``'s policy (:mod:`agents.behaviour_cloning`), or M as it is."""
+    warm = check_warm_start(ws, len(cores))
+    if warm is None:
+        return M
+    if warm["gated_labels"] and gate[2] <= 0:
+        raise ValueError("ars.warm_start.gated_labels needs a saturating ars.gate (full_at): "
+                         "the labels are weighed by the gate's 0..1")
+    return clone_teachers(cores, n_steps, warm, stats,
+                          lambda obs, ms: policy_features(obs, stats, gate, ms), rng,
+                          lambda ms: gate_weight(ms, gate[2]))
 
 
 def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluate,
@@ -450,10 +490,7 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     seen = []
     run_all(np.zeros((2 * n_dir, n_act, n_feat)), seen)
     stats.update(np.concatenate(seen))
-    warm = check_warm_start(s["warm_start"], len(variants))
-    if warm is not None:
-        M = clone_teachers(cores, n_steps, warm, stats,
-                           lambda obs, ms: policy_features(obs, stats, gate, ms), rng)
+    M = warm_start(s["warm_start"], cores, n_steps, stats, gate, rng, M)
     validate()
     next_eval = n_done + every
     while n_done < steps:

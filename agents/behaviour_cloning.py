@@ -32,7 +32,8 @@ from vtgym.arrays import controller_forces
 
 __all__ = ["WARM_START_KEYS", "censored_least_squares", "check_warm_start", "clone_teachers"]
 
-WARM_START_KEYS = ("teachers", "dagger_iterations", "rollouts", "ridge", "ignore_observations")
+WARM_START_KEYS = ("teachers", "dagger_iterations", "rollouts", "ridge", "ignore_observations",
+                   "gated_labels")
 # what the fit leaves out by default: the command's own past (the applied force, the
 # filter's actuator-force states). A teacher's command is smooth, so "repeat the last
 # action" fits its labels well and acts badly: the student's last action is its own, not
@@ -66,7 +67,8 @@ def check_warm_start(ws, n_variants: int) -> dict | None:
                          "configs/agents/controllers.yaml")
     out = {"teachers": teachers, "dagger_iterations": int(ws.get("dagger_iterations", 3)),
            "rollouts": int(ws.get("rollouts", 2)), "ridge": float(ws.get("ridge", 1e-3)),
-           "ignore_observations": list(ws.get("ignore_observations", DEFAULT_IGNORED))}
+           "ignore_observations": list(ws.get("ignore_observations", DEFAULT_IGNORED)),
+           "gated_labels": bool(ws.get("gated_labels", False))}
     if not all(isinstance(p, str) for p in out["ignore_observations"]):
         raise ValueError(f"ars.warm_start.ignore_observations = {ws['ignore_observations']!r} "
                          "must be a list of observation names (fnmatch patterns)")
@@ -123,12 +125,17 @@ class _Teachers:
         return np.clip(out, -1.0, 1.0)
 
 
-def clone_teachers(cores, n_steps, settings, stats, gate_features, rng) -> np.ndarray:
+def clone_teachers(cores, n_steps, settings, stats, gate_features, rng,
+                   gate_weight=None) -> np.ndarray:
     """The warm-start M (n_act, n_features) by DAgger (module doc). ``cores``: one
     :class:`vtgym.envs.core.SuspensionCore` per env variant; ``n_steps``: each variant's
     rollout length; ``stats``: the observation statistics (updated with each iteration's
     visits before its fit); ``gate_features(obs, gate_ms) -> (phi, gate_ms)``: the
-    policy's features of one step of every run (the gate's window carried in gate_ms)."""
+    policy's features of one step of every run (the gate's window carried in gate_ms).
+    ``settings["gated_labels"]``: each label times the policy's own gate weight
+    ``gate_weight(gate_ms)`` (n_runs,) at that step, so that the teacher's law is taught
+    as the gated part switches it on (base + w (teacher - base): with a saturating gate,
+    the base where w = 0, the teacher where w = 1)."""
     n_act = cores[0].n_actuators
     names = cores[0].observation_names()
     used = np.array([not any(fnmatch.fnmatchcase(nm, p) for p in settings["ignore_observations"])
@@ -147,11 +154,14 @@ def clone_teachers(cores, n_steps, settings, stats, gate_features, rng) -> np.nd
                 teacher.reset()
                 gate_ms, seen, labels = None, [], []
                 for _ in range(n):
-                    labels.append(teacher.targets(scale))
+                    phi, gate_ms = gate_features(obs, gate_ms)
+                    y = teacher.targets(scale)
+                    if settings["gated_labels"]:
+                        y = y * np.asarray(gate_weight(gate_ms), float).reshape(-1, 1)
+                    labels.append(y)
                     seen.append(obs.copy())
                     a = np.zeros((core.n_envs, n_act))
                     if M is not None:
-                        phi, gate_ms = gate_features(obs, gate_ms)
                         a = np.clip(phi @ M.T, -1.0, 1.0)
                     obs, _, term, _, _ = core.step(a.astype(np.float32))
                     if np.any(term):

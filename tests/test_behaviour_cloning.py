@@ -33,7 +33,7 @@ def test_dagger_recovers_the_skyhook_from_the_velocity_estimates():
     core = _core()
     stats = RunningStats(core.obs_dim)
     stats.update(core.reset_envs(range(core.n_envs)))
-    gate = (-1, 0.0)
+    gate = (-1, 0.0, 0.0)
     settings = check_warm_start({"teachers": [TEACHER], "dagger_iterations": 2,
                                  "rollouts": 1, "ridge": 1e-9}, 1)
     M = clone_teachers([core], [600], settings, stats,
@@ -93,3 +93,51 @@ def test_a_gated_warm_start_fits_the_gated_features():
 def test_warm_start_settings_are_checked_by_name(ws, match):
     with pytest.raises(ValueError, match=match):
         check_warm_start(ws, 1)
+
+
+def test_gated_labels_teach_the_teacher_as_the_gate_switches_it_on():
+    """``gated_labels``: each label is the teacher's residual times the policy's own gate
+    weight, so that base + w (teacher - base) is what the gated part learns. With the
+    gate on the (constant) speed observation at twice its value, w = 0.5 throughout: the
+    policy's gain on each velocity estimate (its plain and gated features together) is
+    half the teacher's."""
+    from vtgym.agents.ars import gate_weight
+
+    core = _core(n_envs=2)
+    names = core.observation_names()
+    stats = RunningStats(core.obs_dim)
+    obs0 = core.reset_envs(range(core.n_envs))
+    stats.update(obs0)
+    speed_obs = float(obs0[0, names.index("speed")])
+    gate = gate_settings({"observation": "speed", "window_s": 0.05,
+                          "full_at": 2.0 * speed_obs}, names, core.control_dt)
+    settings = check_warm_start({"teachers": [TEACHER], "dagger_iterations": 2,
+                                 "gated_labels": True, "ridge": 1e-9}, 1)
+    M = clone_teachers([core], [600], settings, stats,
+                       lambda obs, ms: policy_features(obs, stats, gate, ms),
+                       np.random.default_rng(2), lambda ms: gate_weight(ms, gate[2]))
+    n = core.obs_dim
+    gains = (M[:, :n] + 0.5 * M[:, n:]) / stats.std  # the action per observation unit
+    scale = core.obs_layout.velocity_scale[0]
+    expected = -TEACHER["c_sky_Ns_per_m"] * scale / float(core.force_limit)
+    for j, name in enumerate(("carbody_vel_est_front", "carbody_vel_est_rear")):
+        assert gains[j, names.index(name)] == pytest.approx(0.5 * expected, rel=0.01)
+
+
+def test_a_saturating_gate_switches_between_its_two_laws(tmp_path):
+    """``gate.full_at``: the weight is min(1, RMS of the observation itself / full_at): 0
+    where the observation is 0, 1 from full_at on, linear between; stored with the policy."""
+    from vtgym.agents.ars import LinearPolicy
+
+    n_obs = 2
+    M = np.zeros((1, 2 * n_obs))
+    M[0, n_obs + 1] = 1.0  # the action is w x_1
+    for level, w in ((0.0, 0.0), (0.3, 0.5), (0.6, 1.0), (1.2, 1.0)):
+        p = LinearPolicy(M, np.zeros(n_obs), 3.0 * np.ones(n_obs), gate_index=0,
+                         gate_alpha=0.1, gate_full_at=0.6)
+        a, _ = p.predict(np.array([level, 0.9]))
+        assert a[0] == pytest.approx(w * 0.3, abs=1e-7)  # x_1 = 0.9 / 3
+    p.save(tmp_path / "p.zip")
+    assert LinearPolicy.load(tmp_path / "p.zip").gate_full_at == 0.6
+    with pytest.raises(ValueError, match="full_at = -1 must be > 0"):
+        gate_settings({"observation": "a", "window_s": 1.0, "full_at": -1}, ["a"], 0.005)
