@@ -118,16 +118,18 @@ class LinearPolicy:
     z = obs_i / std_i, i = ``gate_index`` (not centred; update ``g^2 += gate_alpha (z^2 -
     g^2)`` per call, started at z^2); :meth:`reset_episode` starts a new episode's window.
     A saturating gate (``gate_full_at`` > 0): z = obs_i itself and the weight
-    g = min(1, RMS / gate_full_at), a switch from one law (0) to the other (1)."""
+    g = clip((RMS - gate_zero_below) / (gate_full_at - gate_zero_below), 0, 1), a switch
+    from one law (0) to the other (1)."""
 
     def __init__(self, M, obs_mean, obs_std, gate_index: int = -1, gate_alpha: float = 0.0,
-                 gate_full_at: float = 0.0):
+                 gate_full_at: float = 0.0, gate_zero_below: float = 0.0):
         self.M = np.asarray(M, float)
         self.obs_mean = np.asarray(obs_mean, float)
         self.obs_std = np.asarray(obs_std, float)
         self.gate_index = int(gate_index)
         self.gate_alpha = float(gate_alpha)
         self.gate_full_at = float(gate_full_at)
+        self.gate_zero_below = float(gate_zero_below)
         self.reset_episode()
 
     @property
@@ -138,13 +140,16 @@ class LinearPolicy:
     def load(cls, path) -> LinearPolicy:
         with np.load(path) as z:
             gate = ((int(z["gate_index"]), float(z["gate_alpha"]),
-                     float(z["gate_full_at"]) if "gate_full_at" in z else 0.0)
-                    if "gate_index" in z else (-1, 0.0, 0.0))
+                     float(z["gate_full_at"]) if "gate_full_at" in z else 0.0,
+                     float(z["gate_zero_below"]) if "gate_zero_below" in z else 0.0)
+                    if "gate_index" in z else (-1, 0.0, 0.0, 0.0))
             return cls(z["M"], z["obs_mean"], z["obs_std"], *gate)
 
     def save(self, path) -> None:
         extra = ({"gate_index": self.gate_index, "gate_alpha": self.gate_alpha,
-                  **({"gate_full_at": self.gate_full_at} if self.gate_full_at > 0 else {})}
+                  **({"gate_full_at": self.gate_full_at,
+                      "gate_zero_below": self.gate_zero_below}
+                     if self.gate_full_at > 0 else {})}
                  if self.gate_index >= 0 else {})
         with open(path, "wb") as f:  # an .npz archive under the policy's .zip name
             np.savez(f, M=self.M, obs_mean=self.obs_mean, obs_std=self.obs_std, **extra)
@@ -156,10 +161,10 @@ class LinearPolicy:
         obs = np.asarray(obs, float)
         x = (obs - self.obs_mean) / self.obs_std
         if self.gate_index >= 0:
-            gate = (self.gate_index, self.gate_alpha, self.gate_full_at)
+            gate = (self.gate_index, self.gate_alpha, self.gate_full_at, self.gate_zero_below)
             self._gate_ms = gate_update(self._gate_ms, gate_input(obs, self.obs_std, gate),
                                         self.gate_alpha)
-            x = gated_features(x, self._gate_ms, self.gate_full_at)
+            x = gated_features(x, self._gate_ms, *gate[2:])
         a = np.clip(x @ self.M.T, -1.0, 1.0)
         return a.astype(np.float32), None
 
@@ -173,34 +178,39 @@ def gate_update(mean_square, x_gate, alpha: float):
 def gate_input(obs, obs_std, gate):
     """The gated observation as the gate reads it: over its standard deviation, or itself
     for a saturating gate (its ``full_at`` in the observation's own units)."""
-    index, _, full_at = gate
+    index, full_at = gate[0], gate[2]
     return obs[..., index] if full_at > 0 else obs[..., index] / obs_std[index]
 
 
-def gate_weight(mean_square, full_at: float = 0.0):
-    """g = sqrt(mean_square), or min(1, g / full_at) for a saturating gate."""
+def gate_weight(mean_square, full_at: float = 0.0, zero_below: float = 0.0):
+    """g = sqrt(mean_square); for a saturating gate (full_at > 0) the weight
+    clip((g - zero_below) / (full_at - zero_below), 0, 1)."""
     g = np.sqrt(np.asarray(mean_square, float))
-    return np.minimum(1.0, g / full_at) if full_at > 0 else g
+    if full_at <= 0:
+        return g
+    return np.clip((g - zero_below) / (full_at - zero_below), 0.0, 1.0)
 
 
-def gated_features(x, mean_square, full_at: float = 0.0):
+def gated_features(x, mean_square, full_at: float = 0.0, zero_below: float = 0.0):
     """[x, g x] with g = :func:`gate_weight` (per row for a batch)."""
-    g = gate_weight(mean_square, full_at)[..., None]
+    g = gate_weight(mean_square, full_at, zero_below)[..., None]
     return np.concatenate([x, g * x], axis=-1)
 
 
-GATE_KEYS = {"observation", "window_s"}  # and optionally full_at (a saturating gate)
+GATE_KEYS = {"observation", "window_s"}  # a saturating gate: full_at[, zero_below]
+SATURATING_KEYS = {"full_at", "zero_below"}
 
 
-def gate_settings(gate, observation_names, control_dt_s: float) -> tuple[int, float, float]:
-    """(index, alpha, full_at) of ``ars.gate`` ({observation, window_s[, full_at]}) for an
-    env's observation names and control step; (-1, 0, 0) without a gate (full_at 0: not
-    saturating). Clear errors naming the key."""
+def gate_settings(gate, observation_names, control_dt_s: float) -> tuple:
+    """(index, alpha, full_at, zero_below) of ``ars.gate`` ({observation, window_s[,
+    full_at[, zero_below]]}) for an env's observation names and control step; (-1, 0, 0, 0)
+    without a gate (full_at 0: not saturating). Clear errors naming the key."""
     if gate is None:
-        return -1, 0.0, 0.0
-    if not (isinstance(gate, dict) and GATE_KEYS <= set(gate) <= GATE_KEYS | {"full_at"}):
+        return -1, 0.0, 0.0, 0.0
+    if not (isinstance(gate, dict) and GATE_KEYS <= set(gate) <= GATE_KEYS | SATURATING_KEYS
+            and ("zero_below" not in gate or "full_at" in gate)):
         raise ValueError(f"ars.gate = {gate!r} must be a mapping with the keys observation "
-                         "and window_s, optionally full_at (or null)")
+                         "and window_s, optionally full_at and zero_below (or null)")
     names = list(observation_names)
     if gate["observation"] not in names:
         raise ValueError(f"ars.gate.observation = {gate['observation']!r}; allowed: the env's "
@@ -210,10 +220,14 @@ def gate_settings(gate, observation_names, control_dt_s: float) -> tuple[int, fl
         raise ValueError(f"ars.gate.window_s = {gate['window_s']} must be >= the control "
                          f"step {control_dt_s} s")
     full_at = float(gate.get("full_at", 0.0))
+    zero_below = float(gate.get("zero_below", 0.0))
     if "full_at" in gate and not (math.isfinite(full_at) and full_at > 0):
         raise ValueError(f"ars.gate.full_at = {gate['full_at']} must be > 0 (the gated "
                          "observation's RMS at which the second law is fully on)")
-    return names.index(gate["observation"]), control_dt_s / window, full_at
+    if not (math.isfinite(zero_below) and 0 <= zero_below < max(full_at, 1e-300)):
+        raise ValueError(f"ars.gate.zero_below = {gate.get('zero_below')} must be in [0, "
+                         f"full_at = {full_at}) (the RMS below which the second law is off)")
+    return names.index(gate["observation"]), control_dt_s / window, full_at, zero_below
 
 
 class RunningStats:
@@ -275,9 +289,9 @@ def check_ars_settings(ars: dict) -> dict:
                          "names), and ars.references that objective")
     gate = s["gate"]
     if gate is not None and not (isinstance(gate, dict)
-                                 and GATE_KEYS <= set(gate) <= GATE_KEYS | {"full_at"}):
+                                 and GATE_KEYS <= set(gate) <= GATE_KEYS | SATURATING_KEYS):
         raise ValueError(f"ars.gate = {gate!r} must be a mapping with the keys observation "
-                         "and window_s, optionally full_at (or null)")
+                         "and window_s, optionally full_at and zero_below (or null)")
     if not (float(s["hinge"]) >= 0 and math.isfinite(float(s["hinge"]))):
         raise ValueError(f"ars.hinge = {s['hinge']} must be >= 0")
     for key in ("step_size", "noise_std", "episode_s"):
@@ -305,15 +319,15 @@ def policy_features(obs, stats, gate, gate_ms):
     """A linear policy's features of one step of every run: (obs - mean) / std, gated
     ([x, g x], the gate's running mean square ``gate_ms`` updated) where ``gate`` says."""
     x = (obs - stats.mean) / stats.std
-    gate_index, gate_alpha, full_at = gate
+    gate_index, gate_alpha = gate[:2]
     if gate_index >= 0:
         gate_ms = gate_update(gate_ms, gate_input(obs, stats.std, gate), gate_alpha)
-        x = gated_features(x, gate_ms, full_at)
+        x = gated_features(x, gate_ms, *gate[2:])
     return x, gate_ms
 
 
 def rollout(core, policies_M, obs_stats, options, n_steps, penalty, collect=None,
-            gate=(-1, 0.0, 0.0)):
+            gate=(-1, 0.0, 0.0, 0.0)):
     """Run every policy ``policies_M[b]`` (n_envs, n_act, n_features) on env b from the same
     reset ``options``; returns each one's mean reward per step (terminated runs score
     ``-penalty`` for the steps they lost). ``collect``: a list the visited observations
@@ -394,7 +408,7 @@ def warm_start(ws, cores, n_steps, stats, gate, rng, M):
                          "the labels are weighed by the gate's 0..1")
     return clone_teachers(cores, n_steps, warm, stats,
                           lambda obs, ms: policy_features(obs, stats, gate, ms), rng,
-                          lambda ms: gate_weight(ms, gate[2]))
+                          lambda ms: gate_weight(ms, *gate[2:]))
 
 
 def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluate,

@@ -15,10 +15,10 @@ the base itself, a zero residual):
 with ``phi_k`` the policy's features at step k (the normalised observation, gated or
 not: :class:`agents.ars.LinearPolicy`), ``u_base`` the base's command and ``s F_max`` the
 residual's force range. DAgger (Ross, Gordon & Bagnell 2011): the first rollouts run the
-base (M = 0), each further one the policy fitted so far, and the fit is redone on all the
-data gathered: the teacher labels the states the student itself reaches, not only the
-teacher's own. Teachers run beside the rollouts as observers on the same measurements the
-base gets (a teacher's filter or integrator state follows the run; it never acts).
+teacher (its label as the action), each further one the policy fitted so far, and the fit
+is redone on all the data gathered: the teacher labels the states the student itself
+reaches, not only the teacher's own. Teachers run beside the rollouts as observers on the
+same measurements the base gets (a teacher's filter or integrator state follows the run).
 """
 
 from __future__ import annotations
@@ -109,6 +109,19 @@ class _Teachers:
             if hasattr(c, "reset"):
                 c.reset()
 
+    def command_sent(self) -> None:
+        """After a step: each teacher with a filter (``command_sent``) learns the command
+        the run actually sent (the student's), which its next prediction uses; a filter that
+        predicted with its own unsent command would drift from the run's state."""
+        if self.name is None:
+            return
+        core = self.core
+        for b, c in enumerate(self.controllers):
+            if hasattr(c, "command_sent"):
+                forces = np.zeros(len(core.model.actuator_names))
+                forces[np.asarray(core.active)] = core.last_action[b] * core.force_limit
+                c.command_sent(forces)
+
     def targets(self, scale_N: float) -> np.ndarray:
         """The residual each run's teacher asks for, in action units (n_envs, n_act)."""
         core = self.core
@@ -160,10 +173,11 @@ def clone_teachers(cores, n_steps, settings, stats, gate_features, rng,
                         y = y * np.asarray(gate_weight(gate_ms), float).reshape(-1, 1)
                     labels.append(y)
                     seen.append(obs.copy())
-                    a = np.zeros((core.n_envs, n_act))
-                    if M is not None:
-                        a = np.clip(phi @ M.T, -1.0, 1.0)
+                    # the first iteration runs the teacher (its label acts), the others
+                    # the policy fitted so far
+                    a = y if M is None else np.clip(phi @ M.T, -1.0, 1.0)
                     obs, _, term, _, _ = core.step(a.astype(np.float32))
+                    teacher.command_sent()
                     if np.any(term):
                         break
                 fresh.append((np.stack(seen), np.stack(labels)))

@@ -257,9 +257,9 @@ def test_gate_is_the_running_rms_of_its_observation_and_survives_save_and_load(t
     assert p.predict(x)[0][0] > 0.2  # p's window still remembers the 0.6 steps
     p.reset_episode()
     assert p.predict(x)[0][0] == pytest.approx(0.1, rel=1e-6)
-    assert gate_settings(None, ["a"], 0.005) == (-1, 0.0, 0.0)
+    assert gate_settings(None, ["a"], 0.005) == (-1, 0.0, 0.0, 0.0)
     assert gate_settings({"observation": "b", "window_s": 2.0}, ["a", "b"], 0.005) == \
-        (1, 0.0025, 0.0)
+        (1, 0.0025, 0.0, 0.0)
     with pytest.raises(ValueError, match="allowed: the env's observation names a, b"):
         gate_settings({"observation": "c", "window_s": 2.0}, ["a", "b"], 0.005)
     with pytest.raises(ValueError, match="window_s = 0.001 must be >= the control step"):

@@ -9,7 +9,6 @@ import pytest
 from vtgym.agents.ars import RunningStats, gate_settings, policy_features, rollout
 from vtgym.agents.behaviour_cloning import check_warm_start, clone_teachers
 
-
 TEACHER = {"type": "skyhook", "c_sky_Ns_per_m": 4.0e5, "velocity": "estimated",
            "highpass_hz": 0.2}
 
@@ -33,7 +32,7 @@ def test_dagger_recovers_the_skyhook_from_the_velocity_estimates():
     core = _core()
     stats = RunningStats(core.obs_dim)
     stats.update(core.reset_envs(range(core.n_envs)))
-    gate = (-1, 0.0, 0.0)
+    gate = (-1, 0.0, 0.0, 0.0)
     settings = check_warm_start({"teachers": [TEACHER], "dagger_iterations": 2,
                                  "rollouts": 1, "ridge": 1e-9}, 1)
     M = clone_teachers([core], [600], settings, stats,
@@ -115,7 +114,7 @@ def test_gated_labels_teach_the_teacher_as_the_gate_switches_it_on():
                                  "gated_labels": True, "ridge": 1e-9}, 1)
     M = clone_teachers([core], [600], settings, stats,
                        lambda obs, ms: policy_features(obs, stats, gate, ms),
-                       np.random.default_rng(2), lambda ms: gate_weight(ms, gate[2]))
+                       np.random.default_rng(2), lambda ms: gate_weight(ms, *gate[2:]))
     n = core.obs_dim
     gains = (M[:, :n] + 0.5 * M[:, n:]) / stats.std  # the action per observation unit
     scale = core.obs_layout.velocity_scale[0]
