@@ -362,10 +362,35 @@ def env_variants(cfg: dict, rollout_s: float) -> list[dict]:
         raise ValueError("env_variants must be a list of mappings of env kwargs")
     out = []
     for v in variants:
-        kw = {**base, **v}
+        kw = {**base, **{k: x for k, x in v.items() if k != "eval"}}
         kw["episode_s"] = float(v.get("episode_s", rollout_s))
         out.append(kw)
     return out
+
+
+EVAL_KEYS = ("seeds", "speed_kmh", "spectrum", "contact")
+
+
+def variant_eval(cfg: dict, j: int) -> tuple:
+    """(seeds, speeds, spectra, contacts) of variant j's validation episodes: its own
+    ``env_variants[j].eval`` (the keys of the config's ``eval``, and ``contact``: the
+    wheel-rail pair of each episode, an index into ``contact_choices``) over the config's
+    ``eval``."""
+    from .train import eval_settings
+
+    seeds, speeds, spectra, _ = eval_settings(cfg)
+    contacts = cfg.get("eval", {}).get("contact")
+    variants = cfg.get("env_variants") or [{}]
+    own = variants[j].get("eval") if j < len(variants) else None
+    if own is not None:
+        unknown = set(own) - set(EVAL_KEYS)
+        if unknown:
+            raise ValueError(f"env_variants[{j}].eval: unknown key(s) {sorted(unknown)}; "
+                             f"allowed: {', '.join(EVAL_KEYS)}")
+        seeds = own.get("seeds", seeds)
+        speeds = own.get("speed_kmh", [300.0] * len(seeds) if "seeds" in own else speeds)
+        spectra, contacts = own.get("spectrum", spectra), own.get("contact", contacts)
+    return seeds, speeds, spectra, contacts
 
 
 def training_cores(cfg: dict, s: dict):
@@ -431,7 +456,7 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     M = np.zeros((n_act, n_feat))
     from .train import eval_settings
 
-    seeds, speeds, spectra, every = eval_settings(cfg)
+    every = eval_settings(cfg)[3]
     spectra_train = [list(c.cfg.spectrum_choices or [None]) for c in cores]
     history, curve = [], []
     t0 = time.time()
@@ -446,12 +471,13 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     ref_validation = {}  # variant: each validation episode's least reference cost
 
     def episode_scores(j, kw, policy):
-        r = np.asarray(evaluate(policy, kw, seeds, speeds, spectra, per_episode=True))
+        ev = variant_eval(cfg, j)
+        r = np.asarray(evaluate(policy, kw, *ev, per_episode=True))
         if not ref_names:
             return score(r, s["objective"])
         if j not in ref_validation:
-            per_ref = [evaluate(ZeroPolicy(n_act), reference_kwargs(kw, name), seeds, speeds,
-                                spectra, per_episode=True) for name in ref_names]
+            per_ref = [evaluate(ZeroPolicy(n_act), reference_kwargs(kw, name), *ev,
+                                per_episode=True) for name in ref_names]
             ref_validation[j] = np.max(np.array(per_ref), axis=0)  # the least cost
         return np.array([ratio_score(x, ref, float(s["hinge"]))
                          for x, ref in zip(r, ref_validation[j], strict=True)])

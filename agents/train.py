@@ -89,20 +89,27 @@ def eval_settings(cfg: dict) -> tuple:
             int(ev.get("every_steps", 50000)))
 
 
-def evaluate(model, env_kwargs: dict, seeds, speeds, spectra=None, per_episode=False):
-    """Mean per-step reward of the deterministic policy over (seed, speed[, spectrum])
-    episodes (``spectra``: each episode's irregularity spectrum; None: the env's draw);
-    ``per_episode``: each episode's mean reward per step instead (a list)."""
+def evaluate(model, env_kwargs: dict, seeds, speeds, spectra=None, contacts=None,
+             per_episode=False):
+    """Mean per-step reward of the deterministic policy over (seed, speed[, spectrum[,
+    contact]]) episodes (``spectra``: each episode's irregularity spectrum, ``contacts``
+    its wheel-rail pair, an index into the env's ``contact_choices``; None: the env's
+    draw); ``per_episode``: each episode's mean reward per step instead (a list)."""
     env = _make_eval_env(**{k: v for k, v in env_kwargs.items() if k != "speed_range_kmh"},
                          speed_kmh=max(speeds))
     rewards = []
     spectra = [None] * len(seeds) if spectra is None else list(spectra)
     if len(spectra) != len(seeds):
         raise ValueError(f"eval.spectrum has {len(spectra)} entries for {len(seeds)} seeds")
-    for seed, v, spectrum in zip(seeds, speeds, spectra, strict=True):
+    contacts = [None] * len(seeds) if contacts is None else list(contacts)
+    if len(contacts) != len(seeds):
+        raise ValueError(f"eval.contact has {len(contacts)} entries for {len(seeds)} seeds")
+    for seed, v, spectrum, contact in zip(seeds, speeds, spectra, contacts, strict=True):
         options = {"speed_kmh": float(v)}
         if spectrum is not None:
             options["spectrum"] = str(spectrum)
+        if contact is not None:
+            options["contact"] = int(contact)
         obs, _ = env.reset(seed=int(seed), options=options)
         if hasattr(model, "reset_episode"):  # a stateful policy (a gated ARS policy's window)
             model.reset_episode()

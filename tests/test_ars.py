@@ -314,3 +314,21 @@ def test_the_gate_reads_its_observation_uncentred():
     assert p.predict(np.array([0.0, 0.5]))[0][0] == 0.0
     p.reset_episode()
     assert p.predict(np.array([0.4, 0.5]))[0][0] == pytest.approx(0.2 * 0.5, rel=1e-6)
+
+
+def test_each_variant_may_validate_on_its_own_episodes():
+    """``env_variants[j].eval`` overrides the config's ``eval`` for that variant's
+    validation (seeds, speeds, spectra, wheel-rail pairs), is not passed to the env, and
+    an unknown key is refused by name."""
+    from vtgym.agents.ars import env_variants, variant_eval
+
+    cfg = {"env": {"episode_s": 10.0},
+           "eval": {"seeds": [1, 2], "speed_kmh": [300.0, 350.0]},
+           "env_variants": [{}, {"scenario": "curve",
+                                 "eval": {"seeds": [5], "speed_kmh": [330.0], "contact": [0]}}]}
+    assert variant_eval(cfg, 0) == ([1, 2], [300.0, 350.0], None, None)
+    assert variant_eval(cfg, 1) == ([5], [330.0], None, [0])
+    assert all("eval" not in kw for kw in env_variants(cfg, 4.0))
+    cfg["env_variants"][1]["eval"]["speeds"] = [1.0]
+    with pytest.raises(ValueError, match=r"env_variants\[1\].eval: unknown key"):
+        variant_eval(cfg, 1)
