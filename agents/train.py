@@ -221,7 +221,6 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
           address: str | None = None):
     cfg = dict(config)
     algo = str(cfg["algo"]).upper()
-    seed = int(cfg.get("seed", 0))
     steps = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
     backend = backend_of(cfg, backend)
     check_config(cfg, steps, backend)
@@ -238,6 +237,15 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
         from .ars import train_ars
 
         return train_ars(cfg, steps, out, config_path, evaluate, write_learning_curve)
+    return train_sb3(cfg, steps, out, config_path, steps_given=total_timesteps is not None)
+
+
+def train_sb3(cfg: dict, steps: int, out: Path, config_path: str | None,
+              steps_given: bool = False) -> Path:
+    """An SB3 algorithm (``cfg["algo"]``) on the config's vector env, validated every
+    ``eval.every_steps`` (the best policy kept, the learning curve written as it goes)."""
+    algo = str(cfg["algo"]).upper()
+    seed = int(cfg.get("seed", 0))
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
@@ -334,7 +342,7 @@ def train(config: dict, total_timesteps: int | None = None, out_dir: str | None 
     meta = {"algo": algo, "seed": seed, "total_timesteps": steps, "wall_time_s": wall,
             "env": env_kwargs, "training_config": cfg, "validation": cb.history,
             "command": f"python -m agents.train --config {config_path or '<config.yaml>'} "
-                       f"--seed {seed}" + (f" --timesteps {steps}" if total_timesteps else "")}
+                       f"--seed {seed}" + (f" --timesteps {steps}" if steps_given else "")}
     (out / "best_model.yaml").write_text(yaml.safe_dump(json.loads(json.dumps(meta))))
     print(f"[{algo}] done: {steps} steps in {wall:.0f} s; best validation reward/step "
           f"{cb.best:+.4f}; saved {out / 'best_model.zip'}")
