@@ -407,6 +407,23 @@ def quasi_static_tilt(scenario) -> float:
     return float(mdl.Cy[row] @ mdl.quasi_static() + mdl.Dya[row])
 
 
+# the weights (>= 0; r_force > 0: the LQR needs R > 0) and the positive scales, noises
+# and rates of LateralLQGController, checked by name before any design work
+NONNEGATIVE = ("q_stroke", "q_velocity", "q_floor", "q_roll", "floor_below_cg_m", "r_force")
+
+
+def _check_design_parameters(**kw) -> None:
+    for n in NONNEGATIVE:
+        v = kw[n]
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ValueError(f"{n} = {v} must be >= 0 and finite")
+    if kw["r_force"] <= 0:
+        raise ValueError(f"r_force = {kw['r_force']} must be > 0 (the LQR needs R > 0)")
+    for n, v in kw.items():
+        if n not in NONNEGATIVE:
+            check_positive(n, v)
+
+
 class LateralLQGController:
     """LQR gain on a Kalman state estimate of the lateral design model (module doc).
 
@@ -439,27 +456,16 @@ class LateralLQGController:
                  name: str = "lqg_lateral", centring_onset_m: float | None = None,
                  centring_stiffness_N_per_m: float = CENTRING_STIFFNESS_N_PER_M,
                  accelerometers: str = "vehicle", bias_bandwidth_hz: float = 0.03):
-        for n, v in (("q_stroke", q_stroke), ("q_velocity", q_velocity), ("q_floor", q_floor),
-                     ("q_roll", q_roll),
-                     ("floor_below_cg_m", floor_below_cg_m), ("r_force", r_force)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{n} = {v} must be >= 0 and finite")
-        if r_force <= 0:
-            raise ValueError(f"r_force = {r_force} must be > 0 (the LQR needs R > 0)")
-        for n, v in (("force_ref_N", force_ref_N), ("stroke_ref_m", stroke_ref_m),
-                     ("velocity_ref_m_s", velocity_ref_m_s),
-                     ("roll_rate_ref_rad_s", roll_rate_ref_rad_s),
-                     ("control_rate_hz", control_rate_hz),
-                     ("corner_wavelength_m", corner_wavelength_m),
-                     ("irregularity_rms_m", irregularity_rms_m),
-                     ("cross_level_rms_m", cross_level_rms_m),
-                     ("acc_noise_m_s2", acc_noise_m_s2),
-                     ("roll_acc_noise_rad_s2", roll_acc_noise_rad_s2),
-                     ("bogie_acc_noise_m_s2", bogie_acc_noise_m_s2),
-                     ("stroke_noise_m", stroke_noise_m),
-                     ("stroke_rate_noise_m_s", stroke_rate_noise_m_s),
-                     ("bias_bandwidth_hz", bias_bandwidth_hz)):
-            check_positive(n, v)
+        _check_design_parameters(
+            q_stroke=q_stroke, q_velocity=q_velocity, q_floor=q_floor, q_roll=q_roll,
+            floor_below_cg_m=floor_below_cg_m, r_force=r_force, force_ref_N=force_ref_N,
+            stroke_ref_m=stroke_ref_m, velocity_ref_m_s=velocity_ref_m_s,
+            roll_rate_ref_rad_s=roll_rate_ref_rad_s, control_rate_hz=control_rate_hz,
+            corner_wavelength_m=corner_wavelength_m, irregularity_rms_m=irregularity_rms_m,
+            cross_level_rms_m=cross_level_rms_m, acc_noise_m_s2=acc_noise_m_s2,
+            roll_acc_noise_rad_s2=roll_acc_noise_rad_s2,
+            bogie_acc_noise_m_s2=bogie_acc_noise_m_s2, stroke_noise_m=stroke_noise_m,
+            stroke_rate_noise_m_s=stroke_rate_noise_m_s, bias_bandwidth_hz=bias_bandwidth_hz)
         if accelerometers not in ACCELEROMETER_MODES:
             raise ValueError(f"accelerometers = {accelerometers!r}; allowed: "
                              f"{', '.join(map(repr, ACCELEROMETER_MODES))}")
