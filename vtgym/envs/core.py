@@ -484,7 +484,16 @@ class SuspensionCore:
         check_vehicle_ranges(cfg.vehicle_ranges, model_cls)
         self.active = select_actuators(model_cls, cfg.actuators)
         self._check_randomisation(model_cls)
-        v_max = sc.speed_m_per_s
+        self._init_model(model_cls, model)
+        self._init_actuators(model_cls)
+        self._init_task_signals()
+        self._init_observation(model_cls)
+        self._init_reward(settings)
+        self._init_step_buffers()
+
+    def _init_model(self, model_cls, model) -> None:
+        """The model (built for the runs unless given), its control step, the profile lead."""
+        cfg, sc, v_max = self.cfg, self.scenario, self.scenario.speed_m_per_s
         if model is None:
             compile_notice("environment", *model_cls.KERNELS,
                            env_step_parallel if self.n_envs >= 2 else env_step)
@@ -515,6 +524,10 @@ class SuspensionCore:
         self._profile_step_m = max(v_max * self.control_dt, 1e-9)
         self._profile_steps_left = 0
         self.episode_steps = int(round(cfg.episode_s / self.control_dt))
+
+    def _init_actuators(self, model_cls) -> None:
+        """The force limit, the actuator law and the enabled actuators' names."""
+        cfg, sc, model = self.cfg, self.scenario, self.model
         self.force_limit = float(cfg.force_limit_N if cfg.force_limit_N is not None
                                  else sc.control.actuator_force_limit_N)
         if not self.force_limit > 0:
@@ -529,6 +542,10 @@ class SuspensionCore:
             self.force_limit, self.control_dt,
             None if cfg.actuator == "ideal" else cfg.actuator_bandwidth_hz,
             cfg.actuator_rate_limit_N_per_s)
+
+    def _init_task_signals(self) -> None:
+        """The task's channels, ride-weighting filters, stroke limits, static loads and counters."""
+        cfg, sc, model, task, dt = self.cfg, self.scenario, self.model, self.task, self.model.dt
         layout = model.channels
         self._ch = task.channels(layout)
         self._force_shape = layout["wheel_rail_force"].shape
@@ -557,6 +574,11 @@ class SuspensionCore:
         self.steps = np.zeros(self.n_envs, dtype=np.int64)
         self.airborne_s = np.zeros(self.n_envs)
         self.climb_s = np.zeros(self.n_envs)
+
+    def _init_observation(self, model_cls) -> None:
+        """The observation's layout and parts: sensors, curve preview, privileged state,
+        the residual base and the observer, their estimates."""
+        cfg, sc, model, task = self.cfg, self.scenario, self.model, self.task
         self.obs_layout = ObservationLayout(model_cls, cfg.velocity_estimates,
                                             actuators=self.actuator_names)
         self.sensor_dim = self.obs_layout.dim
@@ -603,6 +625,10 @@ class SuspensionCore:
         self._terms = np.zeros((self.n_envs, len(task.terms)))
         self._out = np.zeros((self.n_envs, 3))
         self.term_keys = [t.key for t in task.terms]
+
+    def _init_reward(self, settings) -> None:
+        """The reward terms' plan, scales and limits, and the compiled step calls."""
+        cfg, sc, task = self.cfg, self.scenario, self.task
         self._plan_info()
         # the step's compiled calls, their argument types resolved once (vtgym.runtime)
         self._env_step = KernelCall(env_step)
@@ -622,11 +648,15 @@ class SuspensionCore:
                                  cfg.axle_force_limit, self.flange_climb_limit,
                                  self.control_dt])
         self._speed_nominal = sc.speed_m_per_s
-        self._static_X = np.zeros((self.n_envs, n_vehicle))
+        self._static_X = np.zeros((self.n_envs, len(self.model.vehicle_dof_names)))
         self._curves = [sc.curve] * self.n_envs  # each run's curve (radius randomised)
         self.run_spectrum = [sc.excitation.spectrum] * self.n_envs  # each run's, drawn
         self._curve_set = np.zeros(self.n_envs, dtype=bool)
         self._contact = np.zeros(self.n_envs, dtype=np.int64)
+
+    def _init_step_buffers(self) -> None:
+        """The compiled step's settings and buffers (vtgym/envs/step_kernels.py)."""
+        cfg, model = self.cfg, self.model
         # the base's command for the coming step, from the latest measurement (N)
         self._base_cmd = np.zeros((self.n_envs, self.n_actuators))
         # the compiled step's settings and buffers (vtgym/envs/step_kernels.py)
@@ -640,11 +670,12 @@ class SuspensionCore:
         # the task's samples need no track channel: record the vehicle's alone (-1)
         read = set(np.concatenate([np.ravel(np.asarray(i, np.int64)) for i in self._ch]
                                   + [np.ravel(self.obs_layout.velocity_idx)]).tolist())
-        track = set(layout.indices(*model.TRACK_CHANNELS).tolist())
+        track = set(model.channels.indices(*model.TRACK_CHANNELS).tolist())
         self._record_every = 1 if read & track else -1
         # the observation is the sensors alone: the compiled call finishes it
         self._sensors_only = bool(self.obs_dim == self.sensor_dim and cfg.obs_noise == 0
                                   and self.history.shape[1] == 1)
+
 
     def _scales_for(self, spectrum) -> np.ndarray:
         """weight / reference of every term for a run on ``spectrum``: the task's settings,
