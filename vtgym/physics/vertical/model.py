@@ -169,7 +169,20 @@ class VerticalModel(CoupledModel):
         self.wheel_offsets = np.array(veh.wheel_offsets_m, float)
         span = float(self.wheel_offsets[-1])
         self.span_m = span
-        spacing = scenario.track.support_spacing_m
+        self._build_track(scenario)
+        self._set_vehicle_parameters(veh)
+        self._set_layout()
+        self._set_excitation_grid(scenario, profile_window_m, profile_lead_m)
+        self._set_batch_state(scenario)
+        self._set_kernel_arrays(scenario)
+        self.stability = None
+        if check_stability:
+            self.stability = self.check_time_step_at_construction()
+
+    def _build_track(self, scenario) -> None:
+        """The track system the vehicle runs on (a ring, or a span as long as the run)
+        and where the leading wheel starts on it."""
+        num, span = scenario.numerics, self.span_m
         if num.track_window == "ring" or isinstance(scenario.track, RigidTrackConfig):
             basis = RAIL_BASIS_RING
             target = span + num.window_clearance_m
@@ -187,7 +200,13 @@ class VerticalModel(CoupledModel):
             self.s_offset = period * round((span + 0.5 * (tr.length_m - span)) / period)
         else:
             self.s_offset = period * math.ceil((span + num.fixed_track_margin_m) / period)
-        # --- vehicle parameter vector (half vehicle)
+
+    def _set_vehicle_parameters(self, veh) -> None:
+        """The half vehicle's parameter vector (nominal; per run ``self.veh[b]``), the
+        support spacing and the truncated rail modes' static correction."""
+        scenario, tr = self.scenario, self.track
+        spacing = scenario.track.support_spacing_m
+        num = scenario.numerics
         self.hertz_G = hertz_coefficient(veh.wheel_radius_m, veh.tread)
         p = np.zeros(K.N_VEH_PARAMS)
         p[K.V_MC] = veh.carbody_mass_kg / 2
@@ -210,7 +229,10 @@ class VerticalModel(CoupledModel):
         self.residual_flexibility = (
             residual_flexibility_table(scenario.track, tr) if num.rail_static_correction
             else np.zeros(0))
-        # --- layout
+
+    def _set_layout(self) -> None:
+        """The state's layout: the vehicle DOFs, the rail modes, the substructure; their masses."""
+        tr, p = self.track, self.vehicle_params
         self.n_modes = tr.n_modes
         self.rail_slice = slice(K.N_VEHICLE_DOF, K.N_VEHICLE_DOF + tr.n_modes)
         self.sub_slice = slice(K.N_VEHICLE_DOF + tr.n_modes,
@@ -221,7 +243,11 @@ class VerticalModel(CoupledModel):
         self.mass = np.concatenate([
             [p[K.V_MC], p[K.V_JC], p[K.V_MT], p[K.V_JT], p[K.V_MT], p[K.V_JT]],
             np.full(K.N_WHEELS, p[K.V_MW]), np.ones(tr.n_modes), tr.sub_mass])
-        # --- excitation grid (flat until set)
+
+    def _set_excitation_grid(self, scenario, profile_window_m, profile_lead_m) -> None:
+        """The excitation grid (flat until set): the whole run's, the part held (a
+        moving window), the lead a lazily built profile keeps."""
+        num, span = scenario.numerics, self.span_m
         self.grid_dx = float(scenario.excitation.grid_step_m)
         preroll_m = scenario.speed_m_per_s * num.preroll_s
         # the whole run's grid: x_j = grid_origin + grid_dx j, j < n_grid_run; the model
@@ -248,7 +274,10 @@ class VerticalModel(CoupledModel):
         self.grid_x0 = self.grid_origin  # the first held point (the kernel's origin)
         self.z0 = np.zeros((self.n_envs, n_grid))  # internal: down positive
         self._profile_source = None  # what set_excitation built the profile from
-        # --- batch state
+
+    def _set_batch_state(self, scenario) -> None:
+        """The runs' state, counters, scratch, statics and defects (none until set)."""
+        tr, veh = self.track, scenario.vehicle
         self.X = np.zeros((self.n_envs, self.n_dof))
         self.V = np.zeros_like(self.X)
         self.A = np.zeros_like(self.X)
@@ -269,6 +298,10 @@ class VerticalModel(CoupledModel):
         self.flat_circ = 2 * math.pi * veh.wheel_radius_m
         self.set_wheel_flats(None)
         self.set_support_defects(0, None)
+
+    def _set_kernel_arrays(self, scenario) -> None:
+        """The kernel's track geometry and arrays (pad folding, lanes, substructure diagonals)."""
+        tr = self.track
         self._geometry = K.TrackGeometry(
             self.wheel_offsets, float(self.s_offset), float(tr.length_m), int(tr.basis),
             int(tr.n_harmonics), float(tr.rail_mass_per_m), float(self.support_spacing_m),
@@ -292,9 +325,6 @@ class VerticalModel(CoupledModel):
             *lanes, _image_dofs(tr, lanes[0]))
         self._scratch_pads = fold_scratch(1, self._track_arrays.fold_idx4.shape[0],
                                           self._track_arrays.fold_block4.shape[0])
-        self.stability = None
-        if check_stability:
-            self.stability = self.check_time_step_at_construction()
 
     # ------------------------------------------------------------------ kernel arguments
     def _batch_excitation(self, envs=None, n_profile: int | None = None) -> K.BatchExcitation:
