@@ -138,6 +138,11 @@ def _fastener_slots(tr, fold_rows: np.ndarray, rigid: bool) -> tuple:
 LINEAR_CREEP_CURVE_DT_LIMIT_S = 8e-5
 
 
+
+def _per_run(x, n: int) -> np.ndarray:
+    """(n, ...) writable copies of x, one row per run (C order, float64)."""
+    return np.array(np.broadcast_to(x, (n, *np.shape(x))), dtype=np.float64, order="C")
+
 class SpatialModel(CoupledModel):
     """35-DOF vehicle on two rails with wheel-rail creep.
 
@@ -254,10 +259,6 @@ class SpatialModel(CoupledModel):
     @single_blas_thread
     def __init__(self, scenario: ScenarioConfig, n_envs: int = 1, distance_m: float | None = None,
                  check_stability: bool = True, profile_lead_m: float | None = None):
-        from ...contact import hertz_table, law_id
-        from ...contact.creep import KALKER_TABLE
-        from ...contact.hertz import Material
-
         if n_envs < 1:
             raise ConfigError(f"n_envs = {n_envs} must be >= 1")
         if not isinstance(scenario.track, RigidTrackConfig) and scenario.track.spatial is None:
@@ -277,28 +278,54 @@ class SpatialModel(CoupledModel):
         # the set-up's wall time by phase, s (benchmarks/bench_startup.py prints it)
         self.setup_s = {}
         clock = time.perf_counter()
-        # --- the vehicle: the config's (nominal) assembly; per run its own matrices
-        # (set_vehicle), stacked (n_envs, ...) for the batch kernels
+        self._set_vehicle(veh)
+        self._set_contact(scenario)
+        self.setup_s["vehicle"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+        self.set_contact_variants(None)
+        self.setup_s["contact_tables"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+        self._set_track(scenario)
+        self._set_excitation_grid(scenario, profile_lead_m)
+        self._set_batch_state(scenario)
+        self.setup_s["track_and_state"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+        self.stability = None
+        if check_stability:
+            self.check_flange_curving_step(scenario)
+            self.stability = self.check_time_step_at_construction()
+        self.setup_s["stability_check"] = time.perf_counter() - clock
+        self._preroll_cache = OrderedDict()  # key (_preroll_plan) -> a pre-rolled run's state
+
+
+    def _set_vehicle(self, veh) -> None:
+        """The vehicle: the config's (nominal) assembly; per run its own matrices
+        (``set_vehicle``), stacked (n_envs, ...) for the batch kernels."""
+        n = self.n_envs
         self.assembly = a = assemble_vehicle(veh, GRAVITY_M_PER_S2)
         rows = self._vehicle_rows(veh, a)
-        n = self.n_envs
         self.vehicle_values = np.full((n, len(self.RANDOMISABLE)), np.nan)  # NaN: config's
-
-        def per_run(x):  # (n, ...) writable copies, one row per run
-            return np.array(np.broadcast_to(x, (n, *np.shape(x))), dtype=np.float64, order="C")
-
-        self.vehicle_K = per_run(rows["K"])
-        self.vehicle_C = per_run(rows["C"])
-        self.vehicle_mass = per_run(a.mass)
-        self.body_mass = per_run(rows["body_mass"])
-        self.vehicle_params = per_run(rows["params"])
-        self.vehicle_statics = per_run(rows["guess"])
+        self.vehicle_K = _per_run(rows["K"], n)
+        self.vehicle_C = _per_run(rows["C"], n)
+        self.vehicle_mass = _per_run(a.mass, n)
+        self.body_mass = _per_run(rows["body_mass"], n)
+        self.vehicle_params = _per_run(rows["params"], n)
+        self.vehicle_statics = _per_run(rows["guess"], n)
         self._batch_vehicle = K.BatchVehicle(
             self.vehicle_K, self.vehicle_C, self.vehicle_mass, self.body_mass, a.body_x,
             a.body_height, np.ascontiguousarray(a.actuator_rows), a.actuator_sign,
             np.ascontiguousarray(a.yaw_damper_rows), np.ascontiguousarray(a.bump_stop_rows),
             np.ascontiguousarray(a.stroke_rows), self.vehicle_params,
             np.arange(n, dtype=np.int64))
+
+    def _set_contact(self, scenario) -> None:
+        """The wheel-rail contact's shared data; its tables are built per contact variant
+        (``set_contact_variants``)."""
+        from ...contact import hertz_table, law_id
+        from ...contact.creep import KALKER_TABLE
+        from ...contact.hertz import Material
+
+        n = self.n_envs
         # --- the wheel-rail contact: one table per contact variant (default: the
         # scenario's pair); each run rolls on one of them (set_contact)
         ctc = scenario.contact
@@ -310,12 +337,11 @@ class SpatialModel(CoupledModel):
         self._contact_cache = {}  # resolved variant -> (WheelsetOnTrack, WheelContactTable)
         self._conicity_cache = {}
         self.contact_variant = np.zeros(n, dtype=np.int64)
-        self.setup_s["vehicle"] = time.perf_counter() - clock
-        clock = time.perf_counter()
-        self.set_contact_variants(None)
-        self.setup_s["contact_tables"] = time.perf_counter() - clock
-        clock = time.perf_counter()
-        # --- the track: two rails on the tracking ring (none on rigid track)
+
+    def _set_track(self, scenario) -> None:
+        """The two rails on the tracking ring (none on rigid track), the kernel's track
+        arrays and the DOF layout."""
+        a = self.assembly
         from ..track import RAIL_BASIS_RING
         from .track import build_spatial_track
 
@@ -375,7 +401,12 @@ class SpatialModel(CoupledModel):
                              for fam in ("vertical", "lateral", "torsion") for k in range(nm)]
                           + (list(tr.sub_dof_names) if not rigid else []))
         self._track_mass = np.concatenate([np.ones(6 * nm), sub_mass])
-        self.dof_mass = per_run(np.concatenate([a.mass, self._track_mass]))
+        self.dof_mass = _per_run(np.concatenate([a.mass, self._track_mass]), self.n_envs)
+
+    def _set_excitation_grid(self, scenario, profile_lead_m) -> None:
+        """The excitation grid: the leading wheelset's position x_lead; the trailing one a
+        span behind, and the pre-roll before the start."""
+        a = self.assembly
         # excitation grid: the leading wheelset's position x_lead; the trailing one is a
         # span behind, and the pre-roll before the start
         self.span_m = float(a.body_x[WHEELSET1] - a.body_x[WHEELSET1 + 3])
@@ -397,6 +428,10 @@ class SpatialModel(CoupledModel):
         self._profile_source = [None] * self.n_envs
         self.sup_tab = np.zeros((self.n_envs, 0, 5))  # support defects (none until set)
         self.sup_i0 = 0
+
+    def _set_batch_state(self, scenario) -> None:
+        """The runs' state, statics, yaw-damper and creep states and scratch."""
+        a, nm = self.assembly, self.n_modes
         self.X = np.zeros((self.n_envs, self.n_dof))
         self.V = np.zeros_like(self.X)
         self.A = np.zeros_like(self.X)
@@ -419,14 +454,6 @@ class SpatialModel(CoupledModel):
         self._frames = K.new_frames()
         self._static_key = None
         self.invalidate_statics()
-        self.setup_s["track_and_state"] = time.perf_counter() - clock
-        clock = time.perf_counter()
-        self.stability = None
-        if check_stability:
-            self.check_flange_curving_step(scenario)
-            self.stability = self.check_time_step_at_construction()
-        self.setup_s["stability_check"] = time.perf_counter() - clock
-        self._preroll_cache = OrderedDict()  # key (_preroll_plan) -> a pre-rolled run's state
 
     # ------------------------------------------------------------------ excitation
     def _run_excitation(self, env: int) -> K.RunExcitation:
