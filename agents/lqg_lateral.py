@@ -174,181 +174,21 @@ class LateralDesignModel:
         (default: the scenario's speed). ``accelerometer_tilt``: the lateral accelerometer
         rows read what an accelerometer on the body reads, the gravity tilt -g phi of the
         body's roll included (else the lateral acceleration alone)."""
-        from vtgym.hunting import state_matrix, steady_running_state
-        from vtgym.physics import make_model
-        from vtgym.physics.spatial.vehicle import (
-            CARBODY,
-            DOF_NAMES,
-            N_BODY_DOF,
-            ROLL,
-            WHEELSET1,
-            YAW,
-            Y,
-            dof,
-        )
-
         if scenario.model != "spatial":
             raise ValueError(f"the lateral design model needs model = spatial, not "
                              f"{scenario.model!r}")
         speed_kmh = float(scenario.speed_kmh if speed_kmh is None else speed_kmh)
         check_positive("speed_kmh", speed_kmh)
-        cfg = design_scenario(scenario)
-        span = 2 * (cfg.vehicle.half_bogie_spacing_m + cfg.vehicle.half_wheelbase_m)
-        model = make_model(cfg, n_envs=1, distance_m=span + 50.0, check_stability=False)
-        model.set_excitation(cfg, seed=0)
-        Afull, lay = state_matrix(model, speed_kmh)
-        X, V = steady_running_state(model, speed_kmh / 3.6)
-        pos, npos, n, nf = lay["pos"], lay["n_pos"], lay["n_dof"], lay["n_force"]
-        mass = model.mass
-        nfull = Afull.shape[0]
-        # inputs: the two lateral actuators (exactly linear: central differences)
-        Bfull = np.zeros((nfull, 2))
-        h = 1.0  # N
-        for j in range(2):
-            up, um = np.zeros(model.n_actuators), np.zeros(model.n_actuators)
-            up[j], um[j] = h, -h
-            fp = model.forces(X, V, 0.0, up, env=0)
-            fm = model.forces(X, V, 0.0, um, env=0)
-            Bfull[npos:npos + n, j] = (fp - fm) / (2 * h) / mass
-        # alignment inputs: the contact's columns in each wheelset's lateral position and
-        # velocity (the generalised forces' Jacobian without the linear suspension)
-        Jx = np.zeros((n, n))
-        Jx[:, pos] = mass[:, None] * Afull[npos:npos + n, :npos]
-        Jv = mass[:, None] * Afull[npos:npos + n, npos:npos + n]
-        asm = model.assembly
-        nv = asm.K.shape[0]
-        Jcx, Jcv = Jx.copy(), Jv.copy()
-        Jcx[:nv, :nv] += asm.K
-        Jcv[:nv, :nv] += asm.C
-        # alignment (the rails shifted laterally by w) and cross-level (the track rolled by
-        # theta = c / (2 b)) under each wheelset, each first-order shaped noise
-        omega0 = 2 * math.pi * (speed_kmh / 3.6) / corner_wavelength_m
-        inputs = ([(dof(WHEELSET1 + i, Y), irregularity_rms_m) for i in range(4)]
-                  + [(dof(WHEELSET1 + i, ROLL), cross_level_rms_m / (2 * RAIL_HALF_SPACING_M))
-                     for i in range(4)])
-        nw = len(inputs)
-        sig = np.array([rms * math.sqrt(2 * omega0) for _, rms in inputs])
-        # the wheelset moved relative to the rail by -w: forces -Jc[:, d] w - Jcv[:, d] w'
-        Ew = np.zeros((nfull, nw))  # velocity rows per unit w
-        Gv = np.zeros((nfull, nw))  # velocity rows per unit xi (the white part of w')
-        for i, (d, _) in enumerate(inputs):
-            Ew[npos:npos + n, i] = (-Jcx[:, d] + omega0 * Jcv[:, d]) / mass
-            Gv[npos:npos + n, i] = -Jcv[:, d] * sig[i] / mass
-
-        # --- reduction: kept (slow lateral), eliminated (wheelset roll), dropped (vertical)
-        lat_dofs = ([dof(CARBODY, c) for c in (Y, ROLL, YAW)]
-                    + [dof(1 + j, c) for j in range(2) for c in (Y, ROLL, YAW)]
-                    + [dof(WHEELSET1 + i, c) for i in range(4) for c in (Y, YAW)])
-        roll_dofs = [dof(WHEELSET1 + i, ROLL) for i in range(4)]
-        pos_index = {int(d): k for k, d in enumerate(pos)}
-
-        def states_of(dofs):
-            return [pos_index[d] for d in dofs] + [npos + d for d in dofs]
-
-        # the force states: differential per bogie kept, common dropped (a basis change)
-        Tf = np.eye(nfull)
-        if nf:
-            if nf != 4:
-                raise ValueError(f"expected 4 yaw-damper force states, got {nf}")
-            blk = np.array([[1, -1, 0, 0], [1, 1, 0, 0], [0, 0, 1, -1], [0, 0, 1, 1]]) * 0.5
-            Tf[npos + n:, npos + n:] = blk  # new = blk @ old: (diff1, common1, diff2, common2)
-        Tinv = np.linalg.inv(Tf)
-        At = Tf @ Afull @ Tinv
-        Bt, Ewt, Gvt = Tf @ Bfull, Tf @ Ew, Tf @ Gv
-        keep = states_of(lat_dofs) + ([npos + n, npos + n + 2] if nf else [])
-        fast = states_of(roll_dofs)
-        rest = [i for i in range(nfull) if i not in set(keep) | set(fast)]
-        sf = keep + fast
-        # the dropped (vertical) states must not drive the kept ones (their columns in the
-        # kept rows vanish; the lateral states may drive the vertical ones at second order)
-        coupling = float(np.abs(At[np.ix_(sf, rest)]).max() / max(np.abs(
-            At[np.ix_(sf, sf)]).max(), 1.0)) if rest else 0.0
-        if coupling > COUPLING_TOL:
-            raise RuntimeError(f"the vertical states drive the lateral ones (relative coupling "
-                               f"{coupling:.2g} > {COUPLING_TOL:g}): the reduction does not hold")
-        Ass, Asr = At[np.ix_(keep, keep)], At[np.ix_(keep, fast)]
-        Ars, Arr = At[np.ix_(fast, keep)], At[np.ix_(fast, fast)]
-        # quasi-static fast states: 0 = Ars x + Arr x_fast + (inputs)_fast
-        S = np.linalg.solve(Arr, Ars)
-        Ared = Ass - Asr @ S
-        Sb = np.linalg.solve(Arr, Bt[fast])
-        Bred = Bt[keep] - Asr @ Sb
-        Se = np.linalg.solve(Arr, Ewt[fast])
-        Ered = Ewt[keep] - Asr @ Se
-        Sg = np.linalg.solve(Arr, Gvt[fast])
-        Gred = Gvt[keep] - Asr @ Sg
-        nk = len(keep)
-        nl = len(lat_dofs)
-        names = ([f"x:{DOF_NAMES[d]}" for d in lat_dofs] + [f"v:{DOF_NAMES[d]}" for d in lat_dofs]
-                 + ([f"yaw_damper_diff_{j + 1}" for j in range(2)] if nf else []))
-        # the plant with the track inputs
-        ntot = nk + nw
-        A = np.zeros((ntot, ntot))
-        A[:nk, :nk] = Ared
-        A[:nk, nk:] = Ered
-        A[nk:, nk:] = -omega0 * np.eye(nw)
-        B = np.vstack([Bred, np.zeros((nw, 2))])
-        G = np.vstack([Gred, np.diag(sig)])
-        names += ([f"alignment_{i + 1}" for i in range(4)]
-                  + [f"cross_level_{i + 1}" for i in range(4)])
-        # outputs in the kept DOFs: the fast (roll) states do not enter them
-        li = {d: k for k, d in enumerate(lat_dofs)}
-        lc = float(asm.body_x[1])
-        acc_row = A[nl:2 * nl]  # the velocity rows: accelerations of the kept DOFs
-        acc_u = B[nl:2 * nl]
-
-        def point(dofw):  # a linear combination of kept DOFs {dof: weight}
-            r = np.zeros(nl)
-            for d, w in dofw.items():
-                r[li[d]] += w
-            return r
-
-        P_cb = np.array([point({dof(CARBODY, Y): 1.0}),
-                         point({dof(CARBODY, Y): 1.0, dof(CARBODY, YAW): lc}),
-                         point({dof(CARBODY, Y): 1.0, dof(CARBODY, YAW): -lc})])
-        # the same points at the floor, floor_below_cg_m under the centre of gravity
-        # (a point h below the CG moves by y - h phi: z down, roll right side down +)
-        P_fl = P_cb - floor_below_cg_m * point({dof(CARBODY, ROLL): 1.0})[None, :]
-        P_bg = np.array([point({dof(1, Y): 1.0}), point({dof(2, Y): 1.0})])
-        stroke = asm.stroke_rows[:2]
-        full_other = set(range(stroke.shape[1])) - set(lat_dofs)
-        if np.abs(stroke[:, sorted(full_other)]).max() > 1e-12:
-            raise RuntimeError("the lateral strokes depend on a dropped DOF")
-        P_st = stroke[:, lat_dofs]
-
-        def on_pos(P):
-            return np.hstack([P, np.zeros((P.shape[0], ntot - nl))])
-
-        def on_vel(P):
-            return np.hstack([np.zeros((P.shape[0], nl)), P,
-                              np.zeros((P.shape[0], ntot - 2 * nl))])
-
-        P_roll = point({dof(CARBODY, ROLL): 1.0})[None, :]
-        Cz = np.vstack([P_cb @ acc_row, on_vel(P_cb[1:]), on_pos(P_st), P_fl @ acc_row,
-                        on_vel(P_roll)])
-        Dz = np.vstack([P_cb @ acc_u, np.zeros((4, 2)), P_fl @ acc_u, np.zeros((1, 2))])
-        Cy = np.vstack([P_cb[1:] @ acc_row, P_roll @ acc_row, P_bg @ acc_row, on_pos(P_st),
-                        on_vel(P_st)])
-        if accelerometer_tilt:  # the specific force along the body's lateral axis
-            g = GRAVITY_M_PER_S2
-            Cy[0:2] -= g * on_pos(P_roll)
-            Cy[3:5] -= g * on_pos(np.array([point({dof(1 + j, ROLL): 1.0}) for j in range(2)]))
-        Dy = np.vstack([P_cb[1:] @ acc_u, P_roll @ acc_u, P_bg @ acc_u, np.zeros((4, 2))])
-        # a_u: each body's frame pushes it by -m a_u laterally (at its centre of gravity);
-        # the accelerometer rows read the kept DOFs' accelerations it adds
-        Ba = np.zeros(ntot)
-        for d in lat_dofs:
-            if d % N_BODY_DOF == Y:
-                Ba[nl + li[d]] = -1.0
-        acc_a = Ba[nl:2 * nl]
-        Dya = np.concatenate([P_cb[1:] @ acc_a, P_roll @ acc_a, P_bg @ acc_a, np.zeros(4)])
-        # kinetic-energy weights (mode classification) on the velocity states
-        kin = np.zeros(ntot)
-        grp = ["other"] * ntot
-        for d in lat_dofs:
-            kin[nl + li[d]] = mass[d]
-            grp[nl + li[d]] = "carbody" if d < 5 else "running_gear"
-        if actuator_bandwidth_hz is not None:
+        lin = _linearise(scenario, speed_kmh)
+        track = _track_inputs(lin, speed_kmh, corner_wavelength_m, irregularity_rms_m,
+                              cross_level_rms_m)
+        red = _reduce_to_lateral(lin, track)
+        out = _outputs(lin, red, floor_below_cg_m, accelerometer_tilt)
+        A, B, G, names = red["A"], red["B"], red["G"], red["names"]
+        Cz, Dz, Cy, Dy, Ba = out["Cz"], out["Dz"], out["Cy"], out["Dy"], out["Ba"]
+        kin, grp = out["kin"], out["grp"]
+        if actuator_bandwidth_hz is not None:  # the actuators' first-order lag as 2 states
+            ntot, nw = A.shape[0], G.shape[1]
             wa = 2 * math.pi * check_positive("actuator_bandwidth_hz", actuator_bandwidth_hz)
             A = np.block([[A, B], [np.zeros((2, ntot)), -wa * np.eye(2)]])
             B = np.vstack([np.zeros((ntot, 2)), wa * np.eye(2)])
@@ -356,11 +196,11 @@ class LateralDesignModel:
             Cz, Dz = np.hstack([Cz, Dz]), np.zeros_like(Dz)
             Cy, Dy = np.hstack([Cy, Dy]), np.zeros_like(Dy)
             Ba = np.concatenate([Ba, np.zeros(2)])
-            names += ["force_lateral_front", "force_lateral_rear"]
+            names = names + ["force_lateral_front", "force_lateral_rear"]
             kin = np.concatenate([kin, np.zeros(2)])
-            grp += ["other", "other"]
-        return cls(A, B, G, Cz, Dz, Cy, Dy, names, nk, speed_kmh / 3.6, kin, grp, coupling,
-                   Ba, Dya)
+            grp = grp + ["other", "other"]
+        return cls(A, B, G, Cz, Dz, Cy, Dy, names, red["n_plant"], speed_kmh / 3.6, kin, grp,
+                   red["coupling"], Ba, out["Dya"])
 
     @property
     def actuator_states(self) -> bool:
@@ -395,6 +235,215 @@ class LateralDesignModel:
             shares = {lab: e[g == lab].sum() / tot for lab in ("carbody", "running_gear")}
             labels.append(max(shares, key=shares.get))
         return labels
+
+
+def _lateral_dofs():
+    """The design model's kept DOFs (car body and bogies: lateral, roll, yaw; wheelsets:
+    lateral, yaw) and the wheelsets' roll DOFs it eliminates."""
+    from vtgym.physics.spatial.vehicle import CARBODY, ROLL, WHEELSET1, YAW, Y, dof
+
+    lat_dofs = ([dof(CARBODY, c) for c in (Y, ROLL, YAW)]
+                + [dof(1 + j, c) for j in range(2) for c in (Y, ROLL, YAW)]
+                + [dof(WHEELSET1 + i, c) for i in range(4) for c in (Y, YAW)])
+    roll_dofs = [dof(WHEELSET1 + i, ROLL) for i in range(4)]
+    return lat_dofs, roll_dofs
+
+
+def _linearise(scenario, speed_kmh: float) -> dict:
+    """The spatial model on rigid, perfect tangent track linearised about its steady
+    running state at the speed (:func:`vtgym.hunting.state_matrix`), the two lateral
+    actuators' input columns (exactly linear: central differences) and the generalised
+    forces' Jacobians in positions and velocities with the suspension's linear part taken
+    out (the contact's columns)."""
+    from vtgym.hunting import state_matrix, steady_running_state
+    from vtgym.physics import make_model
+
+    cfg = design_scenario(scenario)
+    span = 2 * (cfg.vehicle.half_bogie_spacing_m + cfg.vehicle.half_wheelbase_m)
+    model = make_model(cfg, n_envs=1, distance_m=span + 50.0, check_stability=False)
+    model.set_excitation(cfg, seed=0)
+    Afull, lay = state_matrix(model, speed_kmh)
+    X, V = steady_running_state(model, speed_kmh / 3.6)
+    pos, npos, n, nf = lay["pos"], lay["n_pos"], lay["n_dof"], lay["n_force"]
+    mass = model.mass
+    nfull = Afull.shape[0]
+    Bfull = np.zeros((nfull, 2))
+    h = 1.0  # N
+    for j in range(2):
+        up, um = np.zeros(model.n_actuators), np.zeros(model.n_actuators)
+        up[j], um[j] = h, -h
+        fp = model.forces(X, V, 0.0, up, env=0)
+        fm = model.forces(X, V, 0.0, um, env=0)
+        Bfull[npos:npos + n, j] = (fp - fm) / (2 * h) / mass
+    Jx = np.zeros((n, n))
+    Jx[:, pos] = mass[:, None] * Afull[npos:npos + n, :npos]
+    Jv = mass[:, None] * Afull[npos:npos + n, npos:npos + n]
+    asm = model.assembly
+    nv = asm.K.shape[0]
+    Jcx, Jcv = Jx.copy(), Jv.copy()
+    Jcx[:nv, :nv] += asm.K
+    Jcv[:nv, :nv] += asm.C
+    return {"Afull": Afull, "Bfull": Bfull, "Jcx": Jcx, "Jcv": Jcv, "pos": pos, "npos": npos,
+            "n": n, "nf": nf, "nfull": nfull, "mass": mass, "asm": asm}
+
+
+def _track_inputs(lin: dict, speed_kmh: float, corner_wavelength_m: float,
+                  irregularity_rms_m: float, cross_level_rms_m: float) -> dict:
+    """Alignment (the rails shifted laterally by w) and cross-level (the track rolled by
+    theta = c / (2 b)) under each wheelset, each first-order shaped noise of corner
+    ``2 pi v / corner_wavelength_m``: their columns in the full state's velocity rows."""
+    from vtgym.physics.spatial.vehicle import ROLL, WHEELSET1, Y, dof
+
+    npos, n, nfull, mass = lin["npos"], lin["n"], lin["nfull"], lin["mass"]
+    Jcx, Jcv = lin["Jcx"], lin["Jcv"]
+    omega0 = 2 * math.pi * (speed_kmh / 3.6) / corner_wavelength_m
+    inputs = ([(dof(WHEELSET1 + i, Y), irregularity_rms_m) for i in range(4)]
+              + [(dof(WHEELSET1 + i, ROLL), cross_level_rms_m / (2 * RAIL_HALF_SPACING_M))
+                 for i in range(4)])
+    nw = len(inputs)
+    sig = np.array([rms * math.sqrt(2 * omega0) for _, rms in inputs])
+    # the wheelset moved relative to the rail by -w: forces -Jc[:, d] w - Jcv[:, d] w'
+    Ew = np.zeros((nfull, nw))  # velocity rows per unit w
+    Gv = np.zeros((nfull, nw))  # velocity rows per unit xi (the white part of w')
+    for i, (d, _) in enumerate(inputs):
+        Ew[npos:npos + n, i] = (-Jcx[:, d] + omega0 * Jcv[:, d]) / mass
+        Gv[npos:npos + n, i] = -Jcv[:, d] * sig[i] / mass
+    return {"Ew": Ew, "Gv": Gv, "omega0": omega0, "sig": sig, "nw": nw}
+
+
+def _reduce_to_lateral(lin: dict, track: dict) -> dict:
+    """The reduction: the slow lateral states kept, the wheelsets' roll eliminated
+    quasi-statically (singular perturbation), the vertical states dropped (checked not to
+    drive the kept ones), the yaw dampers' differential force per bogie kept; then the
+    plant with the track inputs' shaping states."""
+    from vtgym.physics.spatial.vehicle import DOF_NAMES
+
+    Afull, Bfull = lin["Afull"], lin["Bfull"]
+    pos, npos, n, nf, nfull = lin["pos"], lin["npos"], lin["n"], lin["nf"], lin["nfull"]
+    Ew, Gv, omega0, sig, nw = (track[k] for k in ("Ew", "Gv", "omega0", "sig", "nw"))
+    lat_dofs, roll_dofs = _lateral_dofs()
+    pos_index = {int(d): k for k, d in enumerate(pos)}
+
+    def states_of(dofs):
+        return [pos_index[d] for d in dofs] + [npos + d for d in dofs]
+
+    # the force states: differential per bogie kept, common dropped (a basis change)
+    Tf = np.eye(nfull)
+    if nf:
+        if nf != 4:
+            raise ValueError(f"expected 4 yaw-damper force states, got {nf}")
+        blk = np.array([[1, -1, 0, 0], [1, 1, 0, 0], [0, 0, 1, -1], [0, 0, 1, 1]]) * 0.5
+        Tf[npos + n:, npos + n:] = blk  # new = blk @ old: (diff1, common1, diff2, common2)
+    Tinv = np.linalg.inv(Tf)
+    At = Tf @ Afull @ Tinv
+    Bt, Ewt, Gvt = Tf @ Bfull, Tf @ Ew, Tf @ Gv
+    keep = states_of(lat_dofs) + ([npos + n, npos + n + 2] if nf else [])
+    fast = states_of(roll_dofs)
+    rest = [i for i in range(nfull) if i not in set(keep) | set(fast)]
+    sf = keep + fast
+    # the dropped (vertical) states must not drive the kept ones (their columns in the
+    # kept rows vanish; the lateral states may drive the vertical ones at second order)
+    coupling = float(np.abs(At[np.ix_(sf, rest)]).max() / max(np.abs(
+        At[np.ix_(sf, sf)]).max(), 1.0)) if rest else 0.0
+    if coupling > COUPLING_TOL:
+        raise RuntimeError(f"the vertical states drive the lateral ones (relative coupling "
+                           f"{coupling:.2g} > {COUPLING_TOL:g}): the reduction does not hold")
+    Ass, Asr = At[np.ix_(keep, keep)], At[np.ix_(keep, fast)]
+    Ars, Arr = At[np.ix_(fast, keep)], At[np.ix_(fast, fast)]
+    # quasi-static fast states: 0 = Ars x + Arr x_fast + (inputs)_fast
+    S = np.linalg.solve(Arr, Ars)
+    Ared = Ass - Asr @ S
+    Sb = np.linalg.solve(Arr, Bt[fast])
+    Bred = Bt[keep] - Asr @ Sb
+    Se = np.linalg.solve(Arr, Ewt[fast])
+    Ered = Ewt[keep] - Asr @ Se
+    Sg = np.linalg.solve(Arr, Gvt[fast])
+    Gred = Gvt[keep] - Asr @ Sg
+    nk = len(keep)
+    names = ([f"x:{DOF_NAMES[d]}" for d in lat_dofs] + [f"v:{DOF_NAMES[d]}" for d in lat_dofs]
+             + ([f"yaw_damper_diff_{j + 1}" for j in range(2)] if nf else []))
+    # the plant with the track inputs
+    ntot = nk + nw
+    A = np.zeros((ntot, ntot))
+    A[:nk, :nk] = Ared
+    A[:nk, nk:] = Ered
+    A[nk:, nk:] = -omega0 * np.eye(nw)
+    B = np.vstack([Bred, np.zeros((nw, 2))])
+    G = np.vstack([Gred, np.diag(sig)])
+    names += ([f"alignment_{i + 1}" for i in range(4)]
+              + [f"cross_level_{i + 1}" for i in range(4)])
+    return {"A": A, "B": B, "G": G, "names": names, "n_plant": nk, "coupling": coupling}
+
+
+def _outputs(lin: dict, red: dict, floor_below_cg_m: float, accelerometer_tilt: bool) -> dict:
+    """The design model's outputs in the kept DOFs (the fast roll states do not enter
+    them): the LQR's (car-body accelerations at the three ride points, velocities above
+    the bogies, strokes, floor accelerations, roll rate), the sensors', the line data's a_u
+    input and its readings, and the kinetic-energy weights that classify modes."""
+    from vtgym.physics.spatial.vehicle import CARBODY, N_BODY_DOF, ROLL, YAW, Y, dof
+
+    A, B = red["A"], red["B"]
+    asm, mass = lin["asm"], lin["mass"]
+    lat_dofs, _ = _lateral_dofs()
+    ntot, nl = A.shape[0], len(lat_dofs)
+    li = {d: k for k, d in enumerate(lat_dofs)}
+    lc = float(asm.body_x[1])
+    acc_row = A[nl:2 * nl]  # the velocity rows: accelerations of the kept DOFs
+    acc_u = B[nl:2 * nl]
+
+    def point(dofw):  # a linear combination of kept DOFs {dof: weight}
+        r = np.zeros(nl)
+        for d, w in dofw.items():
+            r[li[d]] += w
+        return r
+
+    P_cb = np.array([point({dof(CARBODY, Y): 1.0}),
+                     point({dof(CARBODY, Y): 1.0, dof(CARBODY, YAW): lc}),
+                     point({dof(CARBODY, Y): 1.0, dof(CARBODY, YAW): -lc})])
+    # the same points at the floor, floor_below_cg_m under the centre of gravity
+    # (a point h below the CG moves by y - h phi: z down, roll right side down +)
+    P_fl = P_cb - floor_below_cg_m * point({dof(CARBODY, ROLL): 1.0})[None, :]
+    P_bg = np.array([point({dof(1, Y): 1.0}), point({dof(2, Y): 1.0})])
+    stroke = asm.stroke_rows[:2]
+    full_other = set(range(stroke.shape[1])) - set(lat_dofs)
+    if np.abs(stroke[:, sorted(full_other)]).max() > 1e-12:
+        raise RuntimeError("the lateral strokes depend on a dropped DOF")
+    P_st = stroke[:, lat_dofs]
+
+    def on_pos(P):
+        return np.hstack([P, np.zeros((P.shape[0], ntot - nl))])
+
+    def on_vel(P):
+        return np.hstack([np.zeros((P.shape[0], nl)), P,
+                          np.zeros((P.shape[0], ntot - 2 * nl))])
+
+    P_roll = point({dof(CARBODY, ROLL): 1.0})[None, :]
+    Cz = np.vstack([P_cb @ acc_row, on_vel(P_cb[1:]), on_pos(P_st), P_fl @ acc_row,
+                    on_vel(P_roll)])
+    Dz = np.vstack([P_cb @ acc_u, np.zeros((4, 2)), P_fl @ acc_u, np.zeros((1, 2))])
+    Cy = np.vstack([P_cb[1:] @ acc_row, P_roll @ acc_row, P_bg @ acc_row, on_pos(P_st),
+                    on_vel(P_st)])
+    if accelerometer_tilt:  # the specific force along the body's lateral axis
+        g = GRAVITY_M_PER_S2
+        Cy[0:2] -= g * on_pos(P_roll)
+        Cy[3:5] -= g * on_pos(np.array([point({dof(1 + j, ROLL): 1.0}) for j in range(2)]))
+    Dy = np.vstack([P_cb[1:] @ acc_u, P_roll @ acc_u, P_bg @ acc_u, np.zeros((4, 2))])
+    # a_u: each body's frame pushes it by -m a_u laterally (at its centre of gravity);
+    # the accelerometer rows read the kept DOFs' accelerations it adds
+    Ba = np.zeros(ntot)
+    for d in lat_dofs:
+        if d % N_BODY_DOF == Y:
+            Ba[nl + li[d]] = -1.0
+    acc_a = Ba[nl:2 * nl]
+    Dya = np.concatenate([P_cb[1:] @ acc_a, P_roll @ acc_a, P_bg @ acc_a, np.zeros(4)])
+    # kinetic-energy weights (mode classification) on the velocity states
+    kin = np.zeros(ntot)
+    grp = ["other"] * ntot
+    for d in lat_dofs:
+        kin[nl + li[d]] = mass[d]
+        grp[nl + li[d]] = "carbody" if d < 5 else "running_gear"
+    return {"Cz": Cz, "Dz": Dz, "Cy": Cy, "Dy": Dy, "Ba": Ba, "Dya": Dya, "kin": kin,
+            "grp": grp}
 
 
 def quasi_static_tilt(scenario) -> float:
