@@ -776,105 +776,146 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
     """
     v = _as_speeds(speeds)
     _check_run_settings(duration_s, window_s, disturbance_mm)
-    done = _as_progress(progress)
     cfg, contact = _hunting_setup(scenario, overrides)
-    dt_rec = RECORD_DECIMATION * cfg.numerics.dt_s
+    sweep = _Sweep(cfg, contact, duration_s, window_s, disturbance_mm,
+                   limit_cycle_disturbance_mm, threshold_mm, decay_tol_per_s,
+                   _as_progress(progress), _model)
+    up, rows = sweep.upwards(v)
+    states = sweep.downwards(v, up, rows) if down else {}
+    onset = sweep.onset(v, rows, refine, tol_kmh)
+    crit = critical_speed_nonlinear(rows)
+    if refine and crit["speed_kmh"] is not None and crit["bracket"][0] is not None:
+        sweep.refine_critical(v, crit, states, up, tol_kmh)
+    return {"rows": rows, "onset": onset, "critical": crit,
+            "settings": {"duration_s": duration_s, "window_s": window_s,
+                         "disturbance_mm": disturbance_mm,
+                         "limit_cycle_disturbance_mm": limit_cycle_disturbance_mm,
+                         "threshold_mm": threshold_mm, "decay_tol_per_s": decay_tol_per_s}}
 
-    def classify_run(meas, branch, row):
-        row[f"resolved_{branch}"] = _resolved(meas, duration_s, decay_tol_per_s,
-                                              disturbance_mm if branch == "up" else None)
+
+_NO_DOWN_RUN = {"amplitude_down_mm": math.nan, "leading_amplitude_down_mm": math.nan,
+                "growth_down_1_per_s": math.nan, "sustained_down": False,
+                "grows_down": False, "off_rail_down": False}
+
+
+class _Sweep:
+    """The runs of :func:`nonlinear_sweep`: the upward batch, the downward branch from a
+    limit cycle, and the bisections (fresh starts, or from a saved limit cycle) on one
+    single-run model built when first needed."""
+
+    def __init__(self, cfg, contact, duration_s, window_s, disturbance_mm,
+                 limit_cycle_disturbance_mm, threshold_mm, decay_tol_per_s, done, model=None):
+        self.cfg, self.contact = cfg, contact
+        self.duration_s, self.window_s = duration_s, window_s
+        self.disturbance_mm = disturbance_mm
+        self.limit_cycle_disturbance_mm = limit_cycle_disturbance_mm
+        self.threshold_mm, self.decay_tol_per_s = threshold_mm, decay_tol_per_s
+        self.done = done
+        self.dt_rec = RECORD_DECIMATION * cfg.numerics.dt_s
+        self._single = model
+        self.trials = 0
+
+    def one(self):
+        """The one-run model (built when first needed)."""
+        if self._single is None:
+            self._single = _build_model(self.cfg, n_envs=1, contact=self.contact)
+        return self._single
+
+    def classify_run(self, meas, branch, row):
+        row[f"resolved_{branch}"] = _resolved(meas, self.duration_s, self.decay_tol_per_s,
+                                              self.disturbance_mm if branch == "up" else None)
         row[f"amplitude_{branch}_mm"] = meas["amplitude_mm"]
         row[f"leading_amplitude_{branch}_mm"] = meas["leading_mm"]
         row[f"growth_{branch}_1_per_s"] = meas["growth"]
         row[f"off_rail_{branch}"] = meas["off_rail"]
         row[f"grows_{branch}"] = meas["off_rail"] or meas["growth"] > 0
-        row[f"sustained_{branch}"] = _sustained(meas, threshold_mm, decay_tol_per_s)
+        row[f"sustained_{branch}"] = _sustained(meas, self.threshold_mm, self.decay_tol_per_s)
 
-    # upwards: every speed from the small disturbance (one batch)
-    up = _build_model(cfg, n_envs=len(v), contact=contact)
-    _start_disturbed(up, range(len(v)), v, disturbance_mm)
-    y, off = _run(up, duration_s, on_second=lambda t: done(
-        f"time domain upwards, {len(v)} speeds at once: {t:g} of {duration_s:g} s simulated"))
-    rows = [{"speed_kmh": float(s)} for s in v]
-    for j, meas in enumerate(_measure(y, off, dt_rec, window_s)):
-        classify_run(meas, "up", rows[j])
-    single = [_model]
+    def measure(self, model):
+        return _measure(*_run(model, self.duration_s), self.dt_rec, self.window_s)[0]
 
-    def one():  # the one-run model (built when first needed)
-        if single[0] is None:
-            single[0] = _build_model(cfg, n_envs=1, contact=contact)
-        return single[0]
+    def upwards(self, v):
+        """Every speed from the small disturbance (one batch): the model and the rows."""
+        up = _build_model(self.cfg, n_envs=len(v), contact=self.contact)
+        _start_disturbed(up, range(len(v)), v, self.disturbance_mm)
+        y, off = _run(up, self.duration_s, on_second=lambda t: self.done(
+            f"time domain upwards, {len(v)} speeds at once: {t:g} of {self.duration_s:g} s "
+            "simulated"))
+        rows = [{"speed_kmh": float(s)} for s in v]
+        for j, meas in enumerate(_measure(y, off, self.dt_rec, self.window_s)):
+            self.classify_run(meas, "up", rows[j])
+        return up, rows
 
-    trials = [0]
-
-    def trial_fresh(kmh):  # from the small disturbance
-        _start_disturbed(one(), [0], [kmh], disturbance_mm)
-        meas = _measure(*_run(one(), duration_s), dt_rec, window_s)[0]
-        trials[0] += 1
-        done(f"onset bisection at {kmh:g} km/h (trial {trials[0]})")
+    def trial_fresh(self, kmh):
+        """One run from the small disturbance (the onset's bisection)."""
+        _start_disturbed(self.one(), [0], [kmh], self.disturbance_mm)
+        meas = self.measure(self.one())
+        self.trials += 1
+        self.done(f"onset bisection at {kmh:g} km/h (trial {self.trials})")
         return meas
 
-    def trial_from(state, kmh):  # from a saved state (a limit cycle)
-        one().set_state(0, state)
-        _set_speed(one(), 0, kmh / 3.6)
-        meas = _measure(*_run(one(), duration_s), dt_rec, window_s)[0]
-        trials[0] += 1
-        done(f"limit-cycle bisection at {kmh:g} km/h (trial {trials[0]})")
+    def trial_from(self, state, kmh):
+        """One run from a saved state, a limit cycle (the critical speed's bisection)."""
+        self.one().set_state(0, state)
+        _set_speed(self.one(), 0, kmh / 3.6)
+        meas = self.measure(self.one())
+        self.trials += 1
+        self.done(f"limit-cycle bisection at {kmh:g} km/h (trial {self.trials})")
         return meas
 
-    # downwards from the limit cycle at the top speed
-    states = {}
-    if down:
-        # from the highest speed with a limit cycle on the rail (above it the vehicle left
-        # the rail: nothing to follow down from there)
-        m = one()
+    def _limit_cycle_start(self, v, up, rows, cycles, top) -> int:
+        """Put the one-run model on the limit cycle at speed index ``top``: the upward
+        run's own, or one from a large disturbance; -1 where that left the rail (a
+        flangeless cone: parked centred, there is no limit cycle on the rail to follow)."""
+        m = self.one()
+        if cycles and rows[top]["resolved_up"]:
+            m.set_state(0, up.get_state(top))
+            _restart_integrator(m, 0)
+            return top
+        # no limit cycle from the small disturbance (or one still growing slowly from it,
+        # not yet the limit cycle: issue 33): try a large one
+        _start_disturbed(m, [0], [v[top]], self.limit_cycle_disturbance_mm)
+        _, lost = _run(m, self.duration_s)
+        self.done(f"limit cycle from a {self.limit_cycle_disturbance_mm:g} mm disturbance at "
+                  f"{v[top]:g} km/h")
+        if not lost[0]:
+            return top
+        rows[top].update({"amplitude_down_mm": math.inf, "leading_amplitude_down_mm": math.inf,
+                          "growth_down_1_per_s": math.inf, "sustained_down": True,
+                          "grows_down": True, "off_rail_down": True, "resolved_down": True})
+        for r in rows[:top]:
+            r.update(_NO_DOWN_RUN)
+        return -1  # no downward runs
+
+    def downwards(self, v, up, rows) -> dict:
+        """From the limit cycle at the highest speed that has one on the rail (above it the
+        vehicle left the rail: nothing to follow down from there), down the speeds; each
+        speed's final state (the critical speed's bisection starts from them)."""
         on_rail = [j for j, r in enumerate(rows) if not r["off_rail_up"]]
         cycles = [j for j in on_rail if rows[j]["sustained_up"]]
         top = cycles[-1] if cycles else (on_rail[-1] if on_rail else len(v) - 1)
         for r in rows[top + 1:]:
-            r.update({"amplitude_down_mm": math.nan, "leading_amplitude_down_mm": math.nan,
-                      "growth_down_1_per_s": math.nan, "sustained_down": False,
-                      "grows_down": False, "off_rail_down": False})
-        if cycles and rows[top]["resolved_up"]:
-            m.set_state(0, up.get_state(top))
-            _restart_integrator(m, 0)
-        else:  # no limit cycle from the small disturbance (or one still growing slowly
-            # from it, not yet the limit cycle: issue 33): try a large one
-            _start_disturbed(m, [0], [v[top]], limit_cycle_disturbance_mm)
-            _, lost = _run(m, duration_s)
-            done(f"limit cycle from a {limit_cycle_disturbance_mm:g} mm disturbance at "
-                 f"{v[top]:g} km/h")
-            if lost[0]:  # it left the rail (a flangeless cone): parked centred, there is
-                # no limit cycle on the rail to follow down (the parked run would read 0)
-                rows[top].update({"amplitude_down_mm": math.inf,
-                                  "leading_amplitude_down_mm": math.inf,
-                                  "growth_down_1_per_s": math.inf, "sustained_down": True,
-                                  "grows_down": True, "off_rail_down": True,
-                                  "resolved_down": True})
-                for r in rows[:top]:
-                    r.update({"amplitude_down_mm": math.nan,
-                              "leading_amplitude_down_mm": math.nan,
-                              "growth_down_1_per_s": math.nan, "sustained_down": False,
-                              "grows_down": False, "off_rail_down": False})
-                top = -1  # no downward runs
+            r.update(_NO_DOWN_RUN)
+        top = self._limit_cycle_start(v, up, rows, cycles, top)
+        m, states = self.one(), {}
         for n_down, j in enumerate(range(top, -1, -1)):
             _set_speed(m, 0, v[j] / 3.6)
-            meas = _measure(*_run(m, duration_s), dt_rec, window_s)[0]
-            done(f"time domain downwards at {v[j]:g} km/h ({n_down + 1}/{top + 1})")
-            classify_run(meas, "down", rows[j])
+            meas = self.measure(m)
+            self.done(f"time domain downwards at {v[j]:g} km/h ({n_down + 1}/{top + 1})")
+            self.classify_run(meas, "down", rows[j])
             states[j] = m.get_state(0)
             if meas["off_rail"]:  # put back on its start state: the branch is lost
                 for k in range(j - 1, -1, -1):
-                    rows[k].update({"amplitude_down_mm": math.nan,
-                                    "leading_amplitude_down_mm": math.nan,
-                                    "growth_down_1_per_s": math.nan,
-                                    "sustained_down": False, "grows_down": False,
-                                    "off_rail_down": False})
+                    rows[k].update(_NO_DOWN_RUN)
                 break
-    # onset from the small disturbance
-    grows = [j for j, r in enumerate(rows) if r["grows_up"]]
-    onset = {"speed_kmh": None, "bracket": (float(v[-1]), None), "status": "decays"}
-    if grows:
+        return states
+
+    def onset(self, v, rows, refine: bool, tol_kmh: float) -> dict:
+        """The lowest speed at which the small disturbance grows (bisection with fresh
+        starts between the swept speeds)."""
+        grows = [j for j, r in enumerate(rows) if r["grows_up"]]
+        if not grows:
+            return {"speed_kmh": None, "bracket": (float(v[-1]), None), "status": "decays"}
         j = grows[0]
         onset = {"speed_kmh": float(v[j]), "bracket": (float(v[j - 1]) if j else None,
                                                        float(v[j])), "status": "grows"}
@@ -882,31 +923,28 @@ def nonlinear_sweep(scenario=DEFAULT_SCENARIO, speeds="200:600:20",
             lo, hi = float(v[j - 1]), float(v[j])
             while hi - lo > tol_kmh:
                 mid = 0.5 * (lo + hi)
-                meas = trial_fresh(mid)
+                meas = self.trial_fresh(mid)
                 if meas["off_rail"] or meas["growth"] > 0:
                     hi = mid
                 else:
                     lo = mid
             onset["speed_kmh"] = 0.5 * (lo + hi)
             onset["refined_bracket"] = (lo, hi)
-    crit = critical_speed_nonlinear(rows)
-    if refine and crit["speed_kmh"] is not None and crit["bracket"][0] is not None:
+        return onset
+
+    def refine_critical(self, v, crit: dict, states: dict, up, tol_kmh: float) -> None:
+        """The critical speed by bisection from the upper bracket's limit cycle."""
         lo, hi = crit["bracket"]
         j_hi = int(np.argmin(np.abs(v - hi)))
         start = (states.get(j_hi) if crit["branch"] == "down" else up.get_state(j_hi))
         while start is not None and hi - lo > tol_kmh:
             mid = 0.5 * (lo + hi)
-            if _sustained(trial_from(start, mid), threshold_mm, decay_tol_per_s):
+            if _sustained(self.trial_from(start, mid), self.threshold_mm, self.decay_tol_per_s):
                 hi = mid
             else:
                 lo = mid
         crit["speed_kmh"] = float(hi)
         crit["refined_bracket"] = (float(lo), float(hi))
-    return {"rows": rows, "onset": onset, "critical": crit,
-            "settings": {"duration_s": duration_s, "window_s": window_s,
-                         "disturbance_mm": disturbance_mm,
-                         "limit_cycle_disturbance_mm": limit_cycle_disturbance_mm,
-                         "threshold_mm": threshold_mm, "decay_tol_per_s": decay_tol_per_s}}
 
 
 def critical_speed_nonlinear(rows: list[dict]) -> dict:
