@@ -20,7 +20,10 @@ and g the running RMS of one observation over its standard deviation (``gate.obs
 not centred: a curve's curvature gates 0 on tangent track; an exponential window of
 ``gate.window_s``): two linear laws blended by a measured roughness, so that one policy can
 act as one law on smooth track and another on rough (a linear law common to both can only
-average them). M starts at zero: the gated policy starts as its base too.
+average them). A saturating gate (``gate.full_at``, optionally ``gate.zero_below``) reads
+the observation itself and weighs the second law clip((RMS - zero_below) / (full_at -
+zero_below), 0, 1): a switch, e.g. off on tangent track and fully on in any curve. M starts
+at zero: the gated policy starts as its base too.
 
 Warm start (``ars.warm_start``, :mod:`agents.behaviour_cloning`): before the search, M is
 fitted by DAgger to a classical teacher's command in each env variant (e.g. the base on
