@@ -1,28 +1,30 @@
-# Not shipped (docs/learning.md: its best-validation policy loses the suite's curve, 1.15 of
-# the modal skyhook, on the bump stops). Augmented Random Search
+# The shipped rl_ars_spatial (agents/pretrained/ars_spatial.zip): Augmented Random Search
 # (agents/ars.py) from a behaviour-cloned start (ars.warm_start, agents/behaviour_cloning.py),
 # a gated linear residual on the lateral LQG with the strokes among its sensors, on the two
 # lateral actuators of vtgym/SpatialActiveSuspension-v0 (the vertical ones passive).
 # python -m agents.train --config configs/agents/ars_cloned_gated_lqg_strokes_spatial.yaml --seed 0
+# (2.0 M env steps, 27 iterations, 30 min on one core of the shared 2-core machine)
 # The base: lqg_lateral's weights with the strokes added to its sensors, 12-16 % better
 # than lqg_lateral on spatial_v1's tangent cases but twice the modal skyhook's a_w in its
 # curve, where it lets the car body onto the bump stops (docs/learning.md); not a suite
 # controller. The policy: command = base + clip(M [x, w x]) * 2 * limit, the sum clipped to
 # the limit (residual_scale 2: the residual can override a base saturated the other way);
 # x = (obs - mean) / std; w = min(1, RMS(curvature at the leading wheelset, 0.5 s) / 0.6),
-# the observation in units of 1/5000 m: 0 on tangent track, 1 on any circle of R <= 8300 m.
+# the observation in units of 1/5000 m: 0 on tangent track, 1 on any circle of R <= 8.3 km.
 # The warm start (DAgger, three iterations): on tangent track the base itself, in the curve
 # base + w (modal skyhook - base), the modal skyhook on the env's own velocity estimates
 # (the suite's law: 0.0124 against 0.0126 m/s^2 in its curve), so that the search starts
 # from the better classical law of each; then ARS against the better of lqg_lateral and
 # modal_skyhook on each training profile (ratio_to_reference, hinge 2).
-# Trained on the ballasted track, the suite's LMA / 60N pair and the high-conicity S1002
-# pair of high_conicity_320 (contact_choices, tangent), and a right-hand curve R 5000-7000 m
-# with the suite's 590 m transitions (9 s: the transition's end within the rollout, not
-# the circle's 3 s more of the suite's 12 s case); validated on two episodes per variant.
+# Trained on what spatial_v1 runs, as three variants each iteration: tangent with the
+# suite's LMA / 60N pair at 250-400 km/h; tangent with the high-conicity pair of
+# high_conicity_320 at 300-335 km/h (below its 345.5 km/h critical speed; the base designed
+# on that pair, as the suite's LQG is); the right-hand curve R 5000-7000 m with the suite's
+# 590 m transitions over the suite's 12 s. Validated per variant on seeds 900001-3 (never the
+# suite's): tangent at 250 / 350 / 400 km/h, high conicity at 320, the curve at 320-350.
 algo: ARS
 seed: 0
-total_timesteps: 1500000
+total_timesteps: 2000000
 env:
   model: spatial
   scenario: spatial
@@ -50,17 +52,20 @@ env:
   w_ride_vertical: 0.0
   w_wheel_load: 0.0
   w_effort: 0.002
-  contact_choices:
-    - {}
-    - {wheel_profile: S1002, back_to_back_m: 1.360, track_gauge_m: 1.430}
 env_variants:
-  - {}
+  - speed_range_kmh: [250.0, 400.0]   # tangent, the suite's pair (LMA / 60N)
+    eval: {seeds: [900001, 900002, 900001, 900002, 900001, 900002],
+           speed_kmh: [250.0, 250.0, 350.0, 350.0, 400.0, 400.0]}
+  - speed_range_kmh: [300.0, 335.0]   # tangent, the high-conicity pair, below its 345.5 km/h
+    overrides: {vehicle.spatial.wheel_profile: S1002, vehicle.spatial.back_to_back_m: 1.360,
+                track.spatial.track_gauge_m: 1.430}   # as high_conicity_320 (the base designed on it)
+    eval: {seeds: [900001, 900002], speed_kmh: [320.0, 320.0]}
   - scenario: curve
     speed_range_kmh: [300.0, 350.0]
-    contact_choices: null
     curve_radius_range_m: [5000.0, 7000.0]
     overrides: {curve.start_m: 10.0}
-    episode_s: 9.0
+    episode_s: 12.0         # as the suite's curve: the circle's first 5 s in the rollout
+    eval: {seeds: [900001, 900002, 900003], speed_kmh: [320.0, 350.0, 350.0]}
 ars:
   n_directions: 8
   top_directions: 4
@@ -75,6 +80,7 @@ ars:
   warm_start:
     teachers:
       - null                # tangent: the base (a zero residual)
+      - null
       - type: modal_skyhook # the curve: the modal skyhook on the env's velocity estimates
         velocity: estimated
         c_sway_Ns_per_m: 1.0e6

@@ -84,6 +84,12 @@ lqg_lateral:        # LQR + Kalman filter on the linearised lateral subsystem, d
   q_velocity: 1.0   # swept r_force {0.01, 0.1} x q_roll {0.3, 1, 3} (q_velocity 1):
   r_force: 0.1      # -86.1 % (Q/P +7.4 %, H +15.0 %, curve 23.4 mm); q_roll 0.3: -89.4 %
   q_roll: 1.0       # but its car-body roll mode less damped than passive's
+rl_ars_spatial:     # ARS gated linear residual on the lateral LQG with the strokes among its
+  type: policy      # sensors, from a behaviour-cloned start (configs/agents/
+  path: agents/pretrained/ars_spatial.zip   # ars_cloned_gated_lqg_strokes_spatial.yaml,
+  # seed 0: 2.0 M env steps, 30 min on one core); the lateral actuators, gated by the
+  # curvature at the leading wheelset; validation ratio_to_reference +0.14 (best of 27
+  # iterations, the last; the base -1.10 on the earlier recipe's validation)
 # rl_sac_spatial (SAC on the six spatial actuators, configs/agents/sac_spatial.yaml) is not
 # shipped: on spatial_v1 it was worse than passive laterally (+15 % Wd a_w on the six
 # held-out seeds), and a shipped policy must beat passive by >= 30 % on its primary ride
