@@ -20,8 +20,9 @@
 # suite's LMA / 60N pair at 250-400 km/h; tangent with the high-conicity pair of
 # high_conicity_320 at 300-335 km/h (below its 345.5 km/h critical speed; the base designed
 # on that pair, as the suite's LQG is); the right-hand curve R 5000-7000 m with the suite's
-# 590 m transitions over the suite's 12 s. Validated per variant on seeds 900001-3 (never the
-# suite's): tangent at 250 / 350 / 400 km/h, high conicity at 320, the curve at 320-350.
+# 590 m transitions over the suite's 12 s. Validated per variant (never on the suite's
+# seeds): tangent at 250 / 350 / 400 km/h and high conicity at 320 on seeds 900001-2, the
+# curve at 320 / 350 / 350 on 900001-3.
 algo: ARS
 seed: 0
 total_timesteps: 2000000
