@@ -426,14 +426,33 @@ def write_policy_meta(out: Path, cfg: dict, steps: int, wall_s: float, iteration
     (out / "best_model.yaml").write_text(yaml.safe_dump(json.loads(json.dumps(meta))))
 
 
-def warm_start(ws, cores, n_steps, stats, gate, rng, M):
-    """``ars.warm_start``'s policy (:mod:`agents.behaviour_cloning`), or M as it is."""
+def checked_warm_start(ws, cores, gate) -> dict | None:
+    """``ars.warm_start`` checked whole before any rollout: its keys and values, the
+    saturating gate gated labels need, and each teacher built once for its variant's
+    scenario (a bad spec fails here, not minutes into training)."""
     warm = check_warm_start(ws, len(cores))
     if warm is None:
-        return M
+        return None
     if warm["gated_labels"] and gate[2] <= 0:
         raise ValueError("ars.warm_start.gated_labels needs a saturating ars.gate (full_at): "
                          "the labels are weighed by the gate's 0..1")
+    from .registry import load_controller_specs, make_controller
+
+    for j, (core, teacher) in enumerate(zip(cores, warm["teachers"], strict=True)):
+        if teacher is None:
+            continue
+        spec = load_controller_specs()[teacher] if isinstance(teacher, str) else teacher
+        try:
+            make_controller(f"warm_start.teachers[{j}]", spec, core.scenario)
+        except Exception as exc:
+            raise ValueError(f"ars.warm_start.teachers[{j}] = {teacher!r}: {exc}") from exc
+    return warm
+
+
+def warm_start(warm, cores, n_steps, stats, gate, rng, M):
+    """The checked ``ars.warm_start``'s policy (:mod:`agents.behaviour_cloning`), or M."""
+    if warm is None:
+        return M
     return clone_teachers(cores, n_steps, warm, stats,
                           lambda obs, ms: policy_features(obs, stats, gate, ms), rng,
                           lambda ms: gate_weight(ms, *gate[2:]))
@@ -455,6 +474,7 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
                   for name in ref_names] for kw in variants]
     stats = RunningStats(n_obs)
     gate = gate_settings(s["gate"], cores[0].observation_names(), cores[0].control_dt)
+    warm = checked_warm_start(s["warm_start"], cores, gate)
     n_feat = 2 * n_obs if gate[0] >= 0 else n_obs
     M = np.zeros((n_act, n_feat))
     from .train import eval_settings
@@ -533,7 +553,7 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     seen = []
     run_all(np.zeros((2 * n_dir, n_act, n_feat)), seen)
     stats.update(np.concatenate(seen))
-    M = warm_start(s["warm_start"], cores, n_steps, stats, gate, rng, M)
+    M = warm_start(warm, cores, n_steps, stats, gate, rng, M)
     validate()
     next_eval = n_done + every
     while n_done < steps:

@@ -140,3 +140,19 @@ def test_a_saturating_gate_switches_between_its_two_laws(tmp_path):
     assert LinearPolicy.load(tmp_path / "p.zip").gate_full_at == 0.6
     with pytest.raises(ValueError, match="full_at = -1 must be > 0"):
         gate_settings({"observation": "a", "window_s": 1.0, "full_at": -1}, ["a"], 0.005)
+
+
+def test_a_bad_teacher_is_refused_before_any_rollout():
+    """``checked_warm_start`` builds each teacher once for its variant's scenario: a spec
+    with an unknown parameter, or gated labels without a saturating gate, fail at once,
+    naming the key."""
+    from vtgym.agents.ars import checked_warm_start
+
+    core = _core(n_envs=1)
+    with pytest.raises(ValueError, match=r"warm_start.teachers\[0\]"):
+        checked_warm_start({"teachers": [{"type": "skyhook", "c_sky_Ns_per_m": 1e5,
+                                          "no_such_gain": 1.0}]}, [core], (-1, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="gated_labels needs a saturating ars.gate"):
+        checked_warm_start({"teachers": [TEACHER], "gated_labels": True}, [core],
+                           (0, 0.1, 0.0, 0.0))
+    assert checked_warm_start({"teachers": [TEACHER]}, [core], (-1, 0.0, 0.0, 0.0))
