@@ -2,7 +2,8 @@
 
 A spec is a mapping with ``type`` (passive, skyhook, groundhook, hybrid, lqg, policy on the
 vertical model; lateral_skyhook, modal_skyhook, spatial_skyhook, spatial_combined,
-lqg_lateral on the spatial model) and the constructor's keyword arguments;
+lqg_lateral on the spatial model; scheduled, two of them blended by a measured level:
+:mod:`agents.scheduled`) and the constructor's keyword arguments;
 scenario-dependent values (the passive damper c2, the control rate, the force limit, the
 LQG design speed and, for ``lqg_lateral``, the vehicle it linearises) come from the
 scenario it runs on.
@@ -54,7 +55,7 @@ REPO = Path(__file__).resolve().parent.parent
 DEFAULT_CONTROLLERS_FILE = "controllers.yaml"
 CONTROLLER_TYPES = ("passive", "skyhook", "groundhook", "hybrid", "lqg", "policy",
                     "lateral_skyhook", "modal_skyhook", "spatial_skyhook", "spatial_combined",
-                    "lqg_lateral")
+                    "lqg_lateral", "scheduled")
 # the spatial model's classical controllers (agents.lateral, agents.lqg_lateral)
 SPATIAL_TYPES = {"lateral_skyhook": LateralSkyhookController,
                  "modal_skyhook": ModalSkyhookController,
@@ -178,6 +179,9 @@ def make_controller(name: str, spec, scenario):
         return PassiveController()
     if kind == "lqg":
         ctl = LQGController.from_scenario(scenario, name=name, **kw)
+    elif kind == "scheduled":
+        from .scheduled import ScheduledController
+        ctl = ScheduledController.from_scenario(scenario, name=name, **kw)
     elif kind in SPATIAL_TYPES:
         ctl = SPATIAL_TYPES[kind].from_scenario(scenario, name=name, **kw)
     elif kind == "policy":

@@ -34,6 +34,14 @@ skyhook_acc:        # the PD on the car body's absolute motion: the skyhook plus
   acc_feedback_kg: 2.0e4  # (python -m agents.tune --families skyhook_acc): -84.4 % here, -81.2
   velocity: estimated     # % at 1e4 (the issue's hand PD), -76.1 % at 0; at 3e4 it falls to
   highpass_hz: 0.2        # -42.9 % (the loop through the 15 Hz actuator lag gives out)
+skyhook_acc_lqg:    # skyhook_acc on smooth track, the LQG where the actuator saturates: u = (1 - w)
+  type: scheduled   # u_skyhook_acc + w u_lqg, w from 0 to 1 as the bogies' running RMS vertical
+  smooth: skyhook_acc     # acceleration (1 s) goes from 0.6 to 1.6 m/s^2 (agents.scheduled).
+  rough: lqg        # Swept zero_below {0.4, 0.6, 0.8, 1.0, 1.2} x full_at {1.0 ... 2.4} x window
+  schedule: {channel: bogie_acc, window_s: 1.0, zero_below: 0.6, full_at: 1.6}
+  # {0.5, 1, 3} s on the tuning seeds 1001-1003 of vertical_v1's cases: the Chinese spectrum
+  # stays skyhook_acc's; the German one 0.77 / 0.88 / 0.92 of the better of the two at
+  # 200 / 300 / 350 km/h (a switch, 1.2 to 1.4, 1.00 / 0.99 / 1.00)
 rl_sac:
   type: policy
   path: agents/pretrained/sac_vertical.zip
