@@ -42,6 +42,7 @@ from vtgym.simulation import check_controller_model, is_spatial_arrays
 
 from .controllers import LaggedActuator, PassiveController
 from .registry import load_controller_specs, make_controller
+from .scheduled import inline_parts
 
 # the exit code of a suite that ran with failed runs (0: all finished, 2: refused before)
 EXIT_RUNS_FAILED = 4
@@ -602,6 +603,7 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     if isinstance(controllers, dict):  # {name: spec mapping, factory or instance}
         specs.update(controllers)
         controllers = list(controllers)
+    specs = inline_parts(specs)  # a scheduled controller may name any of these
     names = list(controllers or suite.controllers)
     if "passive" not in names:
         names.insert(0, "passive")

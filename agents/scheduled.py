@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-__all__ = ["ScheduledController", "SCHEDULE_KEYS"]
+__all__ = ["ScheduledController", "SCHEDULE_KEYS", "inline_parts"]
 
 SCHEDULE_KEYS = ("channel", "window_s", "zero_below", "full_at")
 
@@ -60,6 +60,20 @@ def check_schedule(schedule) -> dict:
     if not 0 <= out["zero_below"] < out["full_at"]:
         raise ValueError(f"schedule: need 0 <= zero_below ({out['zero_below']}) < full_at "
                          f"({out['full_at']}), in the channel's units")
+    return out
+
+
+def inline_parts(specs: dict) -> dict:
+    """``specs`` with each scheduled spec's ``smooth`` and ``rough`` given by name replaced by
+    that name's spec in ``specs`` itself: a specs file of one's own (``vtgym benchmark
+    --controllers-file``) may schedule its own controllers. Names it lacks stay, for
+    :meth:`ScheduledController.from_scenario`'s error."""
+    out = dict(specs)
+    for name, spec in specs.items():
+        if isinstance(spec, dict) and spec.get("type") == "scheduled":
+            out[name] = {**spec, **{role: specs[spec[role]] for role in ("smooth", "rough")
+                                    if isinstance(spec.get(role), str)
+                                    and isinstance(specs.get(spec[role]), dict)}}
     return out
 
 

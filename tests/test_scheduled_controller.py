@@ -130,3 +130,17 @@ def test_the_shipped_schedule_reads_the_track_it_is_tuned_for():
         weights[spectrum] = np.array(seen[len(seen) // 4:])
     assert weights["china_hsr"].max() < 0.05
     assert 0.2 < weights["german_low"].mean() < 1.0
+
+
+def test_a_specs_file_of_ones_own_may_schedule_its_own_controllers():
+    from agents.scheduled import inline_parts
+
+    specs = {"mine": {"type": "skyhook", "c_sky_Ns_per_m": 1e6},
+             "both": {"type": "scheduled", "smooth": "mine", "rough": "lqg",
+                      "schedule": {"channel": "bogie_acc", "window_s": 1.0,
+                                   "zero_below": 0.6, "full_at": 1.6}}}
+    out = inline_parts({**load_controller_specs(), **specs})
+    assert out["both"]["smooth"] == specs["mine"] and out["both"]["rough"]["type"] == "lqg"
+    assert specs["both"]["smooth"] == "mine"  # the caller's mapping is left as it was
+    ctl = make_controller("both", out["both"], load_scenario("default"))
+    assert ctl.smooth.c_sky == pytest.approx(1e6)

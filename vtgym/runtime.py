@@ -24,12 +24,14 @@ be imported first, before anything compiles.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import threading
 from collections import OrderedDict
 
 __all__ = ["configure_threading", "parallel_allowed", "compile_notice", "cache_is_cold",
+           "ParallelChoice", "parallel_mode", "set_parallel_mode",
            "notice_if_slow",
            "one_blas_thread", "single_blas_thread", "ProcessCache"]
 
@@ -98,6 +100,88 @@ def parallel_allowed() -> bool:
         except Exception:  # a closed stream must not stop a run
             pass
     return False
+
+
+# ----------------------------------------------------------------------------- serial or parallel
+PARALLEL_MODES = ("auto", "always", "never")
+_parallel_mode = os.environ.get("VTGYM_PARALLEL", "auto")
+
+
+def set_parallel_mode(mode: str) -> None:
+    """How a batch of runs steps (the env's control step): ``auto`` (default) times the
+    serial and the parallel kernel as it goes and runs the faster (:class:`ParallelChoice`);
+    ``always`` / ``never`` force one (the environment variable ``VTGYM_PARALLEL`` sets it
+    for a process)."""
+    global _parallel_mode
+    if mode not in PARALLEL_MODES:
+        raise ValueError(f"parallel mode {mode!r}: allowed {', '.join(PARALLEL_MODES)} "
+                         "(also VTGYM_PARALLEL)")
+    _parallel_mode = mode
+
+
+def parallel_mode() -> str:
+    if _parallel_mode not in PARALLEL_MODES:
+        raise ValueError(f"VTGYM_PARALLEL = {_parallel_mode!r}: allowed "
+                         f"{', '.join(PARALLEL_MODES)}")
+    return _parallel_mode
+
+
+class ParallelChoice:
+    """Serial or parallel, chosen by the measured wall time per call of each.
+
+    An env's control step over a batch of runs is one parallel region of tens to hundreds
+    of microseconds. On a quiet machine the threads share it; when a thread is descheduled
+    (another process on the cores, a learner's own threads in the same process) the region
+    waits for it, a scheduler time slice (milliseconds), and the batch runs slower than on
+    one thread (measured: 650-9 800 env-steps/s against 19 700-23 300 on one thread,
+    2 cores, one or two busy competitors). So each form's cost is tracked (an exponential
+    mean over its calls, the mean being what throughput pays, tails included) and the
+    cheaper one runs; the other is tried again once the time spent since its last trial
+    reaches ``PROBE_SHARE``^-1 times its own last known cost, so that trials cost at most
+    about ``PROBE_SHARE`` of the time whatever the ratio of the two, and a change of load is
+    followed within about a second. Each form's first call is left out (compilation or the
+    threads' start).
+    """
+
+    PROBE_SHARE = 0.02
+    SMOOTHING = 0.1  # the exponential mean's weight of a new call
+
+    def __init__(self):
+        self.cost_s = [math.nan, math.nan]  # serial, parallel
+        self._seen = [0, 0]
+        self._since_probe_s = 0.0
+        self.current = True  # start parallel (measured first, then serial)
+
+    def choose(self) -> bool:
+        """Whether the coming call runs parallel."""
+        mode = parallel_mode()
+        if mode != "auto":
+            return mode == "always"
+        for form in (1, 0):  # measure each form twice (the first call left out)
+            if self._seen[form] < 2:
+                return bool(form)
+        best = int(self.cost_s[1] < self.cost_s[0])
+        other = 1 - best
+        if self._since_probe_s * self.PROBE_SHARE >= self.cost_s[other]:
+            return bool(other)
+        return bool(best)
+
+    def record(self, parallel: bool, seconds: float) -> None:
+        form = int(parallel)
+        self._seen[form] += 1
+        if self._seen[form] == 1:
+            return  # compilation, the threads' start
+        c, other = self.cost_s[form], self.cost_s[1 - form]
+        # a trial of the form that is not the cheaper one
+        probe = not (math.isnan(c) or math.isnan(other)) and (c > other)
+        if math.isnan(c) or probe:
+            # a trial of the form not running: its cost is this call's (the load may
+            # have changed since its last trial; an exponential mean would lag by seconds)
+            self.cost_s[form] = seconds
+            self._since_probe_s = 0.0
+        else:
+            self.cost_s[form] = c + self.SMOOTHING * (seconds - c)
+            self._since_probe_s += seconds
 
 
 # ----------------------------------------------------------------------------- compile notice

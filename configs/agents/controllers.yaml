@@ -92,6 +92,23 @@ lqg_lateral:        # LQR + Kalman filter on the linearised lateral subsystem, d
   q_velocity: 1.0   # swept r_force {0.01, 0.1} x q_roll {0.3, 1, 3} (q_velocity 1):
   r_force: 0.1      # -86.1 % (Q/P +7.4 %, H +15.0 %, curve 23.4 mm); q_roll 0.3: -89.4 %
   q_roll: 1.0       # but its car-body roll mode less damped than passive's
+lqg_lateral_strokes:  # lqg_lateral with the secondary lateral strokes and their rates among
+  type: lqg_lateral   # its sensors: on tangent track 0.83 / 0.86 / 0.86 of lqg_lateral's a_w
+  accelerometers: vehicle   # at 250 / 350 / 400 km/h (tuning seeds 1001-1003), high conicity
+  q_velocity: 1.0     # 0.98; in the curve it lets the car body take its quasi-static offset
+  r_force: 0.1        # onto the bump stops (2.0 of lqg_lateral's a_w there): a tangent law
+  q_roll: 1.0
+  sensors: [carbody_lateral_acc_front, carbody_lateral_acc_rear, bogie_lateral_acc_front,
+            bogie_lateral_acc_rear, lateral_stroke_front, lateral_stroke_rear,
+            lateral_stroke_rate_front, lateral_stroke_rate_rear]
+lqg_lateral_strokes_modal_skyhook:  # lqg_lateral_strokes on tangent track, the modal
+  type: scheduled     # skyhook in a curve, blended by the line data's |a_u| (the unbalanced
+  smooth: lqg_lateral_strokes   # lateral acceleration, known ahead from the line's data):
+  rough: modal_skyhook          # w = min(1, |a_u| / 0.2 m/s^2). Swept full_at {0.1, 0.2,
+  schedule: {channel: line_lateral_acc, window_s: 0.0, zero_below: 0.0, full_at: 0.2}
+  # 0.4} on the tuning seeds: 0.1 and 0.2 the same to three digits (the curve 0.99 of the
+  # modal skyhook's a_w), 0.4 1.07; on tangent track and at high conicity it is
+  # lqg_lateral_strokes
 rl_ars_spatial:     # ARS gated linear residual on the lateral LQG with the strokes among its
   type: policy      # sensors, from a behaviour-cloned start (configs/agents/
   path: agents/pretrained/ars_spatial.zip   # ars_cloned_gated_lqg_strokes_spatial.yaml,

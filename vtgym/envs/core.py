@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, fields
+from time import perf_counter
 
 import numpy as np
 
@@ -42,7 +43,13 @@ from ..control import (
 from ..metrics import weighting_sos
 from ..physics import CoupledModel, make_model, model_class
 from ..physics.bundle import BundleSlot
-from ..runtime import KernelCall, compile_notice, parallel_allowed, single_blas_thread
+from ..runtime import (
+    KernelCall,
+    ParallelChoice,
+    compile_notice,
+    parallel_allowed,
+    single_blas_thread,
+)
 from .divergence import DivergenceWatch
 from .step_kernels import env_step, env_step_parallel
 from .tasks import (
@@ -633,6 +640,9 @@ class SuspensionCore:
         # the step's compiled calls, their argument types resolved once (vtgym.runtime)
         self._env_step = KernelCall(env_step)
         self._env_step_parallel = KernelCall(env_step_parallel)
+        # serial or parallel control steps, by their measured speed (vtgym.runtime)
+        self._parallel_possible = self.model.parallel_for(self.n_envs)
+        self._parallel_choice = ParallelChoice()
         self._term_signal = np.array([SIGNALS.index(t.signal) for t in task.terms], np.int64)
         self.reward_settings = settings
         for spec, refs in (cfg.references_by_spectrum or {}).items():
@@ -1233,34 +1243,43 @@ class SuspensionCore:
         return slot.get(self._step_args, physics), physics
 
     def _compiled_step(self, a: np.ndarray) -> int:
-        """:func:`~vtgym.envs.step_kernels.env_step` (or its parallel form) on the bundles,
-        straight through the machine code resolved for their types and the action's
-        (float32 or float64); those entries are noted in the env's bundle slot (``call``:
-        the model's bundle slot and bundle, parallel, {action dtype: entry}) for as long as
-        both bundles stand, so a steady step skips the look-ups."""
+        """:func:`~vtgym.envs.step_kernels.env_step` or its parallel form on the bundles,
+        whichever runs faster here now (:class:`vtgym.runtime.ParallelChoice`: on a busy
+        machine, or beside a learner's threads, the parallel one can be the slower), straight
+        through the machine code resolved for their types and the action's (float32 or
+        float64); those entries are noted in the env's bundle slot (``call``: the model's
+        bundle slot and bundle, {(parallel, action dtype): entry}) for as long as both
+        bundles stand, so a steady step skips the look-ups."""
+        parallel = self._parallel_choice.choose() if self._parallel_possible else False
+        # a parallel entry only while parallel launches are still allowed (not in a forked
+        # child of an OpenMP process: vtgym.runtime)
+        parallel = parallel and parallel_allowed()
+        t0 = perf_counter()
+        bad = self._call_step(a, parallel)
+        if self._parallel_possible:
+            self._parallel_choice.record(parallel, perf_counter() - t0)
+        return bad
+
+    def _call_step(self, a: np.ndarray, parallel: bool) -> int:
         slot = self.__dict__.get("_step_slot")
+        key = (parallel, a.dtype.char)
         if slot is not None and slot.bundle is not None:
             noted = slot.call
-            # the model's bundle as it stands (a look-up of its slot, not a rebuild); a
-            # parallel entry only where parallel launches are still allowed (not in a
-            # forked child of an OpenMP process: vtgym.runtime)
-            if (noted is not None and noted[0].bundle is noted[1]
-                    and (not noted[2] or parallel_allowed())):
-                entry = noted[3].get(a.dtype.char)
+            # the model's bundle as it stands (a look-up of its slot, not a rebuild)
+            if noted is not None and noted[0].bundle is noted[1]:
+                entry = noted[2].get(key)
                 if entry is not None:
                     return entry(slot.bundle, noted[1], a, self.n_sub, self._record_every)
-        physics = self.model.args_bundle()
-        parallel = self.model.parallel_for(self.n_envs)
         task, physics = self.step_bundles()
         call = self._env_step_parallel if parallel else self._env_step
-        key = (task._type, physics._type, a.dtype.char)
-        bad = call(key, task, physics, a, self.n_sub, self._record_every)
-        entry = call._entry.get(key)
+        kernel_key = (task._type, physics._type, a.dtype.char)
+        bad = call(kernel_key, task, physics, a, self.n_sub, self._record_every)
+        entry = call._entry.get(kernel_key)
         noted = self._step_slot.call
-        if noted is None or noted[1] is not physics or noted[2] != parallel:
-            noted = self._step_slot.call = (self.model._args_slot, physics, parallel, {})
+        if noted is None or noted[1] is not physics:
+            noted = self._step_slot.call = (self.model._args_slot, physics, {})
         if entry is not None:
-            noted[3][a.dtype.char] = entry
+            noted[2][key] = entry
         return bad
 
     def _advance(self, action) -> np.ndarray:
