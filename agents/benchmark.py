@@ -37,8 +37,9 @@ import numpy as np
 import vtgym
 from vtgym.config import ConfigError, load_scenario, load_yaml, preset_dir
 from vtgym.physics import model_names
+from vtgym.physics.spatial.model import SpatialModel
 from vtgym.runtime import single_blas_thread
-from vtgym.simulation import check_controller_model, is_spatial_arrays
+from vtgym.simulation import check_controller_model
 
 from .controllers import LaggedActuator, PassiveController
 from .registry import load_controller_specs, make_controller
@@ -119,8 +120,9 @@ SPATIAL_RELATIVE = ("weighted_rms_Wd_lateral_3pt", "weighted_rms_Wb_3pt", "sperl
 WORST = ("wheel_rail_force_max_N", "wheel_load_reduction")
 SPATIAL_WORST = ("derailment_coefficient", "wheel_load_reduction", "wheel_rail_force_max_N",
                  "wheelset_lateral_force_max_N", "bogie_lateral_acc_peak")
-LATERAL_ACTUATORS = slice(0, 2)  # the spatial model's actuators 0, 1 (lateral front, rear)
-VERTICAL_ACTUATORS = slice(2, 6)  # 2..5: vertical left/right front, left/right rear
+# the spatial model's actuator groups, by their declared names
+LATERAL_ACTUATORS = SpatialModel.actuator_group("lateral")  # lateral front, rear
+VERTICAL_ACTUATORS = SpatialModel.actuator_group("vertical")  # left/right front, left/right rear
 
 
 def _beyond_if_undefined(metric) -> float:
@@ -384,7 +386,7 @@ def case_metrics(result, stroke_limit_m: float, lateral_stroke_limit_m: float = 
     """The benchmark's figures of one run (plain floats, SI but kN / kW where named):
     :data:`METRICS` for a vertical run, :data:`SPATIAL_METRICS` for a spatial one."""
     a = result.arrays
-    if is_spatial_arrays(a):
+    if result.model_name == "spatial":
         return spatial_case_metrics(result, stroke_limit_m, lateral_stroke_limit_m)
     fs = 1.0 / float(np.median(np.diff(a["t"])))
     m = result.metrics()
@@ -692,7 +694,7 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
             else:
                 run = next(r for r in runs if r.name == pc.get("case"))
                 title = f"{run.title}, seed {pc.get('seed')}"
-                if is_spatial_arrays(next(iter(traces.values())).arrays):
+                if next(iter(traces.values())).model_name == "spatial":
                     plot_spatial_traces(traces, out, title)
                 else:
                     plot_traces(traces, out, title)

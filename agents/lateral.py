@@ -67,14 +67,16 @@ import math
 import numpy as np
 
 from vtgym.control import LeakyIntegrator
+from vtgym.physics.spatial.model import SpatialModel
 
 __all__ = ["LateralSkyhookController", "ModalSkyhookController", "StrokeCentring",
            "SpatialVerticalSkyhookController", "SpatialCombinedController", "N_ACTUATORS",
            "LATERAL", "VERTICAL"]
 
-N_ACTUATORS = 6
-LATERAL = slice(0, 2)  # lateral_front, lateral_rear
-VERTICAL = slice(2, 6)  # vertical left/right front, left/right rear
+# the spatial model's action vector, by its declared actuator groups
+N_ACTUATORS = len(SpatialModel.actuators)
+LATERAL = SpatialModel.actuator_group("lateral")  # lateral_front, lateral_rear
+VERTICAL = SpatialModel.actuator_group("vertical")  # vertical left/right front, left/right rear
 # "accelerometer": the car body's lateral accelerometers, as a vehicle has them (a curve's
 # a_u and the gravity tilt in), less the line data's a_u and the tilt it causes, then
 # leaky-integrated; "estimated": the model's lateral acceleration relative to the track's

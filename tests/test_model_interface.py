@@ -261,3 +261,23 @@ def test_process_cache_builds_once_and_drops_the_least_recently_used():
     cache.get("a", build("a"))
     cache.get("b", build("b"))
     assert built == ["a", "b", "c", "b"] and len(cache) == 2
+
+
+def test_actuators_are_addressed_by_their_declared_groups():
+    """Controllers, reports and the env's ``actuators`` option address the action vector by
+    each model's declared ``Actuator.group``, not by position."""
+    from vtgym.envs.core import select_actuators
+
+    spatial, vertical = model_class("spatial"), model_class("vertical")
+    lateral = spatial.actuator_group("lateral")
+    assert [spatial.actuators[i].name for i in lateral] == ["lateral_front", "lateral_rear"]
+    assert all(spatial.actuators[i].name.startswith("vertical_")
+               for i in spatial.actuator_group("vertical"))
+    assert sorted([*lateral, *spatial.actuator_group("vertical")]) == list(range(6))
+    assert list(vertical.actuator_group("vertical")) == [0, 1]
+    assert select_actuators(spatial, ["lateral"]) == list(lateral)
+    assert select_actuators(spatial, ["vertical_left_rear", "lateral"]) == [0, 1, 4]
+    with pytest.raises(ValueError, match="no actuator group 'lateral'; it has vertical"):
+        vertical.actuator_group("lateral")
+    with pytest.raises(ConfigError, match="the groups lateral, vertical"):
+        select_actuators(spatial, ["yaw"])

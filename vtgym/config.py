@@ -825,7 +825,7 @@ def model_represents_curves(model: str) -> bool:
         return False
     from .physics.registry import model_class
 
-    return bool(getattr(model_class(model), "supports_curves", False))
+    return bool(model_class(model).supports_curves)
 
 
 def check_parameter(key: str, value, name: str | None = None) -> float:

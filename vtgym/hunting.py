@@ -309,7 +309,7 @@ def steady_running_state(model, speed_m_per_s: float, env: int = 0, tol_N: float
     is ~0) saturates the longitudinal creep, where its slope is nearly zero, and the plain
     Newton step overshot into full slip and a singular Jacobian (issue 33)."""
     model.speed[env] = speed_m_per_s
-    if getattr(model, "damper_force", None) is not None:
+    if model.damper_force is not None:
         model.damper_force[env] = 0.0  # centred: no damper force
     model.invalidate_statics()
     X = model.static_equilibrium(0.0, env=env)
@@ -361,7 +361,7 @@ def _force_states(model, env: int):
     f' = k_s (v_e - v_d(f)), v_d = f / c near f = 0 (the damper law's slope there). Returns
     None without them (a plain damper's force is a function of V and in J_v already), else
     (rows (nd, n_dof) of the elongations v_e, k_s, c)."""
-    forces = getattr(model, "damper_force", None)
+    forces = model.damper_force
     sp = model.scenario.vehicle.spatial
     ks = sp.yaw_damper_series_stiffness_N_per_m or 0.0
     c = sp.yaw_damper_damping_Ns_per_m
@@ -579,7 +579,7 @@ def _wheelset_lateral_shift(model, X: np.ndarray, shift_m: float) -> None:
 def _restart_integrator(model, b: int) -> None:
     """Accelerations of run ``b`` at its (changed) state; the next step starts afresh (with
     the creep laws' steady forces: the relaxed ones stored belong to the old state)."""
-    if getattr(model, "creep_state", None) is not None:
+    if model.creep_state is not None:
         model.creep_state[b, ..., 3] = np.nan
     model.A[b] = model.accelerations(model.X[b], model.V[b], float(model.x_lead[b]),
                                      model.actuator_force[b], b)
@@ -600,7 +600,7 @@ def _start_disturbed(model, envs, speeds_kmh, disturbance_mm: float) -> None:
     perfect track), then every wheelset shifted by the disturbance."""
     for b, v in zip(envs, speeds_kmh, strict=True):
         model.speed[b] = v / 3.6
-        if getattr(model, "damper_force", None) is not None:
+        if model.damper_force is not None:
             model.damper_force[b] = 0.0  # the statics in reset() use them
     model.reset(list(envs))
     for b in envs:
@@ -625,7 +625,7 @@ def _park(model, b: int, state: dict) -> None:
     lateral = [k for k in range(N_VEHICLE_DOF) if k % N_BODY_DOF in (Y, ROLL, YAW)]
     model.X[b, lateral] = 0.0
     model.V[b, lateral] = 0.0
-    if getattr(model, "damper_force", None) is not None:
+    if model.damper_force is not None:
         model.damper_force[b] = 0.0
     _restart_integrator(model, b)
 

@@ -18,12 +18,12 @@ def _figures(result, outdir: Path, stem: str) -> list[Path]:
     from scipy.signal import welch
 
     from .metrics import weighting_response
-    from .simulation import is_spatial_arrays, wheel_labels
+    from .simulation import wheel_labels
 
     a = result.arrays
     t = a["t"]
     fs = 1.0 / float(np.median(np.diff(t)))
-    spatial = is_spatial_arrays(a)
+    spatial = result.model_name == "spatial"
     paths = []
     fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     ax[0].plot(t, a["carbody_acc"], lw=0.7, label="centre")
@@ -197,14 +197,12 @@ def write_report(result, out=None, fmt: str = "md", skip_s: float = 0.0,
         out = Path(f"vtgym_report.{fmt}")
     outdir = out.parent
     outdir.mkdir(parents=True, exist_ok=True)
-    from .simulation import is_spatial_arrays
-
     pngs = _figures(result, outdir, out.stem if fmt == "md" else out.stem + "_embed")
     metrics = result.metrics(skip_s)
     rows = _rows(metrics)
     # a spatial run's indices in sections (vertical ride, lateral ride, running safety)
     sections = ([(h, _rows(ms)) for h, ms in _sections(metrics)]
-                if is_spatial_arrays(result.arrays) else [(None, rows)])
+                if result.model_name == "spatial" else [(None, rows)])
     head = ("index", "value", "unit", "limit", "utilisation", "verdict", "limit source")
     title = (f"{md.get('vehicle', '?')} on {md.get('track', '?')} at "
              f"{md.get('speed_kmh', 0):.0f} km/h")

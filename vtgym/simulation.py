@@ -124,7 +124,7 @@ def diagnose_divergence(model: CoupledModel, snapshot: dict, n_steps: int, b: in
         if k in model.STATE_ARRAYS and k != "profile_built":
             getattr(model, k)[b] = v
     dt = float(model.dt)
-    m = np.sqrt(np.asarray(model.mass_of(b) if hasattr(model, "mass_of") else model.mass, float))
+    m = np.sqrt(np.asarray(model.mass_of(b), float))
     L = model.channels
     P_cols = L.indices("wheel_rail_force") if "wheel_rail_force" in L else None
     hist = [model.X[b].copy()]
@@ -273,6 +273,15 @@ class SimulationResult:
     # record_forces_at_physics_rate): "t" and the force channels
     physics_rate: dict | None = None
 
+    @property
+    def model_name(self) -> str:
+        """The coupled model that ran (``metadata["model"]["model"]``; a result built by
+        hand without it: inferred from its arrays' shapes)."""
+        described = self.metadata.get("model")
+        if isinstance(described, dict) and isinstance(described.get("model"), str):
+            return described["model"]
+        return "spatial" if is_spatial_arrays(self.arrays) else "vertical"
+
     def __getattr__(self, name):
         arrays = self.__dict__.get("arrays", {})
         if name in arrays:
@@ -316,7 +325,7 @@ class SimulationResult:
             "secondary_stroke_max_abs_m": float(np.max(np.abs(a["secondary_stroke"])))
             if P.size else 0.0,
         }
-        if is_spatial_arrays(a):
+        if self.model_name == "spatial":
             if self.indices is not None:
                 i = self.indices
                 a = dict(a, wheel_rail_force=P,
@@ -353,7 +362,7 @@ class SimulationResult:
                       if k.startswith("peak_") and k != "peak_t"})
             force_t = i["peak_t"]
         ends = np.column_stack([a["carbody_acc_front"], a["carbody_acc_rear"]])
-        if is_spatial_arrays(a):
+        if self.model_name == "spatial":
             from .metrics import evaluate_spatial_run
 
             return evaluate_spatial_run(
@@ -446,7 +455,7 @@ class SimulationResult:
 
         a = self.arrays
         t = a["t"]
-        if is_spatial_arrays(a):
+        if self.model_name == "spatial":
             return _finish_figure(plt, _plot_spatial(plt, a, self.static_wheel_force,
                                                      self.metadata, self.physics_rate),
                                   path, show)
@@ -868,7 +877,6 @@ def _run(model, controller, cfg, plan: _RunPlan, recorder: _Recorder, progress: 
     """The run: per chunk, the controller's forces (one call per control period), the
     physics steps, a divergence check (replayed for its diagnosis) and the profile window's
     advance. Returns the wall time (s)."""
-    advance_window = getattr(model, "advance_profile_window", None)
     limit = cfg.control.actuator_force_limit_N
     n_total = plan.n_total
     wall0 = time.perf_counter()
@@ -890,8 +898,7 @@ def _run(model, controller, cfg, plan: _RunPlan, recorder: _Recorder, progress: 
             except Exception:  # the replay is a diagnosis only: never mask the divergence
                 info = None
             raise SimulationDivergedError(divergence_message(model, info, t_bad), info)
-        if advance_window is not None:
-            advance_window()
+        model.advance_profile_window()
         if progress and done / n_total >= next_report:
             el = time.perf_counter() - wall0
             tty = sys.stderr.isatty()

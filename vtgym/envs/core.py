@@ -104,7 +104,7 @@ class EnvConfig:
     ``speed_kmh``, ``profile_seed``, ``spectrum_class``, ``vehicle`` ({parameter: value}),
     ``curve_radius_m``, ``contact`` (an index into ``contact_choices``).
 
-    ``actuators``: the enabled actuators, by name or group prefix (``("lateral",)``: the
+    ``actuators``: the enabled actuators, by name or group (``("lateral",)``: the
     lateral ones of the spatial model); the others stay passive (zero force).
     Reward weights and normalisers (``w_*``, ``*_reference``): ``None`` takes the model's
     task default (vtgym/envs/tasks.py); a field the model's task has no term for is refused.
@@ -161,7 +161,7 @@ class EnvConfig:
     preview_m: float = 0.0  # append the rail profile ahead of the leading wheel
     preview_points: int = 10
     curve_preview_m: tuple = (0.0, 100.0, 200.0)  # curvature and cant ahead (spatial)
-    actuators: tuple | None = None  # enabled actuators: names or group prefixes
+    actuators: tuple | None = None  # enabled actuators: names or groups
     curve_radius_range_m: tuple | None = None
     contact_choices: tuple | None = None  # e.g. ({"wheel_profile": "S1002"}, {})
     # reward weights (None: the task's default; see vtgym/envs/tasks.py)
@@ -397,17 +397,17 @@ def check_vehicle_ranges(ranges: dict | None, model_cls) -> None:
 
 
 def select_actuators(model_cls, wanted) -> list[int]:
-    """Indices of the enabled actuators: every one for ``None``, else those whose name is
-    in ``wanted`` or starts with one of its entries followed by ``_`` (a group: "lateral"
-    takes lateral_front and lateral_rear). Unknown entries are refused."""
+    """Indices of the enabled actuators: every one for ``None``, else those named in
+    ``wanted`` or of a group it names (``Actuator.group``: "lateral" takes lateral_front
+    and lateral_rear). Unknown entries are refused."""
     names = [a.name for a in model_cls.actuators]
     if wanted is None:
         return list(range(len(names)))
     picked = []
     for w in wanted:
-        hit = [i for i, n in enumerate(names) if n == w or n.startswith(f"{w}_")]
+        hit = [i for i, a in enumerate(model_cls.actuators) if w in (a.name, a.group)]
         if not hit:
-            groups = sorted({n.split("_")[0] for n in names})
+            groups = sorted({a.group for a in model_cls.actuators if a.group})
             raise ConfigError(f"actuators: {w!r} names no actuator of model "
                               f"{model_cls.name!r}; allowed: {', '.join(names)} or the groups "
                               f"{', '.join(groups)}")
@@ -507,7 +507,7 @@ class SuspensionCore:
             # a model that can build its profile as the runs go builds ~100 m per reset,
             # not a whole episode's (extend_profiles in step)
             lazy = ({"profile_lead_m": PROFILE_LEAD_M + cfg.preview_m}
-                    if getattr(model_cls, "supports_profile_lead", False) else {})
+                    if model_cls.supports_profile_lead else {})
             model = make_model(sc, n_envs=self.n_envs,
                                distance_m=v_max * cfg.episode_s + 2 * v_max * cfg.control_dt_s
                                + cfg.preview_m + 5.0, **lazy)
@@ -703,7 +703,7 @@ class SuspensionCore:
         if cfg.curve_radius_range_m is not None and not self.task.curve_preview:
             raise ConfigError(f"curve_radius_range_m: the {model_cls.name} model runs no "
                               f"curves")
-        if cfg.contact_choices is not None and not hasattr(model_cls, "set_contact_variants"):
+        if cfg.contact_choices is not None and not model_cls.has_contact_variants:
             raise ConfigError(f"contact_choices: the {model_cls.name} model has no wheel-rail "
                               f"contact profiles to vary")
 

@@ -186,12 +186,15 @@ class Actuator:
     """A force actuator of the model (one element of the action vector).
 
     ``velocity_estimate``: the estimated absolute velocity (a name in the model's
-    ``estimated_velocities``) a skyhook on this actuator feeds back.
+    ``estimated_velocities``) a skyhook on this actuator feeds back; ``group``: the
+    actuators' family (``lateral``, ``vertical``) that controllers and reports address
+    together (:meth:`CoupledModel.actuator_group`).
     """
 
     name: str
     doc: str = ""
     velocity_estimate: str | None = None
+    group: str = ""
 
 
 @dataclass(frozen=True)
@@ -219,10 +222,14 @@ class CoupledModel:
     A subclass sets the class attributes ``name``, ``channels``, ``actuators``,
     ``sensors``, ``estimated_velocities``, ``RANDOMISABLE`` and, in ``__init__``,
     ``self.dof_names``, ``self.n_dof``, ``self.mass`` (diagonal generalised masses), the
-    state arrays (:attr:`STATE_ARRAYS`) and ``self.dt``; it implements
-    :meth:`accelerations`, :meth:`_static_guess`, :meth:`contact_compressions`, ``reset``,
-    ``step``, ``set_excitation``, ``set_vehicle``, ``static_wheel_forces``,
-    ``nominal_wheel_loads``, ``privileged_state`` and ``describe``.
+    state arrays (:attr:`STATE_ARRAYS`) and ``self.dt``; it implements the methods below
+    that raise ``NotImplementedError`` here (:meth:`accelerations`, :meth:`_static_guess`,
+    :meth:`contact_compressions`, :meth:`reset`, :meth:`set_excitation`,
+    :meth:`set_vehicle`, :meth:`static_wheel_forces`, :meth:`nominal_wheel_loads`,
+    :meth:`privileged_state`, :meth:`describe`) and gives its kernels (:attr:`KERNELS`) to
+    :meth:`step`. What a model may do beyond that it declares by the capability attributes
+    (``supports_curves``, ``supports_profile_lead``, ``has_contact_variants``), each with
+    its default here.
     """
 
     name: str = ""
@@ -242,6 +249,54 @@ class CoupledModel:
     mass: np.ndarray
     dt: float
     stability: dict | None = None
+
+    # capabilities, with their defaults (a model that has one says so)
+    supports_curves: bool = False  # runs a scenario's curve (ScenarioConfig.curve)
+    # its run plan may set the profile's lead (the excitation ahead of the first wheel)
+    supports_profile_lead: bool = False
+    # several wheel-rail pairs per batch (set_contact_variants; EnvConfig.contact_choices)
+    has_contact_variants: bool = False
+    damper_force: np.ndarray | None = None  # per-run damper states, if it has dampers
+    creep_state: np.ndarray | None = None  # per-run creep-force states, if relaxed
+
+    # ------------------------------------------------------------------ what a model gives
+    def reset(self, envs=None, **kw) -> None:
+        """Every run (or the runs ``envs``) at its static equilibrium."""
+        raise NotImplementedError(f"{type(self).__name__}.reset")
+
+    def set_excitation(self, cfg: ScenarioConfig, seed, **kw) -> None:
+        """A run's rail irregularity and defects from a scenario and a seed."""
+        raise NotImplementedError(f"{type(self).__name__}.set_excitation")
+
+    def set_vehicle(self, env: int, **values) -> None:
+        """A run's vehicle parameters (domain randomisation: :attr:`RANDOMISABLE`)."""
+        raise NotImplementedError(f"{type(self).__name__}.set_vehicle")
+
+    def static_wheel_forces(self, x_lead: float = 0.0, **kw) -> np.ndarray:
+        """The static wheel-rail forces (N) at the equilibrium at ``x_lead``."""
+        raise NotImplementedError(f"{type(self).__name__}.static_wheel_forces")
+
+    def nominal_wheel_loads(self, env: int = 0) -> np.ndarray:
+        """Run ``env``'s nominal static wheel loads P0 (N): what the indices divide by."""
+        raise NotImplementedError(f"{type(self).__name__}.nominal_wheel_loads")
+
+    def privileged_state(self, envs):
+        """The simulator's state a privileged observation reads (EnvConfig.privileged_obs)."""
+        raise NotImplementedError(f"{type(self).__name__}.privileged_state")
+
+    def describe(self) -> dict:
+        """The model's facts for a run's metadata: ``model`` (its name), ``n_dof``, ..."""
+        raise NotImplementedError(f"{type(self).__name__}.describe")
+
+    def mass_of(self, env: int = 0) -> np.ndarray:
+        """Run ``env``'s diagonal generalised masses (a model whose masses differ per run
+        overrides this)."""
+        return self.mass
+
+    def advance_profile_window(self) -> bool:
+        """Move a finite profile window on with the vehicle, if the model keeps one; True
+        when it moved (the default: no window)."""
+        return False
 
     @property
     def n_actuators(self) -> int:
@@ -506,7 +561,7 @@ class CoupledModel:
         to ``drift`` (the largest real part among them)."""
         dt = float(self.dt if dt is None else dt)
         n = self.n_dof
-        m = np.asarray(self.mass_of(env) if hasattr(self, "mass_of") else self.mass, float)
+        m = np.asarray(self.mass_of(env), float)
         Jx = self.jacobian(X, V, x_lead, env, "x")
         Jv = self.jacobian(X, V, x_lead, env, "v")
         A = np.zeros((2 * n, 2 * n))
@@ -658,6 +713,18 @@ class CoupledModel:
         if call is None:
             call = calls[kernel] = KernelCall(kernel)
         return call
+
+    @classmethod
+    def actuator_group(cls, group: str) -> np.ndarray:
+        """The positions in the action vector of the actuators of ``group`` (their
+        ``Actuator.group``), in the model's order; ValueError naming the groups it has."""
+        idx = np.array([i for i, a in enumerate(cls.actuators) if a.group == group],
+                       dtype=np.int64)
+        if idx.size == 0:
+            groups = sorted({a.group for a in cls.actuators if a.group})
+            raise ValueError(f"model {cls.name!r} has no actuator group {group!r}; it has "
+                             f"{', '.join(groups) or 'none'}")
+        return idx
 
     @staticmethod
     def _pick_kernel(kernels, n_runs: int):

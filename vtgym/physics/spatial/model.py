@@ -161,17 +161,17 @@ class SpatialModel(CoupledModel):
     channels = K.CHANNELS
     actuators = (
         Actuator("lateral_front", "secondary lateral, front bogie; N, car body pushed right",
-                 velocity_estimate="carbody_lateral_vel_est_front"),
+                 velocity_estimate="carbody_lateral_vel_est_front", group="lateral"),
         Actuator("lateral_rear", "secondary lateral, rear bogie; N, car body pushed right",
-                 velocity_estimate="carbody_lateral_vel_est_rear"),
+                 velocity_estimate="carbody_lateral_vel_est_rear", group="lateral"),
         Actuator("vertical_left_front", "secondary vertical, front bogie, left; N, up",
-                 velocity_estimate="carbody_vel_est_front"),
+                 velocity_estimate="carbody_vel_est_front", group="vertical"),
         Actuator("vertical_right_front", "secondary vertical, front bogie, right; N, up",
-                 velocity_estimate="carbody_vel_est_front"),
+                 velocity_estimate="carbody_vel_est_front", group="vertical"),
         Actuator("vertical_left_rear", "secondary vertical, rear bogie, left; N, up",
-                 velocity_estimate="carbody_vel_est_rear"),
+                 velocity_estimate="carbody_vel_est_rear", group="vertical"),
         Actuator("vertical_right_rear", "secondary vertical, rear bogie, right; N, up",
-                 velocity_estimate="carbody_vel_est_rear"),
+                 velocity_estimate="carbody_vel_est_rear", group="vertical"),
     )
     # what the observations read: lateral and roll accelerations relative to the track
     # (carbody_lateral_acc, bogie_lateral_acc: a curve's a_u and the gravity tilt left out,
@@ -253,6 +253,8 @@ class SpatialModel(CoupledModel):
     vehicle_dof_names = DOF_NAMES
     # the rail geometry can be built lazily ahead of each run (profile_lead_m; the env)
     supports_profile_lead = True
+    supports_curves = True
+    has_contact_variants = True
     KERNELS = (K.accelerations, K.run_batch_serial, K.fd_jacobian, run_bundled)
 
     # the set-up linear algebra on one BLAS thread: the same numbers wherever it runs

@@ -105,9 +105,9 @@ class VerticalModel(CoupledModel):
     channels = K.CHANNELS
     actuators = (
         Actuator("front", "secondary, car body - front bogie; N, pushing the car body up",
-                 velocity_estimate="carbody_vel_est_front"),
+                 velocity_estimate="carbody_vel_est_front", group="vertical"),
         Actuator("rear", "secondary, car body - rear bogie; N, pushing the car body up",
-                 velocity_estimate="carbody_vel_est_rear"),
+                 velocity_estimate="carbody_vel_est_rear", group="vertical"),
     )
     sensors = (
         Sensor("carbody_acc_centre", "carbody_acc", (), ACC_CARBODY_SCALE, "m/s^2"),
