@@ -7,7 +7,8 @@ better law; on the spatial model the lateral LQG with the strokes among its sens
 best law on tangent track and the modal skyhook in a curve. A railway engineer schedules
 them, as a flight controller schedules its gains with the dynamic pressure:
 
-    u = (1 - w) u_smooth + w u_rough,    w = clip((level - zero_below) / (full_at - zero_below), 0, 1)
+    u = (1 - w) u_smooth + w u_rough,
+    w = clip((level - zero_below) / (full_at - zero_below), 0, 1)
 
 with ``level`` the running RMS of one measurement channel over ``window_s`` (all its
 elements' mean square; an exponential window, its mean over the samples so far until the

@@ -91,8 +91,9 @@ def main() -> None:
     bad = [x for x in loads if x not in LOADS]
     if bad:
         raise SystemExit(f"--loads {','.join(bad)}: allowed {', '.join(LOADS)}")
-    print(f"# {os.cpu_count()} CPUs; numba threads {os.environ.get('NUMBA_NUM_THREADS', 'default')}; "
-          f"best of {args.rounds} rounds, each mode in a fresh process")
+    threads = os.environ.get("NUMBA_NUM_THREADS", "default")
+    print(f"# {os.cpu_count()} CPUs; numba threads {threads}; best of {args.rounds} rounds, "
+          "each mode in a fresh process")
     for model in [m.strip() for m in args.models.split(",")]:
         steps = args.steps or (4000 if model == "vertical" else 1500)
         best = {(ld, m): 0.0 for ld in loads for m in MODES}

@@ -59,7 +59,11 @@ from .tasks import (
     F_CLIMB,
     F_QP,
     F_UNLOAD,
+    LIMITS,
     N_OUT,
+    O_FINITE,
+    O_REWARD,
+    OUTCOME,
     SIGNALS,
     TaskSpec,
     nadal_limit,
@@ -630,7 +634,7 @@ class SuspensionCore:
         self._all = np.arange(self.n_envs)
         self._signals = np.zeros((self.n_envs, N_OUT))
         self._terms = np.zeros((self.n_envs, len(task.terms)))
-        self._out = np.zeros((self.n_envs, 3))
+        self._out = np.zeros((self.n_envs, len(OUTCOME)))
         self.term_keys = [t.key for t in task.terms]
 
     def _init_reward(self, settings) -> None:
@@ -654,9 +658,10 @@ class SuspensionCore:
         self._term_scale = np.tile(self._scales_for(sc.excitation.spectrum), (self.n_envs, 1))
         self.flange_climb_limit = nadal_limit(cfg.flange_angle_deg,
                                               sc.contact.friction_coefficient)
-        self._limits = np.array([cfg.unloading_limit, cfg.derailment_limit,
-                                 cfg.axle_force_limit, self.flange_climb_limit,
-                                 self.control_dt])
+        limits = {"unloading": cfg.unloading_limit, "derailment": cfg.derailment_limit,
+                  "axle_force": cfg.axle_force_limit, "flange_climb": self.flange_climb_limit,
+                  "control_dt_s": self.control_dt}
+        self._limits = np.array([limits[k] for k in LIMITS])
         self._speed_nominal = sc.speed_m_per_s
         self._static_X = np.zeros((self.n_envs, len(self.model.vehicle_dof_names)))
         self._curves = [sc.curve] * self.n_envs  # each run's curve (radius randomised)
@@ -1295,7 +1300,7 @@ class SuspensionCore:
         if self.divergence:
             self.divergence.clear()
         if self._n_done[0]:
-            for b in np.flatnonzero(self._out[:, 2] <= 0):  # a non-finite state
+            for b in np.flatnonzero(self._out[:, O_FINITE] <= 0):  # a non-finite state
                 self.divergence[int(b)] = watch.diagnose(int(b))
         # an unbundled counter: set past __setattr__'s check of the bundled arguments
         left = self.__dict__["_profile_steps_left"] = self._profile_steps_left - 1
@@ -1336,7 +1341,7 @@ class SuspensionCore:
         info = self._info_views() if info_of_run is None else self._info_of_run(info_of_run)
         if self.divergence:
             self._add_divergence(info, info_of_run)
-        return (obs.copy(), self._out[:, 0].copy(), self._terminated.copy(),
+        return (obs.copy(), self._out[:, O_REWARD].copy(), self._terminated.copy(),
                 self._truncated.copy(), info)
 
     def step_single(self, action: np.ndarray):

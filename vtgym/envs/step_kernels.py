@@ -28,7 +28,7 @@ from numba import njit
 
 from ..control import OBS_BOUND, actuator_step, assemble_observations, leaky_integrate
 from ..physics.bundle import run_model, run_model_parallel
-from .tasks import task_step
+from .tasks import O_COST, O_FINITE, task_step
 
 __all__ = ["apply_actions", "after_physics", "episode_info", "first_non_finite", "env_step",
            "env_step_parallel"]
@@ -112,7 +112,7 @@ def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_c
                  force, signal_idx, x_lead, t, info, signal_flags, n_done):
     """Each run's episode flags and its step's info row, after :func:`after_physics`.
 
-    ``terminated``: a non-finite state (``out[:, 2] == 0``), airborne or flange climbing
+    ``terminated``: a non-finite state (``out[:, O_FINITE] == 0``), airborne or flange climbing
     beyond their time limits, or (``bump_index >= 0``) a bump-stop contact;
     ``truncated``: the episode's last step otherwise; ``n_done[0]``: how many runs ended.
     ``info[b]`` = [reward terms, cost, ``last[b, last_idx]``, actuator forces,
@@ -121,7 +121,7 @@ def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_c
     dict: a numpy comparison per flag cost ~1 us a step)."""
     done = 0
     for b in range(out.shape[0]):
-        term = (out[b, 2] <= 0 or airborne_s[b] > max_airborne_s or climb_s[b] > max_climb_s
+        term = (out[b, O_FINITE] <= 0 or airborne_s[b] > max_airborne_s or climb_s[b] > max_climb_s
                 or (bump_index >= 0 and signals[b, bump_index] > 0))
         terminated[b] = term
         truncated[b] = steps[b] >= episode_steps and not term
@@ -132,7 +132,7 @@ def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_c
         for k in range(terms.shape[1]):
             info[b, j] = terms[b, k]
             j += 1
-        info[b, j] = out[b, 1]
+        info[b, j] = out[b, O_COST]
         j += 1
         for k in range(last_idx.shape[0]):
             info[b, j] = last[b, last_idx[k]]

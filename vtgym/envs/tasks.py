@@ -45,6 +45,12 @@ S_RIDE_V, S_RIDE_L, S_LOAD, S_DERAIL, S_AXLE, S_EFFORT, S_STROKE = range(len(SIG
 N_SIG = len(SIGNALS)
 F_UNLOAD, F_QP, F_AXLE, F_AIR, F_BUMP, F_CLIMB = range(N_SIG, N_SIG + len(FLAGS))
 N_OUT = N_SIG + len(FLAGS)
+# a step's outcome per run (task_step's ``out[b]``) and the limits it is judged by
+# (its ``limits``), by position in those arrays
+OUTCOME = ("reward", "cost", "finite")
+O_REWARD, O_COST, O_FINITE = range(len(OUTCOME))
+LIMITS = ("unloading", "derailment", "axle_force", "flange_climb", "control_dt_s")
+L_UNLOAD, L_QP, L_AXLE, L_NADAL, L_DT = range(len(LIMITS))
 
 # the channel indices the kernel reads (int64 arrays; empty where a model has none)
 TaskChannels = namedtuple("TaskChannels", ["ride_vertical", "ride_lateral", "wheel_force",
@@ -266,12 +272,12 @@ def task_step(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, 
 
     ``terms[b, k] = -term_scale[b, k] * signal[term_signal[k]]`` (scale = weight /
     reference, per run: the references may depend on the run's spectrum);
-    limits = (unloading, Q/P, H / H_lim, Nadal Q/P, control period). ``out[b]`` = (reward,
-    cost, finite); ``airborne_s`` / ``climb_s`` count how long a wheel has been off the rail
-    / above the Nadal limit.
+    ``limits``: :data:`LIMITS` (unloading, Q/P, H / H_lim, Nadal Q/P, the control period);
+    ``out[b]``: :data:`OUTCOME` (reward, cost, finite); ``airborne_s`` / ``climb_s`` count
+    how long a wheel has been off the rail / above the Nadal limit.
     """
-    task_signals(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, limits[3],
-                 signals)
+    task_signals(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit,
+                 limits[L_NADAL], signals)
     n_act = u.shape[1]
     for b in range(rec.shape[0]):
         finite = 1.0
@@ -287,13 +293,14 @@ def task_step(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_limit, 
         for k in range(term_signal.shape[0]):
             terms[b, k] = -term_scale[b, k] * signals[b, term_signal[k]]
             reward += terms[b, k]
-        out[b, 0] = reward if finite else -10.0
+        out[b, O_REWARD] = reward if finite else -10.0
         over = (signals[b, F_AIR] + signals[b, F_BUMP] + signals[b, F_CLIMB]
-                + (1.0 if signals[b, F_UNLOAD] > limits[0] else 0.0)
-                + (1.0 if signals[b, F_QP] > limits[1] else 0.0)
-                + (1.0 if signals[b, F_AXLE] > limits[2] else 0.0))
-        out[b, 1] = 1.0 if over > 0 else 0.0
-        out[b, 2] = finite
-        airborne_s[b] = airborne_s[b] + limits[4] if signals[b, F_AIR] > 0 else 0.0
-        climb_s[b] = climb_s[b] + limits[4] if signals[b, F_CLIMB] > 0 else 0.0
+                + (1.0 if signals[b, F_UNLOAD] > limits[L_UNLOAD] else 0.0)
+                + (1.0 if signals[b, F_QP] > limits[L_QP] else 0.0)
+                + (1.0 if signals[b, F_AXLE] > limits[L_AXLE] else 0.0))
+        out[b, O_COST] = 1.0 if over > 0 else 0.0
+        out[b, O_FINITE] = finite
+        dt = limits[L_DT]
+        airborne_s[b] = airborne_s[b] + dt if signals[b, F_AIR] > 0 else 0.0
+        climb_s[b] = climb_s[b] + dt if signals[b, F_CLIMB] > 0 else 0.0
         steps[b] += 1
