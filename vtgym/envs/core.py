@@ -51,7 +51,7 @@ from ..runtime import (
     single_blas_thread,
 )
 from .divergence import DivergenceWatch
-from .step_kernels import env_step, env_step_parallel
+from .step_kernels import INFO_SOURCES, env_step, env_step_parallel
 from .tasks import (
     F_AIR,
     F_AXLE,
@@ -959,59 +959,60 @@ class SuspensionCore:
             cache[key] = sc.replace(**over)
         return cache[key]
 
-    def _plan_info(self) -> None:
-        """The step's info dict as views of one row per run, which the compiled
-        :func:`episode_info` fills (one copy per step instead of a dozen gathers)."""
-        cols = []  # (key, first column, last column + 1, kind: scalar|vector|shaped|flag)
-        width = 0
+    def info_spec(self) -> list[tuple]:
+        """The step's info dict, in its order: (key, source, indices, kind) per entry, the
+        source one of :data:`~vtgym.envs.step_kernels.INFO_SOURCES` (a reward term, the
+        cost, channels of the last state, the actuator forces, a task signal, x_lead, t),
+        ``indices`` into that source, kind scalar | vector | shaped | flag. The info row,
+        its compiled fill and the dict all follow it."""
+        def channels(idx):  # an index array gives (n, k) columns, a scalar index (n,)
+            return list(np.atleast_1d(idx)), "vector" if np.ndim(idx) else "scalar"
 
-        def add(key, n_cols, kind="scalar"):
-            nonlocal width
-            cols.append((key, width, width + n_cols, kind))
-            width += n_cols
-
-        def gathered(idx):  # an index array gives (n, k) columns, a scalar index (n,)
-            return "vector" if np.ndim(idx) else "scalar"
-
-        for key in self.term_keys:
-            add(key, 1)
-        add("cost", 1)
-        last_idx = [np.atleast_1d(self._carbody_idx), np.atleast_1d(self._ch.wheel_force)]
-        add("carbody_acc", last_idx[0].size, gathered(self._carbody_idx))
-        # (n_wheelsets, 2) per run on the spatial model; the vertical model's (4,) needs
-        # no reshape
-        add("wheel_rail_force", last_idx[1].size,
-            "shaped" if len(self._force_shape) > 1 else "vector")
         lateral = self._lateral_idx is not None
+        carbody, carbody_kind = channels(self._carbody_idx)
+        spec = [(key, "term", [k], "scalar") for k, key in enumerate(self.term_keys)]
+        spec += [
+            ("cost", "cost", [0], "scalar"),
+            ("carbody_acc", "last", carbody, carbody_kind),
+            # (n_wheelsets, 2) per run on the spatial model; the vertical model's (4,)
+            ("wheel_rail_force", "last", list(np.atleast_1d(self._ch.wheel_force)),
+             "shaped" if len(self._force_shape) > 1 else "vector"),
+            ("actuator_force", "force", list(range(self.n_actuators)), "vector"),
+            ("wheel_unloading", "signal", [F_UNLOAD], "scalar"),
+            ("airborne", "signal", [F_AIR], "flag"),
+            ("bump_stop", "signal", [F_BUMP], "flag"),
+            ("x_lead", "x_lead", [0], "scalar"),
+            ("t", "t", [0], "scalar"),
+        ]
         if lateral:
-            last_idx.append(np.atleast_1d(self._lateral_idx))
-            add("carbody_lateral_acc", last_idx[2].size, gathered(self._lateral_idx))
-        add("actuator_force", self.n_actuators, "vector")
-        sig = [(F_UNLOAD, "wheel_unloading", "scalar"), (F_AIR, "airborne", "flag"),
-               (F_BUMP, "bump_stop", "flag")]
-        if lateral:
-            sig += [(F_QP, "derailment_coefficient", "scalar"),
-                    (F_AXLE, "axle_force_ratio", "scalar"), (F_CLIMB, "flange_climb", "flag")]
-        for _, key, kind in sig:
-            add(key, 1, kind)
-        add("x_lead", 1)
-        add("t", 1)
-        # the order the info dict has always had
-        order = (self.term_keys + ["cost", "carbody_acc", "wheel_rail_force",
-                                   "actuator_force", "wheel_unloading", "airborne",
-                                   "bump_stop", "x_lead", "t"]
-                 + (["carbody_lateral_acc", "derailment_coefficient", "axle_force_ratio",
-                     "flange_climb"] if lateral else []))
+            lat, lat_kind = channels(self._lateral_idx)
+            spec += [("carbody_lateral_acc", "last", lat, lat_kind),
+                     ("derailment_coefficient", "signal", [F_QP], "scalar"),
+                     ("axle_force_ratio", "signal", [F_AXLE], "scalar"),
+                     ("flange_climb", "signal", [F_CLIMB], "flag")]
+        return spec
+
+    def _plan_info(self) -> None:
+        """The step's info dict (:meth:`info_spec`) as views of one row per run, which the
+        compiled :func:`episode_info` fills (one copy per step instead of a dozen
+        gathers)."""
         kinds = {"scalar": 0, "vector": 1, "shaped": 2, "flag": 3}  # compared per step
-        self._info_cols = [(key, lo, hi, kinds[kind]) for key, lo, hi, kind in
-                           sorted(cols, key=lambda c: order.index(c[0]))]
-        # each flag's column of the booleans episode_info writes (one per signal of sig)
-        flag_cols = {key: k for k, (_, key, kind) in enumerate(sig) if kind == "flag"}
-        self._info_of_row = InfoBuilder(self._info_cols, flag_cols)
-        self._info_last_idx = np.concatenate(last_idx).astype(np.int64)
-        self._info_signal_idx = np.array([i for i, _, _ in sig], dtype=np.int64)
-        self._info_row = np.zeros((self.n_envs, width))
-        self._info_flags = np.zeros((self.n_envs, len(sig)), dtype=np.bool_)
+        cols, source, index, flags = [], [], [], []
+        for key, src, idx, kind in self.info_spec():
+            lo = len(source)
+            source += [INFO_SOURCES.index(src)] * len(idx)
+            index += idx
+            cols.append((key, lo, len(source), kinds[kind]))
+            if kind == "flag":
+                flags.append((key, idx[0]))
+        self._info_cols = cols
+        # each flag's column of the booleans episode_info writes
+        self._info_of_row = InfoBuilder(cols, {key: k for k, (key, _) in enumerate(flags)})
+        self._info_source = np.array(source, dtype=np.int64)
+        self._info_index = np.array(index, dtype=np.int64)
+        self._info_flag_signals = np.array([i for _, i in flags], dtype=np.int64)
+        self._info_row = np.zeros((self.n_envs, len(source)))
+        self._info_flags = np.zeros((self.n_envs, len(flags)), dtype=np.bool_)
         self._n_done = np.zeros(1, dtype=np.int64)  # runs that ended in the last step
         self._terminated = np.zeros(self.n_envs, dtype=np.bool_)
         self._truncated = np.zeros(self.n_envs, dtype=np.bool_)
@@ -1232,9 +1233,9 @@ class SuspensionCore:
         info = (self._out, self._signals, self.airborne_s, self.climb_s, self.steps,
                 float(cfg.max_airborne_s), float(cfg.max_flange_climb_s),
                 F_BUMP if cfg.terminate_on_bump_stop else -1, self.episode_steps,
-                self._terminated, self._truncated, self._terms, m.last, self._info_last_idx,
-                self.u, self._info_signal_idx, m.x_lead, m.t, self._info_row,
-                self._info_flags, self._n_done)
+                self._terminated, self._truncated, self._terms, m.last, self.u, m.x_lead,
+                m.t, self._info_source, self._info_index, self._info_row,
+                self._info_flag_signals, self._info_flags, self._n_done)
         return actuator, after, info
 
     def step_bundles(self):

@@ -106,45 +106,50 @@ def after_physics(rec, ch, sos_v, sos_l, state_v, state_l, P0, H_lim, stroke_lim
                     obs[b, j] = min(OBS_BOUND, max(-OBS_BOUND, x))
 
 
+# where each column of the info row comes from (SuspensionCore._plan_info's info spec)
+INFO_SOURCES = ("term", "cost", "last", "force", "signal", "x_lead", "t")
+I_TERM, I_COST, I_LAST, I_FORCE, I_SIGNAL, I_X_LEAD, I_T = range(len(INFO_SOURCES))
+
+
 @njit(cache=True)
 def episode_info(out, signals, airborne_s, climb_s, steps, max_airborne_s, max_climb_s,
-                 bump_index, episode_steps, terminated, truncated, terms, last, last_idx,
-                 force, signal_idx, x_lead, t, info, signal_flags, n_done):
+                 bump_index, episode_steps, terminated, truncated, terms, last, force, x_lead,
+                 t, col_source, col_index, info, flag_signal_idx, signal_flags, n_done):
     """Each run's episode flags and its step's info row, after :func:`after_physics`.
 
-    ``terminated``: a non-finite state (``out[:, O_FINITE] == 0``), airborne or flange climbing
-    beyond their time limits, or (``bump_index >= 0``) a bump-stop contact;
+    ``terminated``: a non-finite state (``out[:, O_FINITE] == 0``), airborne or flange
+    climbing beyond their time limits, or (``bump_index >= 0``) a bump-stop contact;
     ``truncated``: the episode's last step otherwise; ``n_done[0]``: how many runs ended.
-    ``info[b]`` = [reward terms, cost, ``last[b, last_idx]``, actuator forces,
-    ``signals[b, signal_idx]``, x_lead, t], the columns the env's info dict is a view of;
-    ``signal_flags[b]`` = ``signals[b, signal_idx] > 0`` (the info's flags, for the batch's
-    dict: a numpy comparison per flag cost ~1 us a step)."""
+    ``info[b, c]``: column c's source (``col_source[c]``, one of :data:`INFO_SOURCES`) at
+    its index ``col_index[c]`` (a reward term, a channel of ``last``, an actuator, a
+    signal); ``signal_flags[b, k]`` = ``signals[b, flag_signal_idx[k]] > 0`` (the info's
+    flags, for the batch's dict: a numpy comparison per flag cost ~1 us a step)."""
     done = 0
     for b in range(out.shape[0]):
-        term = (out[b, O_FINITE] <= 0 or airborne_s[b] > max_airborne_s or climb_s[b] > max_climb_s
+        term = (out[b, O_FINITE] <= 0 or airborne_s[b] > max_airborne_s
+                or climb_s[b] > max_climb_s
                 or (bump_index >= 0 and signals[b, bump_index] > 0))
         terminated[b] = term
         truncated[b] = steps[b] >= episode_steps and not term
         done += term or truncated[b]
-        for k in range(signal_idx.shape[0]):
-            signal_flags[b, k] = signals[b, signal_idx[k]] > 0
-        j = 0
-        for k in range(terms.shape[1]):
-            info[b, j] = terms[b, k]
-            j += 1
-        info[b, j] = out[b, O_COST]
-        j += 1
-        for k in range(last_idx.shape[0]):
-            info[b, j] = last[b, last_idx[k]]
-            j += 1
-        for k in range(force.shape[1]):
-            info[b, j] = force[b, k]
-            j += 1
-        for k in range(signal_idx.shape[0]):
-            info[b, j] = signals[b, signal_idx[k]]
-            j += 1
-        info[b, j] = x_lead[b]
-        info[b, j + 1] = t[b]
+        for k in range(flag_signal_idx.shape[0]):
+            signal_flags[b, k] = signals[b, flag_signal_idx[k]] > 0
+        for c in range(col_source.shape[0]):
+            src, i = col_source[c], col_index[c]
+            if src == I_TERM:
+                info[b, c] = terms[b, i]
+            elif src == I_COST:
+                info[b, c] = out[b, O_COST]
+            elif src == I_LAST:
+                info[b, c] = last[b, i]
+            elif src == I_FORCE:
+                info[b, c] = force[b, i]
+            elif src == I_SIGNAL:
+                info[b, c] = signals[b, i]
+            elif src == I_X_LEAD:
+                info[b, c] = x_lead[b]
+            else:
+                info[b, c] = t[b]
     n_done[0] = done
 
 
