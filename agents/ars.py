@@ -122,10 +122,13 @@ class LinearPolicy:
     g^2)`` per call, started at z^2); :meth:`reset_episode` starts a new episode's window.
     A saturating gate (``gate_full_at`` > 0): z = obs_i itself and the weight
     g = clip((RMS - gate_zero_below) / (gate_full_at - gate_zero_below), 0, 1), a switch
-    from one law (0) to the other (1)."""
+    from one law (0) to the other (1); split (``gate_split``): the features [(1 - g) x, g x],
+    the two laws' gains apart (the same policies, another parametrisation: a search step on
+    one law leaves the other where it is)."""
 
     def __init__(self, M, obs_mean, obs_std, gate_index: int = -1, gate_alpha: float = 0.0,
-                 gate_full_at: float = 0.0, gate_zero_below: float = 0.0):
+                 gate_full_at: float = 0.0, gate_zero_below: float = 0.0,
+                 gate_split: bool = False):
         self.M = np.asarray(M, float)
         self.obs_mean = np.asarray(obs_mean, float)
         self.obs_std = np.asarray(obs_std, float)
@@ -133,6 +136,7 @@ class LinearPolicy:
         self.gate_alpha = float(gate_alpha)
         self.gate_full_at = float(gate_full_at)
         self.gate_zero_below = float(gate_zero_below)
+        self.gate_split = bool(gate_split)
         self.reset_episode()
 
     @property
@@ -144,7 +148,8 @@ class LinearPolicy:
         with np.load(path) as z:
             gate = ((int(z["gate_index"]), float(z["gate_alpha"]),
                      float(z["gate_full_at"]) if "gate_full_at" in z else 0.0,
-                     float(z["gate_zero_below"]) if "gate_zero_below" in z else 0.0)
+                     float(z["gate_zero_below"]) if "gate_zero_below" in z else 0.0,
+                     bool(z["gate_split"]) if "gate_split" in z else False)
                     if "gate_index" in z else (-1, 0.0, 0.0, 0.0))
             return cls(z["M"], z["obs_mean"], z["obs_std"], *gate)
 
@@ -152,7 +157,8 @@ class LinearPolicy:
         extra = ({"gate_index": self.gate_index, "gate_alpha": self.gate_alpha,
                   **({"gate_full_at": self.gate_full_at,
                       "gate_zero_below": self.gate_zero_below}
-                     if self.gate_full_at > 0 else {})}
+                     if self.gate_full_at > 0 else {}),
+                  **({"gate_split": True} if self.gate_split else {})}
                  if self.gate_index >= 0 else {})
         with open(path, "wb") as f:  # an .npz archive under the policy's .zip name
             np.savez(f, M=self.M, obs_mean=self.obs_mean, obs_std=self.obs_std, **extra)
@@ -164,7 +170,8 @@ class LinearPolicy:
         obs = np.asarray(obs, float)
         x = (obs - self.obs_mean) / self.obs_std
         if self.gate_index >= 0:
-            gate = (self.gate_index, self.gate_alpha, self.gate_full_at, self.gate_zero_below)
+            gate = (self.gate_index, self.gate_alpha, self.gate_full_at, self.gate_zero_below,
+                    self.gate_split)
             self._gate_ms = gate_update(self._gate_ms, gate_input(obs, self.obs_std, gate),
                                         self.gate_alpha)
             x = gated_features(x, self._gate_ms, *gate[2:])
@@ -185,35 +192,45 @@ def gate_input(obs, obs_std, gate):
     return obs[..., index] if full_at > 0 else obs[..., index] / obs_std[index]
 
 
-def gate_weight(mean_square, full_at: float = 0.0, zero_below: float = 0.0):
+def gate_weight(mean_square, full_at: float = 0.0, zero_below: float = 0.0,
+                split: bool = False):
     """g = sqrt(mean_square); for a saturating gate (full_at > 0) the weight
-    clip((g - zero_below) / (full_at - zero_below), 0, 1)."""
+    clip((g - zero_below) / (full_at - zero_below), 0, 1) (whether the features are split
+    does not change it)."""
     g = np.sqrt(np.asarray(mean_square, float))
     if full_at <= 0:
         return g
     return np.clip((g - zero_below) / (full_at - zero_below), 0.0, 1.0)
 
 
-def gated_features(x, mean_square, full_at: float = 0.0, zero_below: float = 0.0):
-    """[x, g x] with g = :func:`gate_weight` (per row for a batch)."""
+def gated_features(x, mean_square, full_at: float = 0.0, zero_below: float = 0.0,
+                   split: bool = False):
+    """[x, g x] with g = :func:`gate_weight` (per row for a batch); ``split``: [(1 - g) x,
+    g x]."""
     g = gate_weight(mean_square, full_at, zero_below)[..., None]
-    return np.concatenate([x, g * x], axis=-1)
+    return np.concatenate([(1.0 - g) * x if split else x, g * x], axis=-1)
 
 
-GATE_KEYS = {"observation", "window_s"}  # a saturating gate: full_at[, zero_below]
-SATURATING_KEYS = {"full_at", "zero_below"}
+GATE_KEYS = {"observation", "window_s"}  # a saturating gate: full_at[, zero_below][, split]
+SATURATING_KEYS = {"full_at", "zero_below", "split"}
 
 
 def gate_settings(gate, observation_names, control_dt_s: float) -> tuple:
-    """(index, alpha, full_at, zero_below) of ``ars.gate`` ({observation, window_s[,
-    full_at[, zero_below]]}) for an env's observation names and control step; (-1, 0, 0, 0)
-    without a gate (full_at 0: not saturating). Clear errors naming the key."""
+    """(index, alpha, full_at, zero_below[, split]) of ``ars.gate`` ({observation,
+    window_s[, full_at[, zero_below][, split]]}) for an env's observation names and control
+    step; (-1, 0, 0, 0) without a gate (full_at 0: not saturating). ``split: true`` (a
+    saturating gate only) gives the policy the features [(1 - g) x, g x]. Clear errors
+    naming the key."""
     if gate is None:
         return -1, 0.0, 0.0, 0.0
     if not (isinstance(gate, dict) and GATE_KEYS <= set(gate) <= GATE_KEYS | SATURATING_KEYS
-            and ("zero_below" not in gate or "full_at" in gate)):
+            and ("zero_below" not in gate or "full_at" in gate)
+            and ("split" not in gate or "full_at" in gate)):
         raise ValueError(f"ars.gate = {gate!r} must be a mapping with the keys observation "
-                         "and window_s, optionally full_at and zero_below (or null)")
+                         "and window_s, optionally full_at, zero_below and split (these with "
+                         "full_at) (or null)")
+    if not isinstance(gate.get("split", False), bool):
+        raise ValueError(f"ars.gate.split = {gate['split']!r} must be true or false")
     names = list(observation_names)
     if gate["observation"] not in names:
         raise ValueError(f"ars.gate.observation = {gate['observation']!r}; allowed: the env's "
@@ -230,7 +247,8 @@ def gate_settings(gate, observation_names, control_dt_s: float) -> tuple:
     if not (math.isfinite(zero_below) and 0 <= zero_below < max(full_at, 1e-300)):
         raise ValueError(f"ars.gate.zero_below = {gate.get('zero_below')} must be in [0, "
                          f"full_at = {full_at}) (the RMS below which the second law is off)")
-    return names.index(gate["observation"]), control_dt_s / window, full_at, zero_below
+    out = (names.index(gate["observation"]), control_dt_s / window, full_at, zero_below)
+    return out + (True,) if gate.get("split", False) else out
 
 
 class RunningStats:

@@ -316,6 +316,39 @@ def test_the_gate_reads_its_observation_uncentred():
     assert p.predict(np.array([0.4, 0.5]))[0][0] == pytest.approx(0.2 * 0.5, rel=1e-6)
 
 
+def test_a_split_gate_is_the_same_policies_with_the_two_laws_apart(tmp_path):
+    """``gate.split``: features [(1 - g) x, g x], so the smooth law's gains act only where
+    g < 1 and the rough law's only where g > 0. Any unsplit policy [A, B] on [x, g x] is
+    the split one [A, A + B]; stored and loaded, it acts the same."""
+    from vtgym.agents.ars import gate_settings
+
+    gate = gate_settings({"observation": "a", "window_s": 0.01, "full_at": 1.0,
+                          "zero_below": 0.2, "split": True}, ["a", "b"], 0.005)
+    assert gate[4] is True
+    rng = np.random.default_rng(0)
+    A, B = rng.normal(size=(1, 2)), rng.normal(size=(1, 2))
+    plain = LinearPolicy(np.hstack([A, B]), np.zeros(2), np.ones(2), *gate[:4])
+    split = LinearPolicy(np.hstack([A, A + B]), np.zeros(2), np.ones(2), *gate)
+    split.save(tmp_path / "s.zip")
+    loaded = LinearPolicy.load(tmp_path / "s.zip")
+    assert loaded.gate_split
+    for level in (0.0, 0.1, 0.5, 0.9, 3.0):  # off, ramping, fully on
+        obs = np.array([level, 0.3])
+        for p in (plain, split, loaded):
+            p.reset_episode()
+        a = plain.predict(obs)[0]
+        np.testing.assert_allclose(split.predict(obs)[0], a, rtol=1e-6)
+        np.testing.assert_allclose(loaded.predict(obs)[0], a, rtol=1e-6)
+    # where the gate is fully on, the smooth law's gains do nothing
+    off = LinearPolicy(np.hstack([A, np.zeros((1, 2))]), np.zeros(2), np.ones(2), *gate)
+    assert off.predict(np.array([3.0, 0.3]))[0][0] == 0.0
+    with pytest.raises(ValueError, match="split"):
+        gate_settings({"observation": "a", "window_s": 0.01, "split": True}, ["a"], 0.005)
+    with pytest.raises(ValueError, match="split"):
+        gate_settings({"observation": "a", "window_s": 0.01, "full_at": 1.0, "split": 1},
+                      ["a"], 0.005)
+
+
 def test_each_variant_may_validate_on_its_own_episodes():
     """``env_variants[j].eval`` overrides the config's ``eval`` for that variant's
     validation (seeds, speeds, spectra, wheel-rail pairs), is not passed to the env, and
