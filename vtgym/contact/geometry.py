@@ -164,30 +164,12 @@ def _trace_point(ell, rise, slope, r0, yc, zc, ca, sa, cp, sp):
 
 
 @nb.njit(cache=True)
-def wheel_candidates(w_ell, w_rise, w_slope, w_curv, r_y, r_z, r_q, r_curv, r0,
-                     yc, zc, phi, psi, separation_m, max_gap_m, flange_angle_rad, out):
-    """Contact candidates of one wheel on its rail, both in the rail's side frame.
-
-    Wheel samples (from the flange tip to the field end): axle coordinate ``w_ell`` from
-    the taping line, radius excess ``w_rise``, its slope d rise/d ell and the profile's
-    convex-positive lateral curvature. Rail samples along the arc: side-frame position
-    ``r_y, r_z`` (z down), own-frame lateral ``r_q`` and curvature. Wheel pose: taping-line
-    centre (yc, zc), roll ``phi`` and yaw ``psi`` in the side frame.
-
-    Fills ``out[slot, field]`` (slots TREAD, FLANGE and MAIN, a copy of the lowest one;
-    fields F_*) and returns the number of candidates (0 when the wheel is off the rail's
-    lateral extent).
-    """
+def _silhouette(w_ell, w_rise, w_slope, r0, yc, zc, ca, sa, cp, sp):
+    """The side-frame trace (y, z) of every wheel circle's silhouette point (see
+    :func:`_trace_point`, with the pose's constants); NaN where a circle has none."""
     nw = w_ell.shape[0]
-    nr = r_y.shape[0]
-    for s in range(3):
-        for f in range(N_FIELDS):
-            out[s, f] = np.nan
-        out[s, F_GAP] = NO_CONTACT
-    ca, sa, cp, sp = math.cos(phi), math.sin(phi), math.cos(psi), math.sin(psi)
     ty = np.empty(nw)
     tz = np.empty(nw)
-    # the silhouette of every wheel circle (see _trace_point), with the pose's constants
     ax, ay, az = -sp * ca, cp * ca, sa
     bx, by, bz = sp * sa, -cp * sa, ca
     rab = math.sqrt(bx * bx + cp * cp)
@@ -204,25 +186,33 @@ def wheel_candidates(w_ell, w_rise, w_slope, w_curv, r_y, r_z, r_q, r_curv, r0,
         r = r0 + w_rise[k]
         ty[k] = yc + w_ell[k] * ay + r * (ct * by + st * sp)
         tz[k] = zc + w_ell[k] * az + r * ct * bz
-    # keep the longest run of valid, strictly increasing trace points
+    return ty, tz
+
+
+@nb.njit(cache=True)
+def _longest_valid_run(ty):
+    """(k0, k1): the first run of valid, strictly increasing trace points."""
+    nw = ty.shape[0]
     k0 = 0
     while k0 < nw and not (ty[k0] == ty[k0]):
         k0 += 1
     k1 = k0
     while k1 + 1 < nw and ty[k1 + 1] == ty[k1 + 1] and ty[k1 + 1] > ty[k1]:
         k1 += 1
-    if k1 - k0 < 2:
-        return 0
-    tyv = ty[k0:k1 + 1]
-    tzv = tz[k0:k1 + 1]
+    return k0, k1
+
+
+@nb.njit(cache=True)
+def _rail_gaps(r_y, r_z, tyv, tzv):
+    """The vertical gap from each rail sample up to the wheel's trace (inf outside it)."""
+    nr = r_y.shape[0]
     gap = np.empty(nr)
-    inf = np.inf
     nt = tyv.shape[0]
     k = 1
     for j in range(nr):
         y = r_y[j]
         if y < tyv[0] or y > tyv[nt - 1]:
-            gap[j] = inf
+            gap[j] = np.inf
             continue
         # walk from the previous rail sample's interval (rails are nearly monotonic)
         while k < nt - 1 and tyv[k] < y:
@@ -231,14 +221,23 @@ def wheel_candidates(w_ell, w_rise, w_slope, w_curv, r_y, r_z, r_q, r_curv, r0,
             k -= 1
         f = (y - tyv[k - 1]) / (tyv[k] - tyv[k - 1])
         gap[j] = r_z[j] - (tzv[k - 1] * (1.0 - f) + tzv[k] * f)
+    return gap
+
+
+@nb.njit(cache=True)
+def _two_minima(gap, separation_m, max_gap_m):
+    """(j1, j2): the rail sample of the least gap (-1: none) and of a second local minimum
+    within ``max_gap_m`` of it, separated from it by a ridge of at least ``separation_m``
+    (-1: none)."""
+    nr = gap.shape[0]
     j1 = -1
-    gmin = inf
+    gmin = np.inf
     for j in range(nr):
         if gap[j] < gmin:
             gmin = gap[j]
             j1 = j
     if j1 < 0:
-        return 0
+        return -1, -1
     # ridge height between j1 and every j (running maximum outward from j1)
     ridge = np.empty(nr)
     ridge[j1] = gap[j1]
@@ -247,9 +246,9 @@ def wheel_candidates(w_ell, w_rise, w_slope, w_curv, r_y, r_z, r_q, r_curv, r0,
     for j in range(j1 - 1, -1, -1):
         ridge[j] = max(ridge[j + 1], gap[j])
     j2 = -1
-    g2 = inf
+    g2 = np.inf
     for j in range(nr):
-        if j == j1 or not gap[j] < inf:
+        if j == j1 or not gap[j] < np.inf:
             continue
         left_ok = j == 0 or gap[j] <= gap[j - 1]
         right_ok = j == nr - 1 or gap[j] < gap[j + 1]
@@ -262,52 +261,94 @@ def wheel_candidates(w_ell, w_rise, w_slope, w_curv, r_y, r_z, r_q, r_curv, r0,
         if gap[j] < g2:
             g2 = gap[j]
             j2 = j
+    return j1, j2
+
+
+@nb.njit(cache=True)
+def _fill_candidate(row, j, gap, r_y, r_z, r_q, r_curv, tyv, k0, w_ell, w_rise, w_slope,
+                    w_curv, r0, yc, zc, ca, sa, cp, sp):
+    """The candidate at rail sample j into ``row`` (fields F_*): its position refined by a
+    parabola through the gaps at j-1, j, j+1, the wheel's axle coordinate there from the
+    trace, the contact angle, radius, profiles' curvatures."""
+    nr = gap.shape[0]
+    t = float(j)
+    g = gap[j]
+    if 0 < j < nr - 1 and gap[j - 1] < np.inf and gap[j + 1] < np.inf:
+        gm, gp = gap[j - 1], gap[j + 1]
+        den = gm - 2.0 * g + gp
+        if den > 0.0:
+            dt = 0.5 * (gm - gp) / den
+            if dt > 0.5:
+                dt = 0.5
+            elif dt < -0.5:
+                dt = -0.5
+            t = j + dt
+            g = g - 0.25 * (gm - gp) * dt
+    ys = _interp_uniform_index(r_y, t)
+    zs = _interp_uniform_index(r_z, t)
+    qs = _interp_uniform_index(r_q, t)
+    kr = _interp_uniform_index(r_curv, t) if nr > 1 else _KNIFE_CURVATURE
+    # wheel axle coordinate at the contact: invert the trace y(ell)
+    k = np.searchsorted(tyv, ys)
+    if k <= 0:
+        k = 1
+    if k >= tyv.shape[0]:
+        k = tyv.shape[0] - 1
+    f = (ys - tyv[k - 1]) / (tyv[k] - tyv[k - 1])
+    kk = k0 + k - 1
+    ell = w_ell[kk] * (1.0 - f) + w_ell[kk + 1] * f
+    rise = w_rise[kk] * (1.0 - f) + w_rise[kk + 1] * f
+    slope = w_slope[kk] * (1.0 - f) + w_slope[kk + 1] * f
+    kw = w_curv[kk] * (1.0 - f) + w_curv[kk + 1] * f
+    ok, px, py, pz, ny, nz = _trace_point(ell, rise, slope, r0, yc, zc, ca, sa, cp, sp)
+    row[F_GAP] = g
+    row[F_ANGLE] = math.atan2(ny, nz)
+    row[F_RADIUS] = r0 + rise
+    row[F_WHEEL_S] = ell
+    row[F_RAIL_Q] = qs
+    row[F_Y] = ys
+    row[F_Z] = zs
+    row[F_X] = px
+    row[F_WHEEL_CURV] = kw
+    row[F_RAIL_CURV] = kr
+    row[F_WHEEL_SLOPE] = slope
+
+
+@nb.njit(cache=True)
+def wheel_candidates(w_ell, w_rise, w_slope, w_curv, r_y, r_z, r_q, r_curv, r0,
+                     yc, zc, phi, psi, separation_m, max_gap_m, flange_angle_rad, out):
+    """Contact candidates of one wheel on its rail, both in the rail's side frame.
+
+    Wheel samples (from the flange tip to the field end): axle coordinate ``w_ell`` from
+    the taping line, radius excess ``w_rise``, its slope d rise/d ell and the profile's
+    convex-positive lateral curvature. Rail samples along the arc: side-frame position
+    ``r_y, r_z`` (z down), own-frame lateral ``r_q`` and curvature. Wheel pose: taping-line
+    centre (yc, zc), roll ``phi`` and yaw ``psi`` in the side frame.
+
+    Fills ``out[slot, field]`` (slots TREAD, FLANGE and MAIN, a copy of the lowest one;
+    fields F_*) and returns the number of candidates (0 when the wheel is off the rail's
+    lateral extent): the wheel's silhouette, the gap over the rail's samples, its two
+    separated minima, each refined, then sorted into the slots.
+    """
+    for s in range(3):
+        for f in range(N_FIELDS):
+            out[s, f] = np.nan
+        out[s, F_GAP] = NO_CONTACT
+    ca, sa, cp, sp = math.cos(phi), math.sin(phi), math.cos(psi), math.sin(psi)
+    ty, tz = _silhouette(w_ell, w_rise, w_slope, r0, yc, zc, ca, sa, cp, sp)
+    k0, k1 = _longest_valid_run(ty)
+    if k1 - k0 < 2:
+        return 0
+    tyv = ty[k0:k1 + 1]
+    gap = _rail_gaps(r_y, r_z, tyv, tz[k0:k1 + 1])
+    j1, j2 = _two_minima(gap, separation_m, max_gap_m)
+    if j1 < 0:
+        return 0
     cand = np.empty((2, N_FIELDS))
     ncand = 1 if j2 < 0 else 2
     for c in range(ncand):
-        j = j1 if c == 0 else j2
-        # parabolic refinement over the rail samples j-1, j, j+1
-        t = float(j)
-        g = gap[j]
-        if 0 < j < nr - 1 and gap[j - 1] < inf and gap[j + 1] < inf:
-            gm, gp = gap[j - 1], gap[j + 1]
-            den = gm - 2.0 * g + gp
-            if den > 0.0:
-                dt = 0.5 * (gm - gp) / den
-                if dt > 0.5:
-                    dt = 0.5
-                elif dt < -0.5:
-                    dt = -0.5
-                t = j + dt
-                g = g - 0.25 * (gm - gp) * dt
-        ys = _interp_uniform_index(r_y, t)
-        zs = _interp_uniform_index(r_z, t)
-        qs = _interp_uniform_index(r_q, t)
-        kr = _interp_uniform_index(r_curv, t) if nr > 1 else _KNIFE_CURVATURE
-        # wheel axle coordinate at the contact: invert the trace y(ell)
-        k = np.searchsorted(tyv, ys)
-        if k <= 0:
-            k = 1
-        if k >= tyv.shape[0]:
-            k = tyv.shape[0] - 1
-        f = (ys - tyv[k - 1]) / (tyv[k] - tyv[k - 1])
-        kk = k0 + k - 1
-        ell = w_ell[kk] * (1.0 - f) + w_ell[kk + 1] * f
-        rise = w_rise[kk] * (1.0 - f) + w_rise[kk + 1] * f
-        slope = w_slope[kk] * (1.0 - f) + w_slope[kk + 1] * f
-        kw = w_curv[kk] * (1.0 - f) + w_curv[kk + 1] * f
-        ok, px, py, pz, ny, nz = _trace_point(ell, rise, slope, r0, yc, zc, ca, sa, cp, sp)
-        cand[c, F_GAP] = g
-        cand[c, F_ANGLE] = math.atan2(ny, nz)
-        cand[c, F_RADIUS] = r0 + rise
-        cand[c, F_WHEEL_S] = ell
-        cand[c, F_RAIL_Q] = qs
-        cand[c, F_Y] = ys
-        cand[c, F_Z] = zs
-        cand[c, F_X] = px
-        cand[c, F_WHEEL_CURV] = kw
-        cand[c, F_RAIL_CURV] = kr
-        cand[c, F_WHEEL_SLOPE] = slope
+        _fill_candidate(cand[c], j1 if c == 0 else j2, gap, r_y, r_z, r_q, r_curv, tyv, k0,
+                        w_ell, w_rise, w_slope, w_curv, r0, yc, zc, ca, sa, cp, sp)
     if ncand == 2:
         # field-ward candidate (larger axle coordinate) is the tread one
         field = 0 if cand[0, F_WHEEL_S] > cand[1, F_WHEEL_S] else 1
