@@ -212,15 +212,17 @@ def gated_features(x, mean_square, full_at: float = 0.0, zero_below: float = 0.0
 
 
 GATE_KEYS = {"observation", "window_s"}  # a saturating gate: full_at[, zero_below][, split]
-SATURATING_KEYS = {"full_at", "zero_below", "split"}
+SATURATING_KEYS = {"full_at", "zero_below", "split", "base_when_full"}
 
 
 def gate_settings(gate, observation_names, control_dt_s: float) -> tuple:
     """(index, alpha, full_at, zero_below[, split]) of ``ars.gate`` ({observation,
     window_s[, full_at[, zero_below][, split]]}) for an env's observation names and control
     step; (-1, 0, 0, 0) without a gate (full_at 0: not saturating). ``split: true`` (a
-    saturating gate only) gives the policy the features [(1 - g) x, g x]. Clear errors
-    naming the key."""
+    saturating gate only) gives the policy the features [(1 - g) x, g x];
+    ``base_when_full: true`` (with split) keeps the second law at zero through the search,
+    so that where the gate is fully on the policy is its base (read by :func:`train_ars`).
+    Clear errors naming the key."""
     if gate is None:
         return -1, 0.0, 0.0, 0.0
     if not (isinstance(gate, dict) and GATE_KEYS <= set(gate) <= GATE_KEYS | SATURATING_KEYS
@@ -229,8 +231,12 @@ def gate_settings(gate, observation_names, control_dt_s: float) -> tuple:
         raise ValueError(f"ars.gate = {gate!r} must be a mapping with the keys observation "
                          "and window_s, optionally full_at, zero_below and split (these with "
                          "full_at) (or null)")
-    if not isinstance(gate.get("split", False), bool):
-        raise ValueError(f"ars.gate.split = {gate['split']!r} must be true or false")
+    for key in ("split", "base_when_full"):
+        if not isinstance(gate.get(key, False), bool):
+            raise ValueError(f"ars.gate.{key} = {gate[key]!r} must be true or false")
+    if gate.get("base_when_full", False) and not gate.get("split", False):
+        raise ValueError("ars.gate.base_when_full needs split: true (the second law's gains "
+                         "apart, kept at zero)")
     names = list(observation_names)
     if gate["observation"] not in names:
         raise ValueError(f"ars.gate.observation = {gate['observation']!r}; allowed: the env's "
@@ -492,6 +498,7 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
                   for name in ref_names] for kw in variants]
     stats = RunningStats(n_obs)
     gate = gate_settings(s["gate"], cores[0].observation_names(), cores[0].control_dt)
+    base_when_full = bool((s["gate"] or {}).get("base_when_full", False))
     warm = checked_warm_start(s["warm_start"], cores, gate)
     n_feat = 2 * n_obs if gate[0] >= 0 else n_obs
     M = np.zeros((n_act, n_feat))
@@ -577,6 +584,8 @@ def train_ars(cfg: dict, steps: int, out: Path, config_path: str | None, evaluat
     while n_done < steps:
         it += 1
         delta = rng.standard_normal((n_dir, n_act, n_feat))
+        if base_when_full:  # the second law searched never: the base where the gate is on
+            delta[:, :, n_feat // 2:] = 0.0
         Ms = np.concatenate([M + s["noise_std"] * delta, M - s["noise_std"] * delta])
         seen = []
         returns = run_all(Ms, seen)

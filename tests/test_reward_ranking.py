@@ -57,7 +57,7 @@ def suite_ranking(suite: str, metric: str, names, keep) -> list:
 
 @pytest.mark.slow
 def test_the_vertical_reward_ranks_as_vertical_v1():
-    names = ["passive", "groundhook", "skyhook", "lqg", "skyhook_acc"]
+    names = ["passive", "groundhook", "skyhook", "lqg", "skyhook_acc", "skyhook_acc_lqg"]
     by_reward, score = env_ranking("vertical", names)
     by_suite, mean = suite_ranking(
         "vertical_v1", "weighted_rms_Wb_3pt", names,
@@ -67,7 +67,8 @@ def test_the_vertical_reward_ranks_as_vertical_v1():
 
 @pytest.mark.slow
 def test_the_spatial_reward_ranks_the_lateral_controllers_as_spatial_v1():
-    names = ["passive", "lateral_skyhook", "modal_skyhook", "lqg_lateral"]
+    names = ["passive", "lateral_skyhook", "modal_skyhook", "lqg_lateral", "lqg_lateral_strokes",
+             "lqg_lateral_strokes_modal_skyhook"]
     by_reward, score = env_ranking("spatial", names, scenario="spatial")
     by_suite, mean = suite_ranking(
         "spatial_v1", "weighted_rms_Wd_lateral_3pt", names,

@@ -1,30 +1,16 @@
 algo: ARS
-command: python -m agents.train --config configs/agents/ars_cloned_gated_lqg_strokes_spatial.yaml
+command: python -m agents.train --config configs/agents/ars_residual_scheduled_spatial.yaml
   --seed 0
 env:
   actuator: lag
   actuators:
   - lateral
-  base_controller:
-    accelerometers: vehicle
-    q_roll: 1.0
-    q_velocity: 1.0
-    r_force: 0.1
-    sensors:
-    - carbody_lateral_acc_front
-    - carbody_lateral_acc_rear
-    - bogie_lateral_acc_front
-    - bogie_lateral_acc_rear
-    - lateral_stroke_front
-    - lateral_stroke_rear
-    - lateral_stroke_rate_front
-    - lateral_stroke_rate_rear
-    type: lqg_lateral
+  base_controller: lqg_lateral_strokes_modal_skyhook
   control_dt_s: 0.005
   episode_s: 10.0
   model: spatial
   observe_base_state: true
-  residual_scale: 2.0
+  residual_scale: 1.0
   scenario: spatial
   speed_range_kmh:
   - 250.0
@@ -37,7 +23,7 @@ env:
   w_ride_lateral: 1.0
   w_ride_vertical: 0.0
   w_wheel_load: 0.0
-iterations: 27
+iterations: 29
 seed: 0
 total_timesteps: 2000000
 training_config:
@@ -53,48 +39,20 @@ training_config:
     noise_std: 0.01
     objective: ratio_to_reference
     references:
-    - lqg_lateral
-    - modal_skyhook
+    - lqg_lateral_strokes_modal_skyhook
     rollouts_per_iteration: 1
     step_size: 0.005
     top_directions: 4
-    warm_start:
-      dagger_iterations: 3
-      gated_labels: true
-      ridge: 0.001
-      rollouts: 1
-      teachers:
-      - null
-      - null
-      - c_sway_Ns_per_m: 1000000.0
-        c_yaw_Ns_per_m: 10000000.0
-        highpass_hz: 0.5
-        type: modal_skyhook
-        velocity: estimated
   env:
     actuator: lag
     actuators:
     - lateral
-    base_controller:
-      accelerometers: vehicle
-      q_roll: 1.0
-      q_velocity: 1.0
-      r_force: 0.1
-      sensors:
-      - carbody_lateral_acc_front
-      - carbody_lateral_acc_rear
-      - bogie_lateral_acc_front
-      - bogie_lateral_acc_rear
-      - lateral_stroke_front
-      - lateral_stroke_rear
-      - lateral_stroke_rate_front
-      - lateral_stroke_rate_rear
-      type: lqg_lateral
+    base_controller: lqg_lateral_strokes_modal_skyhook
     control_dt_s: 0.005
     episode_s: 10.0
     model: spatial
     observe_base_state: true
-    residual_scale: 2.0
+    residual_scale: 1.0
     scenario: spatial
     speed_range_kmh:
     - 250.0
@@ -167,36 +125,36 @@ training_config:
     speed_kmh:
     - 300.0
     - 350.0
-  out_dir: runs/ars_cloned_gated_lqg_strokes_spatial
+  out_dir: runs/ars_residual_scheduled_spatial
   seed: 0
   total_timesteps: 2000000
 validation:
-- - 72000
-  - -0.665521672908421
-- - 288000
-  - -0.48450735336418066
-- - 432000
-  - -0.19950769467270554
-- - 576000
-  - -0.3052001984662717
-- - 720000
-  - -0.2727735121487105
-- - 864000
-  - -0.13765332670004185
-- - 1008000
-  - -0.08812556671521488
-- - 1152000
-  - -0.04383520304547687
-- - 1296000
-  - -0.9874029014838829
-- - 1440000
-  - 0.040826446279926876
-- - 1584000
-  - -0.4197996724787921
-- - 1728000
-  - 0.03960719840053837
-- - 1872000
-  - 0.08302186941015716
-- - 2016000
-  - 0.13987903070810004
-wall_time_s: 1770.3003549575806
+- - 68000
+  - 0.0
+- - 272000
+  - -0.008920530685317729
+- - 408000
+  - 0.007959186669955135
+- - 544000
+  - 0.03104430506471644
+- - 680000
+  - 0.07082502813817211
+- - 884000
+  - 0.12020254157337101
+- - 1020000
+  - 0.13369508298998864
+- - 1156000
+  - 0.12716321316698656
+- - 1292000
+  - 0.16633086206713463
+- - 1428000
+  - 0.15436057557457186
+- - 1632000
+  - 0.17302028740347442
+- - 1768000
+  - 0.1784175151367863
+- - 1904000
+  - 0.1914644779063266
+- - 2040000
+  - 0.20961666351975453
+wall_time_s: 2865.513861179352

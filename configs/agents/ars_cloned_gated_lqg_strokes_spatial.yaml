@@ -1,4 +1,5 @@
-# The shipped rl_ars_spatial (agents/pretrained/ars_spatial.zip): Augmented Random Search
+# The earlier rl_ars_spatial (spatial_v1 version 4; the shipped one is now
+# ars_residual_scheduled_spatial.yaml's, on the scheduled classical): Augmented Random Search
 # (agents/ars.py) from a behaviour-cloned start (ars.warm_start, agents/behaviour_cloning.py),
 # a gated linear residual on the lateral LQG with the strokes among its sensors, on the two
 # lateral actuators of vtgym/SpatialActiveSuspension-v0 (the vertical ones passive).
@@ -7,7 +8,8 @@
 # The base: lqg_lateral's weights with the strokes added to its sensors, 12-16 % better
 # than lqg_lateral on spatial_v1's tangent cases but twice the modal skyhook's a_w in its
 # curve, where it lets the car body onto the bump stops (docs/learning.md); not a suite
-# controller. The policy: command = base + clip(M [x, w x]) * 2 * limit, the sum clipped to
+# controller then (now lqg_lateral_strokes). The policy: command = base + clip(M [x, w x])
+# * 2 * limit, the sum clipped to
 # the limit (residual_scale 2: the residual can override a base saturated the other way);
 # x = (obs - mean) / std; w = min(1, RMS(curvature at the leading wheelset, 0.5 s) / 0.6),
 # the observation in units of 1/5000 m: 0 on tangent track, 1 on any circle of R <= 8.3 km.

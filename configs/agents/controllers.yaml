@@ -109,12 +109,12 @@ lqg_lateral_strokes_modal_skyhook:  # lqg_lateral_strokes on tangent track, the 
   # 0.4} on the tuning seeds: 0.1 and 0.2 the same to three digits (the curve 0.99 of the
   # modal skyhook's a_w), 0.4 1.07; on tangent track and at high conicity it is
   # lqg_lateral_strokes
-rl_ars_spatial:     # ARS gated linear residual on the lateral LQG with the strokes among its
-  type: policy      # sensors, from a behaviour-cloned start (configs/agents/
-  path: agents/pretrained/ars_spatial.zip   # ars_cloned_gated_lqg_strokes_spatial.yaml,
-  # seed 0: 2.0 M env steps, 30 min on one core); the lateral actuators, gated by the
-  # curvature at the leading wheelset; validation ratio_to_reference +0.14 (best of 27
-  # iterations, the last; the base -1.10 on the earlier recipe's validation)
+rl_ars_spatial:     # ARS gated linear residual on lqg_lateral_strokes_modal_skyhook, the
+  type: policy      # scheduled classical (configs/agents/ars_residual_scheduled_spatial.yaml,
+  path: agents/pretrained/ars_spatial.zip   # seed 0: 2.0 M env steps, 48 min on one core
+  # beside another training); the lateral actuators, gated by the curvature at the leading
+  # wheelset; validation ratio_to_reference +0.21 against the base (best of 29 iterations,
+  # the last)
 # rl_sac_spatial (SAC on the six spatial actuators, configs/agents/sac_spatial.yaml) is not
 # shipped: on spatial_v1 it was worse than passive laterally (+15 % Wd a_w on the six
 # held-out seeds), and a shipped policy must beat passive by >= 30 % on its primary ride

@@ -6,9 +6,12 @@
 # control rate, the model and the actuator force limit for every case.
 name: spatial_v1
 model: spatial
-version: 4                      # 2: six seeds (the seed rule: agents/benchmark.py); 3:
+version: 5                      # 2: six seeds (the seed rule: agents/benchmark.py); 3:
                                 # rl_sac_spatial left out (worse than passive, not shipped);
-                                # 4: rl_ars_spatial in (the classical runs unchanged)
+                                # 4: rl_ars_spatial in (the classical runs unchanged); 5:
+                                # lqg_lateral_strokes and the scheduled
+                                # lqg_lateral_strokes_modal_skyhook in, rl_ars_spatial
+                                # retrained on the latter
 description: >
   hs_passenger on the ballasted two-rail track (the `spatial` preset: LMA wheels on 60N
   1:40, Shen-Hedrick-Elkins creep) with the four components of the China high-speed
@@ -28,7 +31,8 @@ stroke_limit_m: 0.035           # vertical (secondary_stroke, mean of the sides)
 lateral_stroke_limit_m: 0.04    # hs_passenger's lateral bump-stop clearance
 seeds: [20260001, 20260002, 20260003, 20260004, 20260005, 20260006]
 controllers: [passive, lateral_skyhook, modal_skyhook, spatial_vertical_skyhook,
-              modal_skyhook_vertical, lqg_lateral, rl_ars_spatial]
+              modal_skyhook_vertical, lqg_lateral, lqg_lateral_strokes,
+              lqg_lateral_strokes_modal_skyhook, rl_ars_spatial]
 plot_case: {case: tangent_350, seed: 20260001}
 cases:
   - name: tangent_250
