@@ -349,6 +349,31 @@ def test_a_split_gate_is_the_same_policies_with_the_two_laws_apart(tmp_path):
                       ["a"], 0.005)
 
 
+def test_base_when_full_keeps_the_second_law_at_zero_through_the_search(tmp_path):
+    """``gate.base_when_full`` (with ``split``): the search never moves the gated law, so
+    where the gate is fully on the policy is its base; the first law moves."""
+    from vtgym.agents.train import train
+
+    env_kw = dict(scenario="default", speed_range_kmh=[250.0, 300.0], control_dt_s=0.005,
+                  episode_s=0.5, actuator="lag", base_skyhook_Ns_per_m=3.2e6,
+                  residual_scale=0.5, w_wheel_load=0.0)
+    gate = {"observation": "bogie_acc_front", "window_s": 0.05, "zero_below": 0.1,
+            "full_at": 0.5, "split": True, "base_when_full": True}
+    cfg = {"algo": "ARS", "seed": 0, "total_timesteps": 1200, "env": env_kw,
+           "ars": {"n_directions": 2, "top_directions": 1, "episode_s": 0.25,
+                   "noise_std": 0.3, "step_size": 0.3, "gate": gate},
+           "eval": {"seeds": [900001], "speed_kmh": [300.0], "every_steps": 1000}}
+    train(cfg, out_dir=str(tmp_path))
+    final = LinearPolicy.load(tmp_path / "final_model.zip")
+    n = final.n_obs
+    assert final.gate_split and np.abs(final.M[:, :n]).max() > 0
+    assert np.all(final.M[:, n:] == 0.0)
+    from vtgym.agents.ars import gate_settings
+
+    with pytest.raises(ValueError, match="base_when_full needs split"):
+        gate_settings({**gate, "split": False}, ["bogie_acc_front"], 0.005)
+
+
 def test_each_variant_may_validate_on_its_own_episodes():
     """``env_variants[j].eval`` overrides the config's ``eval`` for that variant's
     validation (seeds, speeds, spectra, wheel-rail pairs), is not passed to the env, and
