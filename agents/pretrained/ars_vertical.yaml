@@ -1,11 +1,12 @@
 algo: ARS
-command: python -m agents.train --config configs/agents/ars_gated_skyhook_acc_estimator_vertical.yaml --seed 0
+command: python -m agents.train --config configs/agents/ars_gated_scheduled_vertical.yaml
+  --seed 0
 env:
   actuator: lag
-  base_controller: skyhook_acc
+  base_controller: skyhook_acc_lqg
   control_dt_s: 0.005
   episode_s: 10.0
-  estimator: lqg
+  observe_base_state: true
   references_by_spectrum:
     german_low:
       ride_reference: 0.0153
@@ -21,7 +22,7 @@ env:
   w_effort: 0.0
   w_ride: 1.0
   w_wheel_load: 0.0
-iterations: 83
+iterations: 88
 seed: 0
 total_timesteps: 3000000
 training_config:
@@ -29,24 +30,27 @@ training_config:
   ars:
     episode_s: 5.0
     gate:
-      observation: last_action_front
+      base_when_full: true
+      full_at: 0.6
+      observation: bogie_acc_front
+      split: true
       window_s: 1.0
+      zero_below: 0.35
     hinge: 2.0
     n_directions: 8
     noise_std: 0.03
     objective: ratio_to_reference
     references:
-    - skyhook_acc
-    - lqg
+    - skyhook_acc_lqg
     rollouts_per_iteration: 2
     step_size: 0.005
     top_directions: 4
   env:
     actuator: lag
-    base_controller: skyhook_acc
+    base_controller: skyhook_acc_lqg
     control_dt_s: 0.005
     episode_s: 10.0
-    estimator: lqg
+    observe_base_state: true
     references_by_spectrum:
       german_low:
         ride_reference: 0.0153
@@ -103,42 +107,42 @@ training_config:
     - 300.0
     - 350.0
     - 350.0
-  out_dir: runs/ars_gated_skyhook_acc_estimator_vertical
+  out_dir: runs/ars_gated_scheduled_vertical
   seed: 0
   total_timesteps: 3000000
 validation:
-- - 36000
-  - -0.3975590273812058
-- - 252000
-  - 0.4626655755943376
-- - 432000
-  - 0.5240813487008605
+- - 34000
+  - 0.0
+- - 238000
+  - 0.35325230821951276
+- - 442000
+  - 0.6881305279905682
 - - 612000
-  - 0.4792207247356097
-- - 828000
-  - 0.26518241380422625
-- - 1008000
-  - 0.38633216738985615
-- - 1188000
-  - 0.4667086422637115
-- - 1404000
-  - 0.5310024153712668
-- - 1584000
-  - 0.5831225554625069
-- - 1764000
-  - 0.46224981326365316
-- - 1980000
-  - 0.3691514670810654
-- - 2160000
-  - 0.38326856834059225
-- - 2340000
-  - 0.4823649009292646
-- - 2556000
-  - 0.479607854336
-- - 2736000
-  - 0.5744656947814054
-- - 2916000
-  - 0.35142791529759726
-- - 3024000
-  - 0.2817695593394122
-wall_time_s: 452.11727142333984
+  - 0.665059999297478
+- - 816000
+  - 0.6631855151729708
+- - 1020000
+  - 0.868674757853284
+- - 1190000
+  - 0.7745523513295876
+- - 1394000
+  - 0.8793301849310214
+- - 1598000
+  - 0.6631325340189994
+- - 1768000
+  - 0.5891243197913384
+- - 1972000
+  - 0.49386012315783256
+- - 2176000
+  - 0.558464312415994
+- - 2346000
+  - 0.325187460748217
+- - 2550000
+  - 0.5070858668002808
+- - 2754000
+  - 0.38760707337514333
+- - 2924000
+  - 0.46432140138596106
+- - 3026000
+  - 0.580035854670462
+wall_time_s: 749.235996723175

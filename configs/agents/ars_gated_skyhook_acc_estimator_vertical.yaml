@@ -1,4 +1,5 @@
-# The shipped rl_ars (agents/pretrained/ars_vertical.zip): Augmented Random Search
+# The earlier rl_ars (vertical_v1 version 2; the shipped one is now
+# ars_gated_scheduled_vertical.yaml's, on the scheduled classical): Augmented Random Search
 # (agents/ars.py), a gated linear residual on skyhook_acc (the skyhook plus acceleration
 # feedback, the best classical controller on four of vertical_v1's six cases) that also
 # reads the LQG's Kalman estimate (estimator: lqg, an observer predicting with the command

@@ -45,23 +45,12 @@ skyhook_acc_lqg:    # skyhook_acc on smooth track, the LQG where the actuator sa
 rl_sac:
   type: policy
   path: agents/pretrained/sac_vertical.zip
-rl_ars:             # ARS gated linear residual on skyhook_acc reading the LQG's estimate
-  type: policy      # (configs/agents/ars_gated_skyhook_acc_estimator_vertical.yaml, seed 0:
-  path: agents/pretrained/ars_vertical.zip   # 3.0 M env steps, 8 min on one core); two
-  # linear laws blended by the running RMS of the front actuator's command; validation
-  # seeds 900001-2 at the suite's speeds, both spectra: ratio_to_reference +0.58 (best of
-  # 83 iterations; skyhook_acc -0.40)
-# --- spatial model (agents/lateral.py, agents/lqg_lateral.py): six actuators, lateral front,
-# rear, vertical left/right front/rear. Gains from `python -m agents.tune_spatial` (tuning
-# seeds 1001, 1002; sweep record configs/agents/spatial_sweeps.yaml): spatial_rigid at 300
-# and 350 km/h, 6 s, 200 Hz, behind the benchmark's 15 Hz lagged actuator (10 kN); change of
-# the Wd lateral a_w (3 points) against passive, the mean of the four cases. No lateral
-# candidate kept max Q/P and H within +5 % of passive (the actuator's reaction acts on the
-# bogie: +6 to +25 % of small values, Q/P ~0.055 of 0.8, H ~5.7 of 47 kN); the lateral
-# families share the smallest allowance at which each has one, +20 % (the record's
-# lateral_margin). Skyhooks also: the R 5500 m curve case's lateral stroke within passive's
-# + 5 mm (passive 26.2 mm); the LQG: off the bump stops there, and its closed loop at least
-# as damped as the passive design model.
+rl_ars:             # ARS gated linear residual on skyhook_acc_lqg reading its LQG's estimate
+  type: policy      # (configs/agents/ars_gated_scheduled_vertical.yaml, seed 0: 3.0 M env
+  path: agents/pretrained/ars_vertical.zip   # steps, 12.5 min on one core); the gate split
+  # by the front bogie's running RMS acceleration, the base alone where it is fully on;
+  # validation seeds 900001-2 at the suite's speeds, both spectra: ratio_to_reference
+  # +0.88 against the base (best of 88 iterations)
 lateral_skyhook:    # per-bogie lateral skyhook on the vehicle's accelerometers (less the
   type: lateral_skyhook   # line data's a_u and its tilt; leaky integration); swept c_sky
   velocity: accelerometer # {3e5, 1e6, 3e6} x highpass {0.2, 0.5, 1.0} Hz: -73.7 % (Q/P

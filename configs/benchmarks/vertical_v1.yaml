@@ -1,9 +1,10 @@
-# vtgym controller benchmark, vertical model, version 2. Versioned: change a field and
+# vtgym controller benchmark, vertical model, version 3. Versioned: change a field and
 # the version goes up (results of different versions do not compare).
 name: vertical_v1
 model: vertical                 # the coupled model (a field added without a version change: the
                                 # cases are the same runs as before)
-version: 2                      # 2: six seeds (the seed rule: agents/benchmark.py)
+version: 3                      # 2: six seeds (the seed rule: agents/benchmark.py); 3:
+                                # skyhook_acc_lqg (scheduled) in, rl_ars retrained on it
 description: >
   hs_passenger half vehicle on the ballasted track; China high-speed spectrum (TB/T 3352)
   and the rougher German low-interference spectrum (about 3.6 times the RMS at 2-120 m);
@@ -21,6 +22,6 @@ spectra:
   - {name: china_hsr, spectrum: china_hsr}
   - {name: german_low, spectrum: german_low}
 seeds: [20260001, 20260002, 20260003, 20260004, 20260005, 20260006]
-controllers: [passive, skyhook, skyhook_privileged, groundhook, hybrid, lqg, skyhook_acc, rl_sac,
-              rl_ars]
+controllers: [passive, skyhook, skyhook_privileged, groundhook, hybrid, lqg, skyhook_acc,
+              skyhook_acc_lqg, rl_sac, rl_ars]
 plot_case: {spectrum: china_hsr, speed_kmh: 300.0, seed: 20260001}
