@@ -15,13 +15,14 @@ def test_ratios_are_geometric_means_against_the_shipped_rows():
     e = cfg["envs"]["vertical"]
     refs = baselines.case_references(e)
     assert set(refs) == set(e["score"]["cases"])
-    # the shipped rows, by hand: passive and the LQG on german_low 350 km/h, first 2 seeds
+    # the shipped rows, by hand: passive on german_low 350 km/h, first 2 seeds; the best
+    # classical there is the scheduled skyhook_acc_lqg (vertical_v1 version 3; the LQG before)
     rows = [r for r in baselines.reference_rows("vertical_v1")
             if r["spectrum"] == "german_low" and r["speed_kmh"] == 350.0
             and r["seed"] in (20260001, 20260002)]
     passive = np.mean([r["weighted_rms_Wb_3pt"] for r in rows if r["controller"] == "passive"])
     assert refs["german_low_350kmh"][0] == pytest.approx(passive, rel=1e-12)
-    assert refs["german_low_350kmh"][2] == "lqg"
+    assert refs["german_low_350kmh"][2] == "skyhook_acc_lqg"
     # a run at half passive's a_w on one case and the best classical's on the other
     (p1, b1, _), (p2, b2, _) = (refs[c] for c in e["score"]["cases"])
     c1, c2 = e["score"]["cases"]
