@@ -43,7 +43,7 @@ from vtgym.simulation import check_controller_model
 
 from .controllers import LaggedActuator, PassiveController
 from .registry import load_controller_specs, make_controller
-from .scheduled import inline_parts
+from .scheduled import check_scheduled_specs, inline_parts
 
 # the exit code of a suite that ran with failed runs (0: all finished, 2: refused before)
 EXIT_RUNS_FAILED = 4
@@ -613,6 +613,7 @@ def run_benchmark(suite: Suite, controllers=None, specs=None, out_dir=None, plot
     if missing:
         raise ValueError(f"unknown controller(s) {', '.join(missing)}; the specs file has "
                          f"{', '.join(specs)}")
+    check_scheduled_specs(specs, names)  # a bad schedule fails here, not in every run
     runs = suite.runs()
     if cases is not None:
         known = [r.name for r in runs]

@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-__all__ = ["ScheduledController", "SCHEDULE_KEYS", "inline_parts"]
+__all__ = ["ScheduledController", "SCHEDULE_KEYS", "inline_parts", "check_scheduled_specs"]
 
 SCHEDULE_KEYS = ("channel", "window_s", "zero_below", "full_at")
 
@@ -76,6 +76,32 @@ def inline_parts(specs: dict) -> dict:
                                     if isinstance(spec.get(role), str)
                                     and isinstance(specs.get(spec[role]), dict)}}
     return out
+
+
+def check_scheduled_specs(specs: dict, names) -> None:
+    """The scheduled specs among ``names`` checked before any run: their keys, their
+    ``schedule``, and each part a classical spec (after :func:`inline_parts`); a clear error
+    naming the controller and the key."""
+    for name in names:
+        spec = specs.get(name)
+        if not (isinstance(spec, dict) and spec.get("type") == "scheduled"):
+            continue
+        extra = set(spec) - {"type", "description", "smooth", "rough", "schedule"}
+        if extra or "schedule" not in spec:
+            raise ValueError(f"scheduled controller {name!r}: keys smooth, rough, schedule "
+                             f"(and description); got {sorted(spec)}")
+        try:
+            check_schedule(spec["schedule"])
+        except ValueError as e:
+            raise ValueError(f"scheduled controller {name!r}: {e}") from None
+        for role in ("smooth", "rough"):
+            part = spec.get(role)
+            if not (isinstance(part, dict) and "type" in part):
+                raise ValueError(f"scheduled controller {name!r}: {role} = {part!r} is not a "
+                                 "controller of the specs (a name or a spec mapping)")
+            if part["type"] in ("policy", "scheduled"):
+                raise ValueError(f"scheduled controller {name!r}: {role} must be a classical "
+                                 f"controller, not {part['type']!r}")
 
 
 class ScheduledController:

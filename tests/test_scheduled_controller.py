@@ -144,3 +144,18 @@ def test_a_specs_file_of_ones_own_may_schedule_its_own_controllers():
     assert specs["both"]["smooth"] == "mine"  # the caller's mapping is left as it was
     ctl = make_controller("both", out["both"], load_scenario("default"))
     assert ctl.smooth.c_sky == pytest.approx(1e6)
+
+
+def test_the_benchmark_refuses_a_bad_scheduled_spec_before_any_run(tmp_path):
+    from agents.benchmark import load_suite, run_benchmark
+
+    good = {"channel": "bogie_acc", "window_s": 1.0, "zero_below": 0.6, "full_at": 1.6}
+    suite = load_suite("vertical_v1")
+    for spec, word in (({"type": "scheduled", "smooth": "nosuch", "rough": "lqg",
+                         "schedule": good}, "smooth = 'nosuch'"),
+                       ({"type": "scheduled", "smooth": "skyhook_acc", "rough": "lqg",
+                         "schedule": dict(good, full_at=0.1)}, "zero_below"),
+                       ({"type": "scheduled", "smooth": "skyhook_acc", "rough": "rl_ars",
+                         "schedule": good}, "classical")):
+        with pytest.raises(ValueError, match=f"'mine'.*{word}"):
+            run_benchmark(suite, controllers={"mine": spec}, out_dir=tmp_path, plots=False)
